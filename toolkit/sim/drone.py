@@ -1,0 +1,101 @@
+"""The quadrotor: physical parameters and its MJCF.
+
+An X-configuration quadrotor of 1.2 kg with four rotor thrust actuators. Each rotor is a
+site transmission that pushes along the body z axis and applies the matching drag torque
+about it; a first-order filter stands in for the motor's spin-up lag. Thrust limits are
+real: a rotor gives between 0 and `max_rotor_thrust` newtons, a thrust-to-weight of ~2.5.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class DroneConfig:
+    mass: float = 1.2  # kg
+    inertia: tuple[float, float, float] = (0.0115, 0.0115, 0.021)  # kg m^2, body axes
+    arm_length: float = 0.17  # m, centre to rotor axis
+    rotor_radius: float = 0.065  # m
+    max_rotor_thrust: float = 7.5  # N per rotor
+    drag_coef: float = 0.016  # m, rotor drag torque per newton of thrust
+    motor_tau: float = 0.02  # s, rotor thrust lag
+    camera_hfov_deg: float = 90.0
+    image_height: int = 72
+    image_width: int = 128
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "arm_length", "rotor_radius", "max_rotor_thrust", "motor_tau"):
+            value = getattr(self, name)
+            if not value > 0:
+                raise ValueError(f"DroneConfig.{name} must be positive, got {value}")
+        if any(not i > 0 for i in self.inertia):
+            raise ValueError(f"DroneConfig.inertia must be positive, got {self.inertia}")
+        if 4 * self.max_rotor_thrust <= self.mass * GRAVITY:
+            raise ValueError(
+                f"DroneConfig.max_rotor_thrust={self.max_rotor_thrust} cannot lift "
+                f"mass={self.mass} kg"
+            )
+        if not 10.0 <= self.camera_hfov_deg < 170.0:
+            raise ValueError(f"DroneConfig.camera_hfov_deg must be in [10, 170), got {self.camera_hfov_deg}")
+
+    @property
+    def radius(self) -> float:
+        """Radius of a sphere that encloses the airframe and its rotors."""
+        return self.arm_length + self.rotor_radius + 0.015
+
+    @property
+    def camera_fovy_deg(self) -> float:
+        half = math.atan(math.tan(math.radians(self.camera_hfov_deg) / 2) * self.image_height / self.image_width)
+        return math.degrees(2 * half)
+
+    def rotors(self) -> list[tuple[float, float, int]]:
+        """(x, y, spin) of each rotor; spin is +1 or -1, the sign of its drag torque about z."""
+        a = self.arm_length / math.sqrt(2)
+        return [(a, a, -1), (-a, a, 1), (-a, -a, -1), (a, -a, 1)]
+
+
+# Geom groups: 0 scene, 2 airframe (hidden from the drone's own camera), 5 helpers.
+AIRFRAME_GROUP = 2
+HELPER_GROUP = 5
+
+
+def drone_body_xml(cfg: DroneConfig) -> str:
+    arms, rotors, sites = [], [], []
+    for i, (x, y, _) in enumerate(cfg.rotors()):
+        arms.append(
+            f'<geom name="arm{i}" type="capsule" fromto="0 0 0 {x:.4f} {y:.4f} 0" size="0.012" '
+            f'material="airframe" group="{AIRFRAME_GROUP}"/>'
+        )
+        rotors.append(
+            f'<geom name="rotor{i}" type="cylinder" pos="{x:.4f} {y:.4f} 0.02" '
+            f'size="{cfg.rotor_radius} 0.006" material="rotor" group="{AIRFRAME_GROUP}"/>'
+        )
+        sites.append(f'<site name="rotor{i}" pos="{x:.4f} {y:.4f} 0.02" group="{HELPER_GROUP}"/>')
+    ix, iy, iz = cfg.inertia
+    return f"""
+    <body name="drone" pos="0 0 1">
+      <freejoint name="drone"/>
+      <inertial pos="0 0 0" mass="{cfg.mass}" diaginertia="{ix} {iy} {iz}"/>
+      <geom name="core" type="box" size="0.06 0.04 0.025" material="airframe" group="{AIRFRAME_GROUP}"/>
+      {"".join(arms)}
+      {"".join(rotors)}
+      <geom name="envelope" type="sphere" size="{cfg.radius:.4f}" contype="0" conaffinity="0"
+            group="{HELPER_GROUP}" rgba="0 0 0 0"/>
+      {"".join(sites)}
+      <camera name="front" pos="0.07 0 0" xyaxes="0 -1 0 0 0 1" fovy="{cfg.camera_fovy_deg:.4f}"/>
+    </body>"""
+
+
+def drone_actuators_xml(cfg: DroneConfig) -> str:
+    rows = []
+    for i, (_, _, spin) in enumerate(cfg.rotors()):
+        rows.append(
+            f'<general name="rotor{i}" site="rotor{i}" dyntype="filter" dynprm="{cfg.motor_tau}" '
+            f'gear="0 0 1 0 0 {spin * cfg.drag_coef}" ctrlrange="0 {cfg.max_rotor_thrust}" '
+            f'actrange="0 {cfg.max_rotor_thrust}"/>'
+        )
+    return "\n      ".join(rows)

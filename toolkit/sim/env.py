@@ -1,0 +1,321 @@
+"""`toolkit/UavAvoid-v0`: vision-based quadrotor obstacle avoidance (DESIGN §4)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from toolkit.sim.camera import CAMERAS, make_camera
+from toolkit.sim.controller import ControllerConfig, VelocityController
+from toolkit.sim.drone import DroneConfig
+from toolkit.sim.families import FAMILIES, FamilyConfig, sample_scene
+from toolkit.sim.reward import flight_terms, paper_reward
+from toolkit.sim.scene import Scene
+from toolkit.sim.world import build_model, start_yaw
+
+STACK = 4
+CLEARANCE_CAP = 10.0  # m; min_clearance reports at most this
+STATE_BOUND = 1e4
+
+
+class UavAvoidEnv(gym.Env):
+    """Fly a quadrotor from a start to a goal through obstacles, seeing only a front camera.
+
+    ## Description
+    A 1.2 kg X-quadrotor flies in a MuJoCo world built from a `toolkit-scene/1` spec: a
+    ground plane, primitive obstacles, box bounds, a start and a goal sphere. The agent
+    commands a world-frame linear velocity at `fps` Hz (10 by default), as in Bai et al.;
+    a cascaded controller turns it into rotor thrusts at `control_hz`, and physics runs at
+    `physics_hz`. Yaw faces the goal at reset and is held, so the camera looks roughly
+    along the course; it tilts with the airframe while the drone accelerates.
+
+    ## Action Space
+    `Box(-1, 1, (3,), float32)`: the velocity command divided by `max_speed` (3 m/s).
+    Out-of-range values are clipped to [-1, 1], and a command whose norm exceeds 1 is
+    scaled back to norm 1, so the commanded speed never exceeds `max_speed`. An action of
+    the wrong shape or with NaN or infinite entries raises `ValueError`.
+
+    ## Observation Space
+    `Dict`:
+    - `"image"`: `Box(0, 255, (4, 72, 128), uint8)`, grayscale frames, oldest first. At
+      reset the stack holds the first frame four times.
+    - `"state"`: `Box(-1e4, 1e4, (9,), float32)`: position (3), velocity (3) and goal minus
+      position (3), in metres and m/s. Normalisation belongs to the agent.
+
+    ## Rewards
+    The paper's eqs. 2-9: `crash_reward` (-2) on a crash, `goal_reward` (+2) on reaching
+    the goal sphere, and otherwise `alpha * r1 + beta * r2`, where r1 is the decrease in
+    distance to the goal over the step (eq. 4) and r2 = 2 cos(angle between goal - position
+    and velocity) (eqs. 5-8). The paper leaves alpha and beta open. The defaults:
+    - `alpha = 1.0`: r1 is at most max_speed / fps = 0.3 per step and telescopes to the
+      distance flown toward the goal, a potential-based shaping term (Ng et al., 1999) that
+      leaves the optimal policy unchanged; at weight 1 one crash (-2) costs as much as
+      ~7 steps of full-speed progress.
+    - `beta = 0.1`: r2 is not potential-based and pays for pointing at the goal even when
+      an obstacle stands in the way, so it is kept a nudge: at most 0.2 a step, below r1 at
+      full speed.
+    `info["reward_terms"]` holds r1 and r2 every step, crash or not.
+
+    ## Starting State
+    The spec's start position and velocity, level, yawed toward the goal, rotors at hover
+    thrust. Without `options={"scene": ...}` a scene is drawn from `family` using the
+    env's seeded generator, so `reset(seed=s)` reproduces the scene and the episode.
+
+    ## Episode End
+    `terminated` on a crash (any contact of the airframe, ground included, or leaving the
+    bounds) or on reaching the goal (distance <= the goal radius). `truncated` after
+    `max_episode_steps` steps (300) otherwise.
+
+    ## Info
+    `position`, `velocity`, `goal`, `distance_to_goal`, `min_clearance` (from the drone's
+    enclosing sphere to the nearest obstacle or the ground, capped at 10 m), `collided`,
+    `out_of_bounds`, `success`, `reward_terms={"r1", "r2"}`, plus `scene` (its name) and
+    `time` (s).
+
+    ## Arguments
+    `scene`: a fixed `Scene` for every reset (else one is sampled from `family` with
+    `family_config`). `camera`: `"raycast"` (no OpenGL) or `"gl"` (MuJoCo's renderer; set
+    MUJOCO_GL=egl before importing mujoco). `render_mode="rgb_array"` returns a chase view
+    for people from `render()`, separate from the observation camera. `drone` and
+    `controller` take `DroneConfig` and `ControllerConfig`.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        scene: Scene | None = None,
+        family: str = "columns",
+        family_config: FamilyConfig | None = None,
+        camera: str = "raycast",
+        fps: int = 10,
+        control_hz: int = 100,
+        physics_hz: int = 400,
+        max_speed: float = 3.0,
+        alpha: float = 1.0,
+        beta: float = 0.1,
+        crash_reward: float = -2.0,
+        goal_reward: float = 2.0,
+        max_episode_steps: int = 300,
+        render_mode: str | None = None,
+        drone: DroneConfig | None = None,
+        controller: ControllerConfig | None = None,
+    ) -> None:
+        if scene is not None and not isinstance(scene, Scene):
+            raise ValueError(f"scene must be a toolkit.sim.Scene, got {type(scene).__name__}")
+        if family not in FAMILIES:
+            raise ValueError(f"family must be one of {', '.join(FAMILIES)}, got {family!r}")
+        if camera not in CAMERAS:
+            raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, got {camera!r}")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        for name, value in (("fps", fps), ("control_hz", control_hz), ("physics_hz", physics_hz)):
+            if not isinstance(value, int) or value <= 0:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if control_hz % fps or physics_hz % control_hz:
+            raise ValueError(
+                f"rates must nest: fps={fps} must divide control_hz={control_hz}, "
+                f"which must divide physics_hz={physics_hz}"
+            )
+        if physics_hz < 200:
+            raise ValueError(f"physics_hz must be >= 200, got {physics_hz}")
+        if not max_speed > 0:
+            raise ValueError(f"max_speed must be positive, got {max_speed!r}")
+        if not isinstance(max_episode_steps, int) or max_episode_steps <= 0:
+            raise ValueError(f"max_episode_steps must be a positive integer, got {max_episode_steps!r}")
+        for name, value in (("alpha", alpha), ("beta", beta), ("crash_reward", crash_reward),
+                            ("goal_reward", goal_reward)):
+            if not math.isfinite(value):
+                raise ValueError(f"{name} must be finite, got {value!r}")
+
+        self.fixed_scene = scene
+        self.family, self.family_config = family, family_config or FamilyConfig()
+        self.camera_kind = camera
+        self.fps, self.control_hz, self.physics_hz = fps, control_hz, physics_hz
+        self.ticks_per_step = control_hz // fps
+        self.substeps = physics_hz // control_hz
+        self.max_speed = float(max_speed)
+        self.alpha, self.beta = float(alpha), float(beta)
+        self.crash_reward, self.goal_reward = float(crash_reward), float(goal_reward)
+        self.max_episode_steps = max_episode_steps
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": fps}
+        self.drone = drone or DroneConfig()
+        self.controller = VelocityController(
+            self.drone, controller or ControllerConfig(), 1.0 / control_hz
+        )
+        h, w = self.drone.image_height, self.drone.image_width
+        self.observation_space = spaces.Dict(
+            {
+                "image": spaces.Box(0, 255, (STACK, h, w), np.uint8),
+                # Loose finite bounds; normalisation is the agent's (max-min on data).
+                "state": spaces.Box(-STATE_BOUND, STATE_BOUND, (9,), np.float32),
+            }
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.camera = make_camera(camera, h, w)
+        self._stack = np.zeros((STACK, h, w), dtype=np.uint8)
+        self._viewer: mujoco.Renderer | None = None
+        self.scene: Scene | None = None
+        self.model: mujoco.MjModel | None = None
+        self.data: mujoco.MjData | None = None
+
+    # -- world ----------------------------------------------------------------------------
+    def _load(self, scene: Scene) -> None:
+        self.scene = scene
+        self.model = build_model(scene, self.drone, 1.0 / self.physics_hz)
+        self.data = mujoco.MjData(self.model)
+        self.camera.bind(self.model, "front")
+        m = self.model
+        self._envelope = m.geom("envelope").id
+        drone_body = m.body("drone").id
+        self._world_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] != drone_body]
+        self._lo, self._hi = scene.bounds_min, scene.bounds_max
+        self._goal = np.asarray(scene.goal_position)
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    def _clearance(self) -> float:
+        m, d, e = self.model, self.data, self._envelope
+        return min(
+            (mujoco.mj_geomDistance(m, d, e, g, CLEARANCE_CAP, None) for g in self._world_geoms),
+            default=CLEARANCE_CAP,
+        )
+
+    # -- gymnasium API --------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        scene = options.pop("scene", None)
+        if options:
+            raise ValueError(f"unknown reset option(s): {', '.join(sorted(options))}")
+        if scene is not None and not isinstance(scene, Scene):
+            raise ValueError(f"options['scene'] must be a toolkit.sim.Scene, got {type(scene).__name__}")
+        if scene is None:
+            scene = self.fixed_scene
+        if scene is None:
+            draw = int(self.np_random.integers(2**31 - 1))
+            scene = sample_scene(self.family, draw, self.family_config)
+        if scene != self.scene:
+            self._load(scene)
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        yaw = start_yaw(scene)
+        d.qpos[:3] = scene.start_position
+        d.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+        d.qvel[:3] = scene.start_velocity
+        d.act[:] = self.drone.mass * 9.81 / 4  # rotors spun up to hover
+        d.ctrl[:] = d.act
+        mujoco.mj_forward(m, d)
+        self.controller.reset(yaw)
+        self._steps = 0
+        self._prev_position = d.qpos[:3].copy()
+        frame = self.camera.render(d)
+        self._stack[:] = frame
+        info = self._info(collided=False, out_of_bounds=False, success=False, r1=0.0, r2=0.0)
+        return self._obs(), info
+
+    def step(self, action):
+        cmd = self._command(action)
+        m, d = self.model, self.data
+        if m is None:
+            raise RuntimeError("call reset() before step()")
+        collided = out_of_bounds = False
+        lo, hi = self._lo, self._hi
+        for _ in range(self.ticks_per_step):
+            d.ctrl[:] = self.controller(d.qpos.tolist(), d.qvel.tolist(), cmd)
+            mujoco.mj_step(m, d, nstep=self.substeps)
+            if d.ncon:  # only the airframe can touch anything: world geoms are static
+                collided = True
+                break
+            x, y, z = d.qpos[:3].tolist()
+            if not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1] and lo[2] <= z <= hi[2]):
+                out_of_bounds = True
+                break
+        self._steps += 1
+        self._stack[:-1] = self._stack[1:]
+        self.camera.render(d, out=self._stack[-1])
+
+        position, velocity = d.qpos[:3].copy(), d.qvel[:3].copy()
+        distance = float(np.linalg.norm(self._goal - position))
+        crashed = collided or out_of_bounds
+        success = not crashed and distance <= self.scene.goal_radius
+        reward, terms = self._get_rew(position, velocity, crashed, success)
+        self._prev_position = position
+        terminated = crashed or success
+        truncated = not terminated and self._steps >= self.max_episode_steps
+        info = self._info(collided, out_of_bounds, success, terms["r1"], terms["r2"])
+        return self._obs(), reward, terminated, truncated, info
+
+    def _get_rew(self, position, velocity, crashed: bool, success: bool):
+        r1, r2 = flight_terms(self._prev_position, position, velocity, self._goal)
+        reward = paper_reward(
+            r1, r2, crashed, success, self.alpha, self.beta, self.crash_reward, self.goal_reward
+        )
+        return float(reward), {"r1": r1, "r2": r2}
+
+    def _command(self, action) -> tuple[float, float, float]:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (3,):
+            raise ValueError(f"action must have shape (3,), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        a = np.clip(a, -1.0, 1.0)
+        norm = float(np.linalg.norm(a))
+        if norm > 1.0:
+            a = a / norm
+        vx, vy, vz = (a * self.max_speed).tolist()
+        return vx, vy, vz
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        d = self.data
+        state = np.empty(9, dtype=np.float32)
+        state[:3] = d.qpos[:3]
+        state[3:6] = d.qvel[:3]
+        state[6:] = self._goal - d.qpos[:3]
+        return {"image": self._stack.copy(), "state": state}
+
+    def _info(self, collided: bool, out_of_bounds: bool, success: bool, r1: float, r2: float):
+        d = self.data
+        position = d.qpos[:3].copy()
+        return {
+            "position": position,
+            "velocity": d.qvel[:3].copy(),
+            "goal": self._goal.copy(),
+            "distance_to_goal": float(np.linalg.norm(self._goal - position)),
+            "min_clearance": float(self._clearance()),
+            "collided": collided,
+            "out_of_bounds": out_of_bounds,
+            "success": success,
+            "reward_terms": {"r1": r1, "r2": r2},
+            "scene": self.scene.name,
+            "time": float(d.time),
+        }
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self.model is None:
+            return None
+        if self._viewer is None:
+            self._viewer = mujoco.Renderer(self.model, height=240, width=320)
+            cam = mujoco.MjvCamera()
+            cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+            cam.trackbodyid = self.model.body("drone").id
+            # Behind and above the drone, looking along the course.
+            cam.distance, cam.elevation = 3.5, -18.0
+            cam.azimuth = math.degrees(start_yaw(self.scene))
+            self._view_cam = cam
+        self._viewer.update_scene(self.data, camera=self._view_cam)
+        return self._viewer.render()
+
+    def close(self) -> None:
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+        if self.camera is not None:
+            self.camera.close()

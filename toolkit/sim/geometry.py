@@ -1,0 +1,108 @@
+"""Signed distances from points to the scene's primitives, vectorised over points.
+
+Used to validate specs, to keep sampled scenes solvable and to draw them. Distances are
+exact for spheres, capsules, cylinders and boxes. For ellipsoids the sign is exact and the
+magnitude is a lower bound (the radius-scaled distance times the smallest radius), so any
+clearance computed here is conservative.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from toolkit.sim.scene import Obstacle
+
+
+def quat_to_mat(quat: Sequence[float]) -> np.ndarray:
+    """Rotation matrix of a unit quaternion [w, x, y, z]."""
+    w, x, y, z = quat
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def yaw_quat(yaw: float) -> tuple[float, float, float, float]:
+    return (float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2)))
+
+
+def _box_sdf(p: np.ndarray, half: np.ndarray) -> np.ndarray:
+    q = np.abs(p) - half
+    outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
+    inside = np.minimum(q.max(axis=-1), 0.0)
+    return outside + inside
+
+
+def _local_sdf(kind: str, p: np.ndarray, size: tuple[float, ...]) -> np.ndarray:
+    if kind == "sphere":
+        return np.linalg.norm(p, axis=-1) - size[0]
+    if kind == "box":
+        return _box_sdf(p, np.asarray(size))
+    if kind == "capsule":
+        r, half = size
+        q = p.copy()
+        q[:, 2] -= np.clip(q[:, 2], -half, half)
+        return np.linalg.norm(q, axis=-1) - r
+    if kind == "cylinder":
+        r, half = size
+        d = np.stack([np.hypot(p[:, 0], p[:, 1]) - r, np.abs(p[:, 2]) - half], axis=-1)
+        return np.minimum(d.max(axis=-1), 0.0) + np.linalg.norm(np.maximum(d, 0.0), axis=-1)
+    if kind == "ellipsoid":
+        radii = np.asarray(size)
+        k = np.linalg.norm(p / radii, axis=-1)
+        return (k - 1.0) * radii.min()
+    raise ValueError(f"unknown obstacle type {kind!r}")
+
+
+def obstacle_distances(obstacles: Sequence[Obstacle], points: np.ndarray) -> np.ndarray:
+    """Signed distance of each point to each obstacle, shape (len(points), len(obstacles))."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    out = np.empty((len(points), len(obstacles)))
+    for j, ob in enumerate(obstacles):
+        rot = quat_to_mat(ob.quat)
+        local = (points - np.asarray(ob.pos)) @ rot  # world -> local is R^T p
+        out[:, j] = _local_sdf(ob.type, local, ob.size)
+    return out
+
+
+def clearance(obstacles: Sequence[Obstacle], points: np.ndarray, ground: bool = True) -> np.ndarray:
+    """Distance from each point to the nearest obstacle (and the ground plane z = 0)."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    d = np.full(len(points), np.inf)
+    if obstacles:
+        d = obstacle_distances(obstacles, points).min(axis=1)
+    if ground:
+        d = np.minimum(d, points[:, 2])
+    return d
+
+
+def surface_points(ob: Obstacle, n: int = 24) -> np.ndarray:
+    """Points on an obstacle's surface in world coordinates (for projecting outlines)."""
+    u = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    v = np.linspace(-np.pi / 2, np.pi / 2, n // 2 + 1)
+    uu, vv = np.meshgrid(u, v)
+    unit = np.stack([np.cos(vv) * np.cos(uu), np.cos(vv) * np.sin(uu), np.sin(vv)], -1).reshape(-1, 3)
+    s = ob.size
+    if ob.type == "sphere":
+        local = unit * s[0]
+    elif ob.type == "ellipsoid":
+        local = unit * np.asarray(s)
+    elif ob.type == "box":
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+        local = corners * np.asarray(s)
+    elif ob.type == "cylinder":
+        ring = np.stack([np.cos(u), np.sin(u)], -1) * s[0]
+        local = np.concatenate(
+            [np.c_[ring, np.full(n, -s[1])], np.c_[ring, np.full(n, s[1])]], axis=0
+        )
+    elif ob.type == "capsule":
+        ends = np.where(unit[:, 2:3] >= 0, s[1], -s[1])
+        local = unit * s[0] + np.c_[np.zeros((len(unit), 2)), ends]
+    else:
+        raise ValueError(f"unknown obstacle type {ob.type!r}")
+    return local @ quat_to_mat(ob.quat).T + np.asarray(ob.pos)

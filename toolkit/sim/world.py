@@ -1,0 +1,87 @@
+"""Build the MuJoCo world of a scene: ground, obstacles and the drone."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from toolkit.sim.drone import DroneConfig, drone_actuators_xml, drone_body_xml
+from toolkit.sim.scene import Scene
+
+GEOM_TYPES = {
+    "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+    "box": mujoco.mjtGeom.mjGEOM_BOX,
+    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+    "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
+    "ellipsoid": mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+}
+
+# Flat, unshadowed, single-light look shared by the GL camera and the raycaster.
+OBSTACLE_RGB = 0.85
+GROUND_RGB = 0.35
+HEADLIGHT_AMBIENT = 0.35
+HEADLIGHT_DIFFUSE = 0.65
+VIEW_DISTANCE = 40.0  # m, far clip of the drone's camera
+
+
+def world_xml(drone: DroneConfig, timestep: float, ground_half: float) -> str:
+    a, d = HEADLIGHT_AMBIENT, HEADLIGHT_DIFFUSE
+    return f"""
+<mujoco model="uav_avoid">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{timestep}" integrator="implicitfast"/>
+  <visual>
+    <global offwidth="640" offheight="480"/>
+    <quality shadowsize="0" offsamples="0"/>
+    <headlight ambient="{a} {a} {a}" diffuse="{d} {d} {d}" specular="0 0 0"/>
+  </visual>
+  <asset>
+    <material name="obstacle" rgba="{OBSTACLE_RGB} {OBSTACLE_RGB} {OBSTACLE_RGB} 1"
+              specular="0" shininess="0" reflectance="0"/>
+    <material name="ground" rgba="{GROUND_RGB} {GROUND_RGB} {GROUND_RGB} 1"
+              specular="0" shininess="0" reflectance="0"/>
+    <material name="airframe" rgba="0.15 0.15 0.18 1"/>
+    <material name="rotor" rgba="0.9 0.3 0.2 0.6"/>
+  </asset>
+  <worldbody>
+    <geom name="ground" type="plane" size="{ground_half} {ground_half} 1" material="ground"/>
+    {drone_body_xml(drone)}
+  </worldbody>
+  <actuator>
+      {drone_actuators_xml(drone)}
+  </actuator>
+</mujoco>"""
+
+
+def start_yaw(scene: Scene) -> float:
+    """Yaw that faces the goal from the start, held for the whole episode."""
+    dx = scene.goal_position[0] - scene.start_position[0]
+    dy = scene.goal_position[1] - scene.start_position[1]
+    return math.atan2(dy, dx)
+
+
+def build_model(scene: Scene, drone: DroneConfig, timestep: float) -> mujoco.MjModel:
+    lo, hi = np.asarray(scene.bounds_min), np.asarray(scene.bounds_max)
+    ground_half = float(np.abs(np.concatenate([lo[:2], hi[:2]])).max() + VIEW_DISTANCE)
+    spec = mujoco.MjSpec.from_string(world_xml(drone, timestep, ground_half))
+    for i, ob in enumerate(scene.obstacles):
+        size = list(ob.size) + [0.0] * (3 - len(ob.size))
+        spec.worldbody.add_geom(
+            name=f"obstacle{i}",
+            type=GEOM_TYPES[ob.type],
+            size=size,
+            pos=list(ob.pos),
+            quat=list(ob.quat),
+            material="obstacle",
+        )
+    body = spec.body("drone")
+    body.pos = list(scene.start_position)
+    yaw = start_yaw(scene)
+    body.quat = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+    model = spec.compile()
+    # Clip planes are relative to the model's extent.
+    model.vis.map.znear = 0.01 / model.stat.extent
+    model.vis.map.zfar = VIEW_DISTANCE / model.stat.extent
+    return model
