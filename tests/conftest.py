@@ -1,0 +1,39 @@
+import os
+
+# Must precede the first `import mujoco` (the library never sets it itself).
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+
+import pytest  # noqa: E402
+
+from toolkit.sim.scene import Obstacle, Scene  # noqa: E402
+
+
+def make_scene(obstacles=(), start=(-8.0, 0.0, 1.5), goal=(8.0, 0.0, 1.5), velocity=(0.0, 0.0, 0.0),
+               goal_radius=1.0, name="test") -> Scene:
+    return Scene(
+        name=name,
+        bounds_min=(-10.0, -5.0, 0.2),
+        bounds_max=(10.0, 5.0, 5.0),
+        start_position=start,
+        start_velocity=velocity,
+        goal_position=goal,
+        goal_radius=goal_radius,
+        obstacles=tuple(obstacles),
+    )
+
+
+@pytest.fixture
+def empty_scene() -> Scene:
+    return make_scene()
+
+
+@pytest.fixture
+def wall_scene() -> Scene:
+    """A wall 3 m ahead of the start, spanning the whole arena: flying straight crashes."""
+    return make_scene([Obstacle("box", (-5.0, 0.0, 2.5), (0.2, 6.0, 3.0))])
+
+
+@pytest.fixture
+def column_scene() -> Scene:
+    return make_scene([Obstacle("cylinder", (-4.0, 0.0, 2.5), (0.5, 2.5))])

@@ -1,0 +1,111 @@
+"""The single `toolkit` command. Bad input exits with status 2 and one line on stderr."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, not argparse's usage dump
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+class UsageError(Exception):
+    """Bad input from the command line: reported in one line, exit status 2."""
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from toolkit.bench import WORKLOADS
+    from toolkit.sim.families import FAMILIES
+
+    p = _Parser(prog="toolkit", description="UAV obstacle-avoidance toolkit")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    scene = sub.add_parser("scene", help="sample and draw scene specs")
+    scene_sub = scene.add_subparsers(dest="scene_command", required=True, parser_class=_Parser)
+    sample = scene_sub.add_parser("sample", help="write a sampled scene spec")
+    sample.add_argument("--family", required=True, choices=FAMILIES)
+    sample.add_argument("--seed", type=_nonneg_int, default=0)
+    sample.add_argument("--out", required=True, type=Path)
+    show = scene_sub.add_parser("show", help="draw a spec's top-down and side views")
+    show.add_argument("spec", type=Path)
+    show.add_argument("--out", required=True, type=Path)
+
+    bench = sub.add_parser("bench", help="print the performance ratio table")
+    bench.add_argument("--json", action="store_true", help="print JSON rows instead of a table")
+    bench.add_argument("--only", choices=WORKLOADS)
+    bench.add_argument("--quick", action="store_true", help="short windows, for smoke runs")
+
+    demo = sub.add_parser("demo", help="run the pipeline at small scale")
+    demo.add_argument("--out", type=Path, default=Path("out/demo"))
+    demo.add_argument("--seed", type=_nonneg_int, default=0)
+    demo.add_argument("--camera", choices=("raycast", "gl"), default="raycast")
+    return p
+
+
+def _scene(args) -> None:
+    from toolkit.sim.draw import plot_scene
+    from toolkit.sim.families import sample_scene
+    from toolkit.sim.scene import Scene
+
+    if args.scene_command == "sample":
+        scene = sample_scene(args.family, args.seed)
+        scene.save(args.out)
+        print(f"wrote {args.out} ({scene.name}, {len(scene.obstacles)} obstacles)")
+    else:
+        if args.out.suffix.lower() != ".png":
+            raise UsageError(f"--out must end in .png, got {args.out}")
+        scene = Scene.load(args.spec)
+        plot_scene(scene, args.out)
+        print(f"wrote {args.out}")
+
+
+def _bench(args) -> None:
+    from toolkit import bench
+
+    rows = bench.run(only=args.only, quick=args.quick)
+    print(bench.to_json(rows) if args.json else bench.format_table(rows))
+
+
+def _demo(args) -> None:
+    from toolkit.demo import run_demo
+
+    summary = run_demo(args.out, seed=args.seed, camera=args.camera)
+    for family, row in summary.items():
+        print(f"{family:9s} {row['outcome']:8s} steps={row['steps']:3d} return={row['return']:.2f}")
+    print(f"figures and GIFs in {args.out}/")
+
+
+def main(argv: list[str] | None = None) -> int:
+    # Entry points, not the library, choose the GL backend; it must precede `import mujoco`.
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    args = build_parser().parse_args(argv)
+    from toolkit.sim.scene import SceneError
+
+    handlers = {"scene": _scene, "bench": _bench, "demo": _demo}
+    try:
+        handlers[args.command](args)
+    except (UsageError, SceneError, ValueError, FileNotFoundError) as e:
+        if os.environ.get("TOOLKIT_DEBUG"):
+            raise
+        print(f"toolkit: error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
