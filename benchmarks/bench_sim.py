@@ -32,7 +32,10 @@ def _rate(fn, seconds: float) -> float:
 def run(quick: bool = False) -> list[dict]:
     repeats, window = (3, 0.15) if quick else (7, 0.5)
     scene = sample_scene("columns", 0)
-    envs = {cam: UavAvoidEnv(scene=scene, camera=cam, max_episode_steps=10**9) for cam in ("gl", "raycast")}
+    envs = {
+        cam: UavAvoidEnv(scene=scene, camera=cam, max_episode_steps=10**9)
+        for cam in ("gl", "raycast")
+    }
     for env in envs.values():
         env.reset(seed=0)
     hover = np.zeros(3, dtype=np.float32)
@@ -48,9 +51,12 @@ def run(quick: bool = False) -> list[dict]:
     def env_step(env):
         def f():
             env.step(hover)
+
         return f
 
-    samples: dict[str, list[float]] = {k: [] for k in ("physics", "gl", "raycast", "env_gl", "env_raycast")}
+    samples: dict[str, list[float]] = {
+        k: [] for k in ("physics", "gl", "raycast", "env_gl", "env_raycast")
+    }
     for _ in range(repeats):
         d.qpos[:] = ref.data.qpos
         d.qvel[:] = 0
@@ -69,11 +75,21 @@ def run(quick: bool = False) -> list[dict]:
         ideal = 1.0 / (1.0 / med[cam] + substeps / med["physics"])
         rows.append({"name": f"sim/env_{cam}", "value": med[f"env_{cam}"], "unit": "steps/s"})
         rows.append(
-            {"name": f"sim/env_{cam}_vs_ideal", "value": med[f"env_{cam}"] / ideal, "unit": "ratio",
-             "target": 0.85}
+            {
+                "name": f"sim/env_{cam}_vs_ideal",
+                "value": med[f"env_{cam}"] / ideal,
+                "unit": "ratio",
+                "target": 0.85,
+            }
         )
-    rows.append({"name": "sim/raycast_vs_gl", "value": med["raycast"] / med["gl"], "unit": "ratio",
-                 "target": 2.0})
+    rows.append(
+        {
+            "name": "sim/raycast_vs_gl",
+            "value": med["raycast"] / med["gl"],
+            "unit": "ratio",
+            "target": 2.0,
+        }
+    )
     return rows
 
 

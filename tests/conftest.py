@@ -9,8 +9,14 @@ import pytest  # noqa: E402
 from toolkit.sim.scene import Obstacle, Scene  # noqa: E402
 
 
-def make_scene(obstacles=(), start=(-8.0, 0.0, 1.5), goal=(8.0, 0.0, 1.5), velocity=(0.0, 0.0, 0.0),
-               goal_radius=1.0, name="test") -> Scene:
+def make_scene(
+    obstacles=(),
+    start=(-8.0, 0.0, 1.5),
+    goal=(8.0, 0.0, 1.5),
+    velocity=(0.0, 0.0, 0.0),
+    goal_radius=1.0,
+    name="test",
+) -> Scene:
     return Scene(
         name=name,
         bounds_min=(-10.0, -5.0, 0.2),

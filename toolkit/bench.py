@@ -36,8 +36,9 @@ def format_table(rows: list[dict]) -> str:
     for r in rows:
         target = r.get("target")
         met = "" if target is None else ("yes" if r["value"] >= target else "no")
+        goal = "" if target is None else f">= {target}"
         value = f"{r['value']:.3g}" if r["unit"] == "ratio" else f"{r['value']:,.0f}"
-        lines.append(f"| {r['name']} | {value} | {r['unit']} | {'' if target is None else f'>= {target}'} | {met} |")
+        lines.append(f"| {r['name']} | {value} | {r['unit']} | {goal} | {met} |")
     return "\n".join(lines)
 
 

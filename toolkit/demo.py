@@ -58,7 +58,10 @@ def run_demo(out: str | Path, seed: int = 0, camera: str = "raycast", families=F
             scene.save(out / f"{scene.name}.json")
             ep = fly(env, scene, LookaheadPilot(scene))
             plot_scene(
-                scene, out / f"{family}_trajectory.png", [ep["positions"]], [ep["outcome"]],
+                scene,
+                out / f"{family}_trajectory.png",
+                [ep["positions"]],
+                [ep["outcome"]],
                 title=f"{scene.name}: scripted pilot, {ep['outcome']} in {ep['steps']} steps",
             )
             write_gif(ep["frames"], out / f"{family}_camera.gif", env.fps)

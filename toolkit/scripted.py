@@ -14,7 +14,9 @@ from toolkit.sim.scene import Scene
 
 
 class LookaheadPilot:
-    def __init__(self, scene: Scene, margin: float = 0.55, horizon: float = 2.5, speed: float = 0.7):
+    def __init__(
+        self, scene: Scene, margin: float = 0.55, horizon: float = 2.5, speed: float = 0.7
+    ):
         self.scene, self.margin, self.horizon, self.speed = scene, margin, horizon, speed
         yaw = np.radians(np.arange(-75, 76, 15))
         pitch = np.radians([-25, 0, 25])
@@ -33,7 +35,9 @@ class LookaheadPilot:
         base_pitch = np.arctan2(to_goal[2], np.hypot(to_goal[0], to_goal[1]))
         yaw = base_yaw + self._offsets[:, 0]
         pitch = np.clip(base_pitch + self._offsets[:, 1], -0.6, 0.6)
-        dirs = np.stack([np.cos(pitch) * np.cos(yaw), np.cos(pitch) * np.sin(yaw), np.sin(pitch)], 1)
+        dirs = np.stack(
+            [np.cos(pitch) * np.cos(yaw), np.cos(pitch) * np.sin(yaw), np.sin(pitch)], 1
+        )
         reach = min(self.horizon, dist)
         pts = pos + dirs[:, None, :] * (self._steps * reach / self.horizon)[None, :, None]
         clear = clearance(self.scene.obstacles, pts.reshape(-1, 3)).reshape(len(dirs), -1).min(1)

@@ -26,7 +26,9 @@ def test_family_scenes_are_seeded_clear_and_solvable(family):
         if family in EXPECTED_TYPES:
             assert {o.type for o in scene.obstacles} <= EXPECTED_TYPES[family]
         ends = np.array([scene.start_position, scene.goal_position])
-        assert clearance(scene.obstacles, ends, ground=False).min() > max(1.5, cfg.goal_radius + cfg.clearance)
+        assert clearance(scene.obstacles, ends, ground=False).min() > max(
+            1.5, cfg.goal_radius + cfg.clearance
+        )
         assert has_corridor(scene, cfg.clearance)
     assert sample_scene(family, 0) != sample_scene(family, 1)
 
@@ -48,7 +50,9 @@ def test_walls_have_gaps():
             w, z = ob.quat[0], ob.quat[3]
             yaw = 2 * np.arctan2(z, w)
             u = np.linspace(-8.0, 8.0, 800)
-            line = np.c_[ob.pos[0] - u * np.sin(yaw), ob.pos[1] + u * np.cos(yaw), np.full_like(u, 1.5)]
+            line = np.c_[
+                ob.pos[0] - u * np.sin(yaw), ob.pos[1] + u * np.cos(yaw), np.full_like(u, 1.5)
+            ]
             line = line[np.abs(line[:, 1]) <= scene.bounds_max[1]]
             open_share = (clearance(scene.obstacles, line, ground=False) > 0.5).mean()
             assert 0.05 < open_share < 0.6
@@ -57,8 +61,10 @@ def test_walls_have_gaps():
 def test_density_and_size_parameters():
     def stats(cfg):
         scenes = [sample_scene("columns", s, cfg) for s in range(6)]
-        return (np.mean([len(s.obstacles) for s in scenes]),
-                np.mean([o.size[0] for s in scenes for o in s.obstacles]))
+        return (
+            np.mean([len(s.obstacles) for s in scenes]),
+            np.mean([o.size[0] for s in scenes for o in s.obstacles]),
+        )
 
     n1, r1 = stats(FamilyConfig())
     n2, _ = stats(FamilyConfig(density=0.3))
@@ -69,11 +75,19 @@ def test_density_and_size_parameters():
 
 def test_corridor_check_detects_a_blocked_course(wall_scene):
     assert not has_corridor(wall_scene, 0.45)
-    gap = make_scene([Obstacle("box", (-5.0, 3.0, 2.5), (0.2, 2.0, 3.0)),
-                      Obstacle("box", (-5.0, -3.0, 2.5), (0.2, 2.0, 3.0))])
+    gap = make_scene(
+        [
+            Obstacle("box", (-5.0, 3.0, 2.5), (0.2, 2.0, 3.0)),
+            Obstacle("box", (-5.0, -3.0, 2.5), (0.2, 2.0, 3.0)),
+        ]
+    )
     assert has_corridor(gap, 0.45)  # a 2 m gap around y = 0
-    narrow = make_scene([Obstacle("box", (-5.0, 2.8, 2.5), (0.2, 2.5, 3.0)),
-                         Obstacle("box", (-5.0, -2.8, 2.5), (0.2, 2.5, 3.0))])
+    narrow = make_scene(
+        [
+            Obstacle("box", (-5.0, 2.8, 2.5), (0.2, 2.5, 3.0)),
+            Obstacle("box", (-5.0, -2.8, 2.5), (0.2, 2.5, 3.0)),
+        ]
+    )
     assert not has_corridor(narrow, 0.45)  # a 0.6 m gap is too tight for the drone
 
 

@@ -125,7 +125,9 @@ def test_signed_distances_on_known_points():
 def test_rotation_is_applied():
     # A box rotated 90 degrees about z swaps its x and y extents.
     q = (math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4))
-    d = obstacle_distances([Obstacle("box", (0, 0, 0), (2.0, 0.5, 1.0), q)], np.array([[0.0, 3.0, 0.0]]))
+    d = obstacle_distances(
+        [Obstacle("box", (0, 0, 0), (2.0, 0.5, 1.0), q)], np.array([[0.0, 3.0, 0.0]])
+    )
     np.testing.assert_allclose(d[0, 0], 1.0, atol=1e-12)
 
 

@@ -55,7 +55,11 @@ class RaycastCamera:
         j, i = np.meshgrid(np.arange(self.width), np.arange(self.height))
         # Camera frame: x right, y up, looking along -z. Pixel centres sit at +0.5.
         dirs = np.stack(
-            [(j + 0.5 - self.width / 2) / f, -(i + 0.5 - self.height / 2) / f, -np.ones_like(j, float)],
+            [
+                (j + 0.5 - self.width / 2) / f,
+                -(i + 0.5 - self.height / 2) / f,
+                -np.ones_like(j, float),
+            ],
             axis=-1,
         ).reshape(-1, 3)
         self._dirs_cam = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
@@ -70,8 +74,18 @@ class RaycastCamera:
         rot = data.cam_xmat[self._cam].reshape(3, 3)
         np.matmul(self._dirs_cam, rot.T, out=self._vec)
         mujoco.mj_multiRay(
-            self._model, data, data.cam_xpos[self._cam], self._vec.reshape(-1), self._group, 1,
-            self._body, self._geomid, self._dist, self._normal, self._n, VIEW_DISTANCE,
+            self._model,
+            data,
+            data.cam_xpos[self._cam],
+            self._vec.reshape(-1),
+            self._group,
+            1,
+            self._body,
+            self._geomid,
+            self._dist,
+            self._normal,
+            self._n,
+            VIEW_DISTANCE,
         )
         # Headlight: light travels along the view axis, so n . l = -n . forward = n . z_cam.
         lambert = self._normal.reshape(-1, 3) @ rot[:, 2]

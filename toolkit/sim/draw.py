@@ -11,7 +11,12 @@ from scipy.spatial import ConvexHull
 from toolkit.sim.geometry import surface_points
 from toolkit.sim.scene import Scene
 
-OUTCOME_COLORS = {"success": "tab:green", "crash": "tab:red", "timeout": "tab:orange", None: "tab:blue"}
+OUTCOME_COLORS = {
+    "success": "tab:green",
+    "crash": "tab:red",
+    "timeout": "tab:orange",
+    None: "tab:blue",
+}
 
 
 def _outline(points2d: np.ndarray) -> np.ndarray:
@@ -27,13 +32,19 @@ def draw_scene(ax_top, ax_side, scene: Scene) -> None:
     lo, hi = scene.bounds_min, scene.bounds_max
     for ax, (i, j) in ((ax_top, (0, 1)), (ax_side, (0, 2))):
         ax.add_patch(
-            Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], fill=False, ls="--", ec="0.5", lw=0.8)
+            Rectangle(
+                (lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], fill=False, ls="--", ec="0.5", lw=0.8
+            )
         )
         for ob in scene.obstacles:
             pts = surface_points(ob)[:, [i, j]]
-            ax.add_patch(Polygon(_outline(pts), closed=True, fc="0.55", ec="0.25", lw=0.6, alpha=0.8))
+            ax.add_patch(
+                Polygon(_outline(pts), closed=True, fc="0.55", ec="0.25", lw=0.6, alpha=0.8)
+            )
         s, g = scene.start_position, scene.goal_position
-        ax.add_patch(Circle((g[i], g[j]), scene.goal_radius, fc="gold", ec="darkgoldenrod", alpha=0.5))
+        ax.add_patch(
+            Circle((g[i], g[j]), scene.goal_radius, fc="gold", ec="darkgoldenrod", alpha=0.5)
+        )
         ax.plot(s[i], s[j], "k^", ms=7, label="start")
         ax.plot(g[i], g[j], "*", color="darkgoldenrod", ms=10, label="goal")
         ax.set_aspect("equal")
@@ -66,7 +77,9 @@ def plot_scene(
     ratio_top = (hi[1] - lo[1] + 1) / (hi[0] - lo[0] + 1)
     ratio_side = (hi[2] + 0.5) / (hi[0] - lo[0] + 1)
     fig, (ax_top, ax_side) = plt.subplots(
-        2, 1, figsize=(w, w * (ratio_top + ratio_side) + 1.6),
+        2,
+        1,
+        figsize=(w, w * (ratio_top + ratio_side) + 1.6),
         gridspec_kw={"height_ratios": [ratio_top, ratio_side]},
     )
     draw_scene(ax_top, ax_side, scene)

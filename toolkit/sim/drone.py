@@ -40,7 +40,9 @@ class DroneConfig:
                 f"mass={self.mass} kg"
             )
         if not 10.0 <= self.camera_hfov_deg < 170.0:
-            raise ValueError(f"DroneConfig.camera_hfov_deg must be in [10, 170), got {self.camera_hfov_deg}")
+            raise ValueError(
+                f"DroneConfig.camera_hfov_deg must be in [10, 170), got {self.camera_hfov_deg}"
+            )
 
     @property
     def radius(self) -> float:
@@ -49,7 +51,9 @@ class DroneConfig:
 
     @property
     def camera_fovy_deg(self) -> float:
-        half = math.atan(math.tan(math.radians(self.camera_hfov_deg) / 2) * self.image_height / self.image_width)
+        half = math.atan(
+            math.tan(math.radians(self.camera_hfov_deg) / 2) * self.image_height / self.image_width
+        )
         return math.degrees(2 * half)
 
     def rotors(self) -> list[tuple[float, float, int]]:
@@ -80,7 +84,8 @@ def drone_body_xml(cfg: DroneConfig) -> str:
     <body name="drone" pos="0 0 1">
       <freejoint name="drone"/>
       <inertial pos="0 0 0" mass="{cfg.mass}" diaginertia="{ix} {iy} {iz}"/>
-      <geom name="core" type="box" size="0.06 0.04 0.025" material="airframe" group="{AIRFRAME_GROUP}"/>
+      <geom name="core" type="box" size="0.06 0.04 0.025" material="airframe"
+            group="{AIRFRAME_GROUP}"/>
       {"".join(arms)}
       {"".join(rotors)}
       <geom name="envelope" type="sphere" size="{cfg.radius:.4f}" contype="0" conaffinity="0"

@@ -127,9 +127,15 @@ class UavAvoidEnv(gym.Env):
         if not max_speed > 0:
             raise ValueError(f"max_speed must be positive, got {max_speed!r}")
         if not isinstance(max_episode_steps, int) or max_episode_steps <= 0:
-            raise ValueError(f"max_episode_steps must be a positive integer, got {max_episode_steps!r}")
-        for name, value in (("alpha", alpha), ("beta", beta), ("crash_reward", crash_reward),
-                            ("goal_reward", goal_reward)):
+            raise ValueError(
+                f"max_episode_steps must be a positive integer, got {max_episode_steps!r}"
+            )
+        for name, value in (
+            ("alpha", alpha),
+            ("beta", beta),
+            ("crash_reward", crash_reward),
+            ("goal_reward", goal_reward),
+        ):
             if not math.isfinite(value):
                 raise ValueError(f"{name} must be finite, got {value!r}")
 
@@ -196,7 +202,9 @@ class UavAvoidEnv(gym.Env):
         if options:
             raise ValueError(f"unknown reset option(s): {', '.join(sorted(options))}")
         if scene is not None and not isinstance(scene, Scene):
-            raise ValueError(f"options['scene'] must be a toolkit.sim.Scene, got {type(scene).__name__}")
+            raise ValueError(
+                f"options['scene'] must be a toolkit.sim.Scene, got {type(scene).__name__}"
+            )
         if scene is None:
             scene = self.fixed_scene
         if scene is None:

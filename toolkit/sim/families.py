@@ -24,7 +24,14 @@ TRAIN_FAMILIES = ("columns",)
 HELDOUT_FAMILIES = ("boxes", "spheres", "capsules", "walls", "mixed")
 
 # Obstacles per 100 m^2 of the obstacle zone at density 1 (walls: walls per 10 m of length).
-_BASE_DENSITY = {"columns": 7.0, "boxes": 5.0, "spheres": 6.0, "capsules": 6.0, "walls": 1.2, "mixed": 6.0}
+_BASE_DENSITY = {
+    "columns": 7.0,
+    "boxes": 5.0,
+    "spheres": 6.0,
+    "capsules": 6.0,
+    "walls": 1.2,
+    "mixed": 6.0,
+}
 
 
 @dataclass(frozen=True)
@@ -200,7 +207,9 @@ def has_corridor(scene: Scene, radius: float, resolution: float = 0.25) -> bool:
     labels, _ = ndimage.label(free)
 
     def cell(p):
-        idx = tuple(int(np.clip(round((p[i] - lo[i]) / resolution), 0, len(axes[i]) - 1)) for i in range(3))
+        idx = tuple(
+            int(np.clip(round((p[i] - lo[i]) / resolution), 0, len(axes[i]) - 1)) for i in range(3)
+        )
         return labels[idx]
 
     a, b = cell(scene.start_position), cell(scene.goal_position)
@@ -230,7 +239,9 @@ def sample_scene(family: str, seed: int, config: FamilyConfig | None = None) -> 
             candidates = _walls(rng, cfg, n)
         else:
             makers = _MAKERS[family]
-            candidates = [makers[int(rng.integers(len(makers)))](rng, cfg, cfg.size_scale) for _ in range(n)]
+            candidates = [
+                makers[int(rng.integers(len(makers)))](rng, cfg, cfg.size_scale) for _ in range(n)
+            ]
         ends = np.array([start, goal])
         obstacles = [
             ob for ob in candidates if clearance([ob], ends, ground=False).min() > keep_clear

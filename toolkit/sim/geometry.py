@@ -86,7 +86,9 @@ def surface_points(ob: Obstacle, n: int = 24) -> np.ndarray:
     u = np.linspace(0, 2 * np.pi, n, endpoint=False)
     v = np.linspace(-np.pi / 2, np.pi / 2, n // 2 + 1)
     uu, vv = np.meshgrid(u, v)
-    unit = np.stack([np.cos(vv) * np.cos(uu), np.cos(vv) * np.sin(uu), np.sin(vv)], -1).reshape(-1, 3)
+    unit = np.stack([np.cos(vv) * np.cos(uu), np.cos(vv) * np.sin(uu), np.sin(vv)], -1).reshape(
+        -1, 3
+    )
     s = ob.size
     if ob.type == "sphere":
         local = unit * s[0]

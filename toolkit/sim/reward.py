@@ -8,7 +8,9 @@ from collections.abc import Sequence
 
 
 def flight_terms(
-    prev_position: Sequence[float], position: Sequence[float], velocity: Sequence[float],
+    prev_position: Sequence[float],
+    position: Sequence[float],
+    velocity: Sequence[float],
     goal: Sequence[float],
 ) -> tuple[float, float]:
     """r1 (eq. 4): the decrease in distance to the goal since the previous step.
@@ -26,8 +28,14 @@ def flight_terms(
 
 
 def paper_reward(
-    r1: float, r2: float, crashed: bool, reached: bool, alpha: float, beta: float,
-    crash_reward: float = -2.0, goal_reward: float = 2.0,
+    r1: float,
+    r2: float,
+    crashed: bool,
+    reached: bool,
+    alpha: float,
+    beta: float,
+    crash_reward: float = -2.0,
+    goal_reward: float = 2.0,
 ) -> float:
     """Eq. 2 on a crash, eq. 3 at the goal, eq. 9 otherwise. A crash outranks the goal."""
     if crashed:

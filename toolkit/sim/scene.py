@@ -103,7 +103,9 @@ class Obstacle:
     def from_dict(cls, d: Any, where: str = "obstacle") -> Obstacle:
         d = _keys(d, {"type", "pos", "size"}, {"quat"}, where)
         try:
-            return cls(type=d["type"], pos=d["pos"], size=d["size"], quat=d.get("quat", (1, 0, 0, 0)))
+            return cls(
+                type=d["type"], pos=d["pos"], size=d["size"], quat=d.get("quat", (1, 0, 0, 0))
+            )
         except SceneError as e:
             # Name the obstacle by its place in the list rather than generically.
             raise SceneError(where + str(e).removeprefix("obstacle")) from None
@@ -150,7 +152,10 @@ class Scene:
             if not isinstance(ob, Obstacle):
                 raise SceneError(f"obstacles[{i}]: expected an Obstacle, got {ob!r}")
         object.__setattr__(self, "obstacles", obstacles)
-        for point, where in [(self.start_position, "start.position"), (self.goal_position, "goal.position")]:
+        for point, where in [
+            (self.start_position, "start.position"),
+            (self.goal_position, "goal.position"),
+        ]:
             if not self.contains(point):
                 raise SceneError(f"{where}: {list(point)} is outside the bounds")
             if obstacles:
@@ -163,7 +168,9 @@ class Scene:
 
     # -- geometry -----------------------------------------------------------------------
     def contains(self, point) -> bool:
-        return all(lo <= p <= hi for p, lo, hi in zip(point, self.bounds_min, self.bounds_max, strict=True))
+        return all(
+            lo <= p <= hi for p, lo, hi in zip(point, self.bounds_min, self.bounds_max, strict=True)
+        )
 
     # -- (de)serialisation --------------------------------------------------------------
     @classmethod

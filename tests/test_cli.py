@@ -1,0 +1,110 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from toolkit.cli import main
+from toolkit.sim.families import sample_scene
+from toolkit.sim.scene import Scene
+
+
+def test_scene_sample_and_show(tmp_path, capsys):
+    out = tmp_path / "s.json"
+    assert main(["scene", "sample", "--family", "capsules", "--seed", "4", "--out", str(out)]) == 0
+    assert Scene.load(out) == sample_scene("capsules", 4)
+    png = tmp_path / "s.png"
+    assert main(["scene", "show", str(out), "--out", str(png)]) == 0
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(png)
+    assert img.shape[0] > 300 and img.shape[1] > 300
+    assert img[..., :3].std() > 0.05  # not blank
+    assert "wrote" in capsys.readouterr().out
+
+
+def _error(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        code = main(argv)
+        raise SystemExit(code)
+    err = capsys.readouterr().err.strip()
+    assert exc.value.code == 2
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys):
+    assert "invalid choice: 'cones'" in _error(
+        ["scene", "sample", "--family", "cones", "--out", "x.json"], capsys
+    )
+    assert "non-negative integer" in _error(
+        ["scene", "sample", "--family", "walls", "--seed", "-3", "--out", "x.json"], capsys
+    )
+    bad = tmp_path / "bad.json"
+    bad.write_text(
+        json.dumps(
+            {
+                "format": "toolkit-scene/1",
+                "name": "x",
+                "bounds": {"min": [0, 0, 0], "max": [1, 1, 1]},
+                "start": {"position": [0.5, 0.5, 0.5]},
+                "goal": {"position": [0.5, 0.5, 0.9]},
+                "obstacles": [{"type": "cone", "pos": [0, 0, 0], "size": [1]}],
+            }
+        )
+    )
+    err = _error(["scene", "show", str(bad), "--out", str(tmp_path / "b.png")], capsys)
+    assert "bad.json: obstacles[0].type: unknown type 'cone'" in err
+    err = _error(
+        ["scene", "show", str(tmp_path / "none.json"), "--out", str(tmp_path / "b.png")], capsys
+    )
+    assert "none.json: cannot read" in err
+    assert "--out must end in .png" in _error(
+        ["scene", "show", str(bad), "--out", str(tmp_path / "b.jpg")], capsys
+    )
+
+
+def test_console_script_is_installed(tmp_path):
+    out = tmp_path / "w.json"
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "toolkit.cli",
+            "scene",
+            "sample",
+            "--family",
+            "walls",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    assert Scene.load(out).name == "walls-0000"
+    bad = subprocess.run(
+        [sys.executable, "-m", "toolkit.cli", "bench", "--only", "gpu"],
+        capture_output=True,
+        text=True,
+    )
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_bench_sim_rows(capsys):
+    assert main(["bench", "--only", "sim", "--quick", "--json"]) == 0
+    rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)}
+    for name in (
+        "sim/physics",
+        "sim/render_gl",
+        "sim/render_raycast",
+        "sim/env_gl",
+        "sim/env_raycast",
+    ):
+        assert rows[name]["value"] > 0
+    for name in ("sim/env_gl_vs_ideal", "sim/env_raycast_vs_ideal"):
+        assert 0.0 < rows[name]["value"] < 1.5 and rows[name]["target"] == 0.85
+    expected = rows["sim/render_raycast"]["value"] / rows["sim/render_gl"]["value"]
+    assert rows["sim/raycast_vs_gl"]["value"] == pytest.approx(expected)
+    assert np.isfinite([r["value"] for r in rows.values()]).all()

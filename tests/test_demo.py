@@ -1,0 +1,22 @@
+import json
+
+import imageio.v3 as iio
+
+from toolkit.demo import run_demo
+
+
+def test_demo_writes_plots_and_gifs(tmp_path):
+    summary = run_demo(tmp_path, seed=0, families=("columns", "walls"))
+    assert set(summary) == {"columns", "walls"}
+    assert json.loads((tmp_path / "summary.json").read_text()) == summary
+    for family, row in summary.items():
+        assert row["outcome"] in {"success", "crash", "timeout"}
+        gif = iio.imread(tmp_path / f"{family}_camera.gif")
+        # One frame per observation, 3x upscaled (the GIF writer may merge repeats).
+        assert gif.shape[1:3] == (216, 384) and 10 < gif.shape[0] <= row["steps"] + 1
+        assert gif.std() > 5
+        png = iio.imread(tmp_path / f"{family}_trajectory.png")
+        assert png.std() > 5
+        assert (tmp_path / f"{family}-0000.json").exists()
+    # The scripted pilot gets through the paper's training family.
+    assert summary["columns"]["outcome"] == "success"
