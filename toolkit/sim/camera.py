@@ -68,7 +68,7 @@ class RaycastCamera:
         self._ambient = float(vis.ambient[0])
         self._diffuse = float(vis.diffuse[0])
         # Index -1 (no hit) maps to the last entry: black sky.
-        self._gray = np.append(_geom_gray(model), 0.0)
+        self._gray255 = np.append(_geom_gray(model), 0.0) * 255.0
 
     def render(self, data: mujoco.MjData, out: np.ndarray | None = None) -> np.ndarray:
         rot = data.cam_xmat[self._cam].reshape(3, 3)
@@ -88,11 +88,14 @@ class RaycastCamera:
             VIEW_DISTANCE,
         )
         # Headlight: light travels along the view axis, so n . l = -n . forward = n . z_cam.
-        lambert = self._normal.reshape(-1, 3) @ rot[:, 2]
-        np.maximum(lambert, 0.0, out=lambert)
-        shade = self._gray[self._geomid] * np.minimum(self._ambient + self._diffuse * lambert, 1.0)
-        shade[self._geomid < 0] = 0.0
-        img = (shade * 255.0 + 0.5).astype(np.uint8).reshape(self.height, self.width)
+        shade = self._normal.reshape(-1, 3) @ rot[:, 2]
+        np.maximum(shade, 0.0, out=shade)
+        shade *= self._diffuse
+        shade += self._ambient
+        np.minimum(shade, 1.0, out=shade)
+        shade *= self._gray255[self._geomid]  # no hit (-1) picks the black sky entry
+        shade += 0.5
+        img = shade.astype(np.uint8).reshape(self.height, self.width)
         if out is None:
             return img
         out[...] = img
