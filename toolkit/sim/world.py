@@ -62,20 +62,28 @@ def start_yaw(scene: Scene) -> float:
     return math.atan2(dy, dx)
 
 
-def build_model(scene: Scene, drone: DroneConfig, timestep: float) -> mujoco.MjModel:
+def _ground_half(scene: Scene) -> float:
     lo, hi = np.asarray(scene.bounds_min), np.asarray(scene.bounds_max)
-    ground_half = float(np.abs(np.concatenate([lo[:2], hi[:2]])).max() + VIEW_DISTANCE)
-    spec = mujoco.MjSpec.from_string(world_xml(drone, timestep, ground_half))
+    return float(np.abs(np.concatenate([lo[:2], hi[:2]])).max() + VIEW_DISTANCE)
+
+
+def _add_obstacles(spec: mujoco.MjSpec, scene: Scene, material: str | None) -> None:
     for i, ob in enumerate(scene.obstacles):
         size = list(ob.size) + [0.0] * (3 - len(ob.size))
-        spec.worldbody.add_geom(
+        geom = spec.worldbody.add_geom(
             name=f"obstacle{i}",
             type=GEOM_TYPES[ob.type],
             size=size,
             pos=list(ob.pos),
             quat=list(ob.quat),
-            material="obstacle",
         )
+        if material:
+            geom.material = material
+
+
+def build_model(scene: Scene, drone: DroneConfig, timestep: float) -> mujoco.MjModel:
+    spec = mujoco.MjSpec.from_string(world_xml(drone, timestep, _ground_half(scene)))
+    _add_obstacles(spec, scene, "obstacle")
     body = spec.body("drone")
     body.pos = list(scene.start_position)
     yaw = start_yaw(scene)
@@ -85,3 +93,18 @@ def build_model(scene: Scene, drone: DroneConfig, timestep: float) -> mujoco.MjM
     model.vis.map.znear = 0.01 / model.stat.extent
     model.vis.map.zfar = VIEW_DISTANCE / model.stat.extent
     return model
+
+
+def build_probe_model(scene: Scene, radius: float) -> mujoco.MjModel:
+    """The scene's ground and obstacles plus a free sphere `probe` of `radius`, for
+    collision queries (the planner's state validity)."""
+    xml = f"""
+<mujoco model="probe">
+  <worldbody>
+    <geom name="ground" type="plane" size="{_ground_half(scene)} {_ground_half(scene)} 1"/>
+    <body name="probe"><freejoint/><geom name="probe" type="sphere" size="{radius}"/></body>
+  </worldbody>
+</mujoco>"""
+    spec = mujoco.MjSpec.from_string(xml)
+    _add_obstacles(spec, scene, None)
+    return spec.compile()

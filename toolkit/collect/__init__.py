@@ -1,0 +1,1 @@
+"""Expert data: OMPL planning, time parameterisation, the tracking expert, recording."""

@@ -1,0 +1,137 @@
+"""OMPL path planning for the drone's centre, with MuJoCo collision as state validity.
+
+The planned point is the centre of a probe sphere of radius drone radius + `margin`; the
+margin must exceed the expert's tracking error so that the airframe itself stays clear.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from toolkit.sim.drone import DroneConfig
+from toolkit.sim.scene import Scene
+from toolkit.sim.world import build_probe_model
+
+PLANNERS = ("rrtconnect", "bitstar", "rrtstar")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    planner: str = "rrtconnect"
+    margin: float = 0.2  # m beyond the drone's radius
+    time_limit: float = 3.0  # s per attempt
+    attempts: int = 3  # fresh solves before a scene counts as unsolvable
+    cost_factor: float = 1.15  # optimising planners stop at this times the straight distance
+    check_resolution: float = 0.01  # m, the final re-check of the smoothed path
+    bounds_margin: float = 0.3  # m the centre keeps from the scene bounds
+
+    def __post_init__(self) -> None:
+        if self.planner not in PLANNERS:
+            raise ValueError(f"planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}")
+        for name in ("margin", "time_limit", "cost_factor", "check_resolution", "bounds_margin"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"PlannerConfig.{name} must be positive, got {value!r}")
+        if self.cost_factor < 1:
+            raise ValueError(f"PlannerConfig.cost_factor must be >= 1, got {self.cost_factor}")
+        if not isinstance(self.attempts, int) or self.attempts < 1:
+            raise ValueError(f"PlannerConfig.attempts must be a positive integer, got {self.attempts!r}")
+
+
+class ProbeChecker:
+    """Is a sphere of `radius` at point p free of the ground and every obstacle?"""
+
+    def __init__(self, scene: Scene, radius: float) -> None:
+        self.model = build_probe_model(scene, radius)
+        self.data = mujoco.MjData(self.model)
+        self.checks = 0
+
+    def __call__(self, x: float, y: float, z: float) -> bool:
+        d = self.data
+        d.qpos[0], d.qpos[1], d.qpos[2] = x, y, z
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_collision(self.model, d)
+        self.checks += 1
+        return d.ncon == 0
+
+    def path_is_clear(self, path: np.ndarray, resolution: float) -> bool:
+        return all(self(*p) for p in densify(path, resolution).tolist())
+
+
+def densify(path: np.ndarray, resolution: float) -> np.ndarray:
+    """Points along a polyline no more than `resolution` apart, vertices included."""
+    out = [path[:1]]
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        n = max(1, int(math.ceil(np.linalg.norm(b - a) / resolution)))
+        t = np.arange(1, n + 1)[:, None] / n
+        out.append(a + t * (b - a))
+    return np.concatenate(out)
+
+
+def _quiet_ompl():
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LOG_NONE)
+    return ou
+
+
+def plan_path(scene: Scene, cfg: PlannerConfig, seed: int, drone: DroneConfig | None = None):
+    """A collision-free, simplified and smoothed path (N, 3) from start to goal, or None.
+
+    `seed` fixes OMPL's sampling, so the same scene and seed give the same path in any
+    process: OMPL's seed generator is reseeded before its samplers are made.
+    """
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    ou = _quiet_ompl()
+    drone = drone or DroneConfig()
+    checker = ProbeChecker(scene, drone.radius + cfg.margin)
+    start, goal = np.asarray(scene.start_position), np.asarray(scene.goal_position)
+    if not (checker(*start) and checker(*goal)):
+        return None
+
+    space = ob.RealVectorStateSpace(3)
+    bounds = ob.RealVectorBounds(3)
+    for i in range(3):
+        lo = scene.bounds_min[i] + cfg.bounds_margin
+        hi = scene.bounds_max[i] - cfg.bounds_margin
+        if i == 2:
+            lo = max(lo, drone.radius + cfg.margin)  # the ground is a collision anyway
+        bounds.setLow(i, min(lo, start[i], goal[i]))
+        bounds.setHigh(i, max(hi, start[i], goal[i]))
+    space.setBounds(bounds)
+
+    for attempt in range(cfg.attempts):
+        ou.RNG.setSeed(int(seed) * 7919 + attempt + 1)  # > 0, distinct per attempt
+        ss = og.SimpleSetup(space)
+        ss.setStateValidityChecker(lambda s: checker(s[0], s[1], s[2]))
+        si = ss.getSpaceInformation()
+        si.setStateValidityCheckingResolution(0.05 / space.getMaximumExtent())
+        s0, s1 = space.allocState(), space.allocState()
+        for i in range(3):
+            s0[i], s1[i] = float(start[i]), float(goal[i])
+        ss.setStartAndGoalStates(s0, s1, 1e-3)
+        if cfg.planner == "rrtconnect":
+            planner = og.RRTConnect(si)
+        else:
+            objective = ob.PathLengthOptimizationObjective(si)
+            objective.setCostThreshold(ob.Cost(cfg.cost_factor * float(np.linalg.norm(goal - start))))
+            ss.setOptimizationObjective(objective)
+            planner = og.BITstar(si) if cfg.planner == "bitstar" else og.RRTstar(si)
+        ss.setPlanner(planner)
+        status = ss.solve(ob.timedPlannerTerminationCondition(cfg.time_limit))
+        if not ss.haveExactSolutionPath():
+            del status
+            continue
+        ss.simplifySolution(0.5)
+        geometric = ss.getSolutionPath()
+        path = np.array([[geometric.getState(i)[k] for k in range(3)]
+                         for i in range(geometric.getStateCount())])
+        if checker.path_is_clear(path, cfg.check_resolution):
+            return path
+    return None
