@@ -29,6 +29,7 @@ def _nonneg_int(text: str) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     from toolkit.bench import WORKLOADS
+    from toolkit.collect.planner import PLANNERS
     from toolkit.sim.families import FAMILIES
 
     p = _Parser(prog="toolkit", description="UAV obstacle-avoidance toolkit")
@@ -43,6 +44,18 @@ def build_parser() -> argparse.ArgumentParser:
     show = scene_sub.add_parser("show", help="draw a spec's top-down and side views")
     show.add_argument("spec", type=Path)
     show.add_argument("--out", required=True, type=Path)
+
+    collect = sub.add_parser("collect", help="record expert flights as a LeRobot v3 dataset")
+    collect.add_argument("--family", default="columns", choices=FAMILIES)
+    collect.add_argument("--episodes", required=True, type=int)
+    collect.add_argument("--out", required=True, type=Path)
+    collect.add_argument("--workers", type=int, default=1)
+    collect.add_argument("--seed", type=_nonneg_int, default=0)
+    collect.add_argument("--planner", default="rrtconnect", choices=PLANNERS)
+    collect.add_argument("--camera", default="raycast", choices=("gl", "raycast"))
+    collect.add_argument("--scenes", type=Path, help="a directory of scene specs instead of --family")
+    collect.add_argument("--keep-failures", action="store_true", help="keep crashed flights, flagged")
+    collect.add_argument("--block-size", type=int, default=10, help="attempts per crash-safe shard")
 
     bench = sub.add_parser("bench", help="print the performance ratio table")
     bench.add_argument("--json", action="store_true", help="print JSON rows instead of a table")
@@ -73,6 +86,23 @@ def _scene(args) -> None:
         print(f"wrote {args.out}")
 
 
+def _collect(args) -> None:
+    from toolkit.collect.collector import CollectConfig, collect
+
+    if args.episodes <= 0:
+        raise UsageError(f"--episodes must be a positive integer, got {args.episodes}")
+    cfg = CollectConfig(
+        episodes=args.episodes, family=args.family, seed=args.seed, planner=args.planner,
+        camera=args.camera, scenes=str(args.scenes) if args.scenes else None,
+        keep_failures=args.keep_failures, block_size=args.block_size, workers=args.workers,
+    )
+    result = collect(cfg, args.out)
+    o = result["outcomes"]
+    print(f"{args.out}: {result['episodes']} episodes, {result['frames']} frames; "
+          f"expert success {100 * result['expert_success']:.1f}% "
+          f"({o['crash']} crash, {o['timeout']} timeout, {o['unsolvable']} unsolvable)")
+
+
 def _bench(args) -> None:
     from toolkit import bench
 
@@ -96,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from toolkit.sim.scene import SceneError
 
-    handlers = {"scene": _scene, "bench": _bench, "demo": _demo}
+    handlers = {"scene": _scene, "collect": _collect, "bench": _bench, "demo": _demo}
     try:
         handlers[args.command](args)
     except (UsageError, SceneError, ValueError, FileNotFoundError) as e:

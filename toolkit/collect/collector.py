@@ -1,0 +1,347 @@
+"""`toolkit collect`: expert flights into a LeRobot v3 dataset, crash-safe and resumable.
+
+Episode i's scene and planner seed come from `SeedSequence(seed, spawn_key=(i,))`, so the
+content never depends on the worker count. Attempts are grouped in blocks of
+`block_size`; each block is its own finalized LeRobot dataset under `OUT/.shards/`,
+written to a temporary name and renamed only once complete. A `kill -9` therefore loses
+at most the blocks in flight, and rerunning the same command picks up the rest. When
+enough episodes exist the blocks are merged with lerobot's `aggregate_datasets` into OUT.
+
+Why not `LeRobotDataset.resume` on OUT itself: a v3 dataset that was never finalized has
+open parquet files without footers and no episode metadata, and `resume` cannot open it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+from toolkit.collect.expert import ExpertConfig
+from toolkit.collect.planner import PLANNERS, PlannerConfig
+from toolkit.collect.rollout import fly_expert
+from toolkit.datasets.schema import FPS, features
+from toolkit.sim.camera import CAMERAS
+from toolkit.sim.families import FAMILIES, sample_scene
+from toolkit.sim.scene import Scene, load_scene_dir
+
+STATE_FILE = "collect.json"
+SHARDS = ".shards"
+REPO_ID = "local/uav-expert"
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    episodes: int
+    family: str = "columns"
+    seed: int = 0
+    planner: str = "rrtconnect"
+    camera: str = "raycast"
+    scenes: str | None = None  # a directory of scene specs instead of a family
+    keep_failures: bool = False
+    block_size: int = 10
+    workers: int = 1
+    max_attempt_factor: float = 3.0  # give up after this many attempts per wanted episode
+    scene_digest: str | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.episodes, bool) or not isinstance(self.episodes, int) or self.episodes <= 0:
+            raise ValueError(f"--episodes must be a positive integer, got {self.episodes!r}")
+        if self.family not in FAMILIES:
+            raise ValueError(f"unknown family {self.family!r}, expected one of {', '.join(FAMILIES)}")
+        if self.planner not in PLANNERS:
+            raise ValueError(f"--planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}")
+        if self.camera not in CAMERAS:
+            raise ValueError(f"--camera must be one of {', '.join(CAMERAS)}, got {self.camera!r}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"--seed must be a non-negative integer, got {self.seed!r}")
+        if not isinstance(self.workers, int) or self.workers < 1:
+            raise ValueError(f"--workers must be a positive integer, got {self.workers!r}")
+        if not isinstance(self.block_size, int) or self.block_size < 1:
+            raise ValueError(f"block_size must be a positive integer, got {self.block_size!r}")
+
+    def content_key(self) -> dict:
+        """What decides the recorded content; a rerun must match it to reuse OUT."""
+        keys = ("family", "seed", "planner", "camera", "keep_failures", "block_size")
+        key = {k: getattr(self, k) for k in keys}
+        if self.scenes is not None:
+            key["family"] = None
+            key["scene_digest"] = self.scene_digest
+        return key
+
+
+def episode_seeds(seed: int, index: int) -> tuple[int, int]:
+    """(scene seed, planner seed) of attempt `index`."""
+    a, b = np.random.SeedSequence(seed, spawn_key=(index,)).generate_state(2)
+    return int(a) & 0x7FFFFFFF, int(b) & 0x7FFFFFFF
+
+
+def scene_for(cfg: CollectConfig, index: int, scenes: list[Scene] | None) -> Scene:
+    if scenes:
+        return scenes[index % len(scenes)]
+    return sample_scene(cfg.family, episode_seeds(cfg.seed, index)[0])
+
+
+def digest_scenes(scenes: list[Scene]) -> str:
+    h = hashlib.sha256()
+    for s in scenes:
+        h.update(json.dumps(s.to_dict(), sort_keys=True).encode())
+    return h.hexdigest()[:16]
+
+
+# -- one block, in a worker ----------------------------------------------------------------
+_ENV = None
+
+
+def _worker_env(camera: str):
+    global _ENV
+    if _ENV is None or _ENV.camera_kind != camera:
+        from toolkit.sim.env import UavAvoidEnv
+
+        _ENV = UavAvoidEnv(camera=camera)
+    return _ENV
+
+
+def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] | None) -> dict:
+    """Fly attempts [block * K, (block + 1) * K) into `shards/block-XXXXX`."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+    from lerobot.utils.utils import SuppressProgressBars
+
+    env = _worker_env(cfg.camera)
+    final = shards / f"block-{block:05d}"
+    tmp = shards / f"block-{block:05d}.tmp-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    planner, expert = PlannerConfig(planner=cfg.planner), ExpertConfig()
+    ds = None
+    rows = []
+    start = time.perf_counter()
+    for index in range(block * cfg.block_size, (block + 1) * cfg.block_size):
+        scene = scene_for(cfg, index, scenes)
+        if ds is None:
+            ds = LeRobotDataset.create(REPO_ID, fps=FPS, features=features(), root=tmp / "data",
+                                       use_videos=False, image_writer_threads=2,
+                                       video_backend="pyav")
+        result = fly_expert(env, scene, episode_seeds(cfg.seed, index)[1], planner, expert,
+                            add_frame=ds.add_frame)
+        keep = result.outcome == "success" or (cfg.keep_failures and result.outcome != "unsolvable")
+        if keep:
+            with SuppressProgressBars():  # datasets' per-episode "Map" bars
+                ds.save_episode()
+        elif ds.has_pending_frames():
+            ds.clear_episode_buffer()
+        rows.append({"index": index, "scene": scene.name, "outcome": result.outcome,
+                     "steps": result.steps, "recorded": keep, "path_length": result.path_length,
+                     "plan_length": result.plan_length, "return": result.ret})
+    recorded = sum(r["recorded"] for r in rows)
+    if ds is not None:
+        ds.finalize()
+    if recorded == 0:
+        shutil.rmtree(tmp / "data", ignore_errors=True)
+    summary = {"block": block, "recorded": recorded, "frames": sum(r["steps"] for r in rows if r["recorded"]),
+               "seconds": time.perf_counter() - start, "episodes": rows}
+    tmp.mkdir(parents=True, exist_ok=True)
+    (tmp / "block.json").write_text(json.dumps(summary, indent=1))
+    shutil.rmtree(final, ignore_errors=True)
+    os.replace(tmp, final)  # atomic: a block exists whole or not at all
+    return summary
+
+
+# -- the driver -----------------------------------------------------------------------------
+class CollectError(ValueError):
+    """Bad collection input (reported by the CLI in one line, exit status 2)."""
+
+
+def _check_out(out: Path, cfg: CollectConfig) -> dict | None:
+    state_path = out / STATE_FILE
+    if state_path.exists():
+        try:
+            state = json.loads(state_path.read_text())
+        except json.JSONDecodeError:
+            raise CollectError(f"{state_path}: corrupt collection state; remove {out}") from None
+        if state.get("config") != cfg.content_key():
+            diff = sorted(k for k in cfg.content_key() if state.get("config", {}).get(k) != cfg.content_key()[k])
+            raise CollectError(f"--out {out} was collected with a different config ({', '.join(diff)}); "
+                               "use a new --out")
+        return state
+    if out.exists() and any(out.iterdir()):
+        raise CollectError(f"--out {out} exists and is not a toolkit collection; use a new --out")
+    return None
+
+
+def _load_blocks(shards: Path) -> dict[int, dict]:
+    done = {}
+    if not shards.exists():
+        return done
+    for path in shards.iterdir():
+        if ".tmp" in path.name:
+            shutil.rmtree(path, ignore_errors=True)  # a block that was in flight at a crash
+        elif path.name.startswith("block-") and (path / "block.json").exists():
+            summary = json.loads((path / "block.json").read_text())
+            done[summary["block"]] = summary
+    return done
+
+
+def _prefix(done: dict[int, dict], wanted: int) -> int | None:
+    """Smallest B such that blocks 0..B are done and hold >= wanted episodes."""
+    total, b = 0, 0
+    while b in done:
+        total += done[b]["recorded"]
+        if total >= wanted:
+            return b
+        b += 1
+    return None
+
+
+def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
+    from tqdm import tqdm
+
+    out = Path(out)
+    scenes = None
+    if cfg.scenes is not None:
+        scenes = load_scene_dir(cfg.scenes)
+        cfg = CollectConfig(**{**asdict(cfg), "scene_digest": digest_scenes(scenes)})
+    state = _check_out(out, cfg)
+    if state and state.get("complete") and state["complete"]["episodes"] == cfg.episodes:
+        return state["complete"]
+    shards = out / SHARDS
+    shards.mkdir(parents=True, exist_ok=True)
+    (out / STATE_FILE).write_text(json.dumps({"config": cfg.content_key(), "complete": None}, indent=1))
+
+    done = _load_blocks(shards)
+    max_blocks = int(np.ceil(cfg.max_attempt_factor * cfg.episodes / cfg.block_size)) + 1
+    bar = tqdm(total=cfg.episodes, unit="ep", desc="collect", disable=not progress)
+    t0, frames_new = time.perf_counter(), 0
+
+    def report():
+        recorded = sum(s["recorded"] for s in done.values())
+        failed = sum(not r["recorded"] for s in done.values() for r in s["episodes"])
+        bar.n = min(recorded, cfg.episodes)
+        bar.set_postfix(frames_s=f"{frames_new / max(time.perf_counter() - t0, 1e-9):.0f}", failures=failed)
+        bar.refresh()
+
+    report()
+    pool = None
+    if cfg.workers > 1:
+        pool = ProcessPoolExecutor(cfg.workers, mp_context=get_context("spawn"))
+    try:
+        in_flight: dict = {}
+        next_block = 0
+        slots = 2 * cfg.workers if pool else 1
+
+        def scheduled_yield() -> int:
+            """Episodes expected from blocks below next_block (in flight counted as full)."""
+            return sum(s["recorded"] for b, s in done.items() if b < next_block) + cfg.block_size * len(in_flight)
+
+        while _prefix(done, cfg.episodes) is None:
+            while len(in_flight) < slots and next_block < max_blocks and scheduled_yield() < cfg.episodes:
+                block, next_block = next_block, next_block + 1
+                if block in done:
+                    continue
+                if pool is None:
+                    done[block] = run_block(cfg, block, shards, scenes)
+                    frames_new += done[block]["frames"]
+                    report()
+                else:
+                    in_flight[pool.submit(run_block, cfg, block, shards, scenes)] = block
+            if not in_flight:
+                if _prefix(done, cfg.episodes) is None and next_block >= max_blocks:
+                    got = sum(s["recorded"] for s in done.values())
+                    raise CollectError(f"only {got} of {cfg.episodes} episodes could be recorded in "
+                                       f"{next_block * cfg.block_size} attempts")
+                continue
+            finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                in_flight.pop(fut)
+                summary = fut.result()
+                done[summary["block"]] = summary
+                frames_new += summary["frames"]
+                report()
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+        bar.close()
+    last = _prefix(done, cfg.episodes)
+    blocks = [done[b] for b in range(last + 1)]
+    result = _merge(out, shards, blocks, cfg)
+    _write_card(out, cfg, blocks, result)
+    (out / STATE_FILE).write_text(json.dumps({"config": cfg.content_key(), "complete": result}, indent=1))
+    return result
+
+
+def _merge(out: Path, shards: Path, blocks: list[dict], cfg: CollectConfig) -> dict:
+    from lerobot.datasets.aggregate import aggregate_datasets
+    from lerobot.datasets.dataset_tools import delete_episodes
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+    from lerobot.utils.utils import SuppressProgressBars
+
+    roots, surplus = [], sum(b["recorded"] for b in blocks) - cfg.episodes
+    for b in blocks:
+        if b["recorded"]:
+            roots.append(shards / f"block-{b['block']:05d}" / "data")
+    trim = shards / "trim.tmp"
+    shutil.rmtree(trim, ignore_errors=True)
+    if surplus > 0:  # drop the last block's extra episodes, latest first
+        last = LeRobotDataset(REPO_ID, root=roots[-1], video_backend="pyav")
+        n = last.meta.total_episodes
+        with SuppressProgressBars():
+            delete_episodes(last, list(range(n - surplus, n)), output_dir=trim, repo_id=REPO_ID)
+        roots[-1] = trim
+    merged = out / ".merge.tmp"
+    shutil.rmtree(merged, ignore_errors=True)
+    aggregate_datasets([REPO_ID] * len(roots), REPO_ID, roots=roots, aggr_root=merged)
+    for name in ("meta", "data", "images", "videos"):
+        shutil.rmtree(out / name, ignore_errors=True)
+        if (merged / name).exists():
+            os.replace(merged / name, out / name)
+    shutil.rmtree(merged, ignore_errors=True)
+    shutil.rmtree(trim, ignore_errors=True)
+    rows = [r for b in blocks for r in b["episodes"]]
+    kept = [r for r in rows if r["recorded"]][: cfg.episodes]
+    counts = {k: sum(r["outcome"] == k for r in rows) for k in ("success", "crash", "timeout", "unsolvable")}
+    flown = [r for r in rows if r["outcome"] != "unsolvable"]
+    return {
+        "episodes": len(kept),
+        "frames": int(sum(r["steps"] for r in kept)),
+        "attempts": len(rows),
+        "outcomes": counts,
+        "expert_success": counts["success"] / max(len(flown), 1),
+    }
+
+
+def _write_card(out: Path, cfg: CollectConfig, blocks: list[dict], result: dict) -> None:
+    source = f"scene directory `{cfg.scenes}` (digest {cfg.scene_digest})" if cfg.scenes else f"family `{cfg.family}`"
+    o = result["outcomes"]
+    card = f"""---
+license: apache-2.0
+task_categories: [robotics]
+tags: [LeRobot, uav, obstacle-avoidance, expert-demonstrations, uav-toolkit]
+---
+# UAV obstacle avoidance: expert flights
+
+Recorded by `toolkit collect` (uav-toolkit) as a LeRobot v3 dataset at {FPS} fps.
+
+| | |
+|---|---|
+| scenes | {source} |
+| seed | {cfg.seed} (episode i uses `SeedSequence({cfg.seed}, spawn_key=(i,))`) |
+| planner | OMPL `{cfg.planner}`, probe radius = drone radius + {PlannerConfig().margin} m |
+| camera | `{cfg.camera}`, 72x128 grayscale |
+| episodes | {result['episodes']} recorded, {result['frames']} frames |
+| attempts | {result['attempts']}: {o['success']} success, {o['crash']} crash, {o['timeout']} timeout, {o['unsolvable']} unsolvable |
+| expert success | {100 * result['expert_success']:.1f}% of planned flights |
+| failures | {"kept and flagged by next.success = false" if cfg.keep_failures else "dropped"} |
+
+Features: `observation.images.front` (one grayscale frame per step; stack 4 when reading),
+`observation.state` (position, velocity, goal - position), `action` (velocity command /
+3 m/s, in [-1, 1]), `next.reward` (the paper's eqs. 2-9), `next.done`, `next.success`, and
+`scene_spec` (the episode's toolkit-scene/1 JSON). Task: "fly to the goal and avoid obstacles".
+"""
+    (out / "README.md").write_text(card)

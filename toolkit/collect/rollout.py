@@ -1,0 +1,55 @@
+"""One expert flight, streamed into a LeRobot episode buffer as it is flown."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolkit.collect.expert import ExpertConfig, make_expert
+from toolkit.collect.planner import PlannerConfig
+from toolkit.datasets.schema import frame
+from toolkit.sim.env import UavAvoidEnv
+from toolkit.sim.scene import Scene
+
+
+@dataclass
+class FlightResult:
+    outcome: str  # success | crash | timeout | unsolvable
+    steps: int
+    path_length: float  # m flown
+    plan_length: float  # m of the planned path
+    ret: float
+
+
+def fly_expert(
+    env: UavAvoidEnv,
+    scene: Scene,
+    planner_seed: int,
+    planner: PlannerConfig,
+    expert: ExpertConfig,
+    add_frame=None,
+) -> FlightResult:
+    """Plan and fly `scene`. Each step's observation, the exact action sent and what it
+    led to go to `add_frame(dict)` (a LeRobot frame) when given."""
+    pilot = make_expert(scene, planner_seed, planner, expert, env.max_speed, env.fps, env.drone)
+    if pilot is None:
+        return FlightResult("unsolvable", 0, 0.0, 0.0, 0.0)
+    scene_json = scene.dumps()
+    obs, info = env.reset(options={"scene": scene})
+    pilot.reset()
+    ret, flown, steps = 0.0, 0.0, 0
+    terminated = truncated = False
+    while not (terminated or truncated):
+        action = pilot.act(obs)
+        image, state = obs["image"][-1], obs["state"]
+        obs, reward, terminated, truncated, next_info = env.step(action)
+        steps += 1
+        ret += reward
+        flown += float(np.linalg.norm(next_info["position"] - info["position"]))
+        info = next_info
+        if add_frame is not None:
+            add_frame(frame(image, state, action, reward, terminated or truncated,
+                            bool(info["success"]), scene_json))
+    outcome = "success" if info["success"] else ("crash" if terminated else "timeout")
+    return FlightResult(outcome, steps, flown, pilot.path.length, ret)

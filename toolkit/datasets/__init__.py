@@ -1,0 +1,1 @@
+"""LeRobot v3 datasets: the schema, readers and tools."""

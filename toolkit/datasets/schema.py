@@ -1,0 +1,43 @@
+"""The dataset schema (DESIGN §5), one place for writers and readers to agree on.
+
+lerobot treats single-channel uint8 arrays as depth maps; frames are therefore handed to it
+as PIL mode "L" images, which it stores as grayscale PNGs (its stats come out (3, 1, 1)).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+FPS = 10
+TASK = "fly to the goal and avoid obstacles"
+IMAGE_KEY = "observation.images.front"
+STATE_KEY = "observation.state"
+SCENE_KEY = "scene_spec"  # the episode's toolkit-scene/1 JSON, on every frame
+STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz", "goal_dx", "goal_dy", "goal_dz"]
+
+
+def features(height: int = 72, width: int = 128) -> dict:
+    return {
+        IMAGE_KEY: {"dtype": "image", "shape": (height, width, 1), "names": ["height", "width", "channels"]},
+        STATE_KEY: {"dtype": "float32", "shape": (9,), "names": STATE_NAMES},
+        "action": {"dtype": "float32", "shape": (3,), "names": ["vx", "vy", "vz"]},
+        "next.reward": {"dtype": "float32", "shape": (1,), "names": None},
+        "next.done": {"dtype": "bool", "shape": (1,), "names": None},
+        "next.success": {"dtype": "bool", "shape": (1,), "names": None},
+        SCENE_KEY: {"dtype": "string", "shape": (1,), "names": None},
+    }
+
+
+def frame(image: np.ndarray, state, action, reward: float, done: bool, success: bool, scene_json: str) -> dict:
+    from PIL import Image
+
+    return {
+        IMAGE_KEY: Image.fromarray(np.ascontiguousarray(image), mode="L"),
+        STATE_KEY: np.asarray(state, dtype=np.float32),
+        "action": np.asarray(action, dtype=np.float32),
+        "next.reward": np.array([reward], dtype=np.float32),
+        "next.done": np.array([done]),
+        "next.success": np.array([success]),
+        SCENE_KEY: scene_json,
+        "task": TASK,
+    }
