@@ -1,0 +1,205 @@
+"""The in-memory frame store: a dataset decoded once into contiguous arrays.
+
+`LeRobotDataset.__getitem__` with `delta_timestamps` costs ~10 ms per stacked item; here a
+4-stack is index arithmetic into one uint8 array. Stacks are clamped at episode starts
+exactly as lerobot pads (the first frame repeats), which is also what the env shows at reset.
+"""
+
+from __future__ import annotations
+
+import io
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import torch
+
+from toolkit.datasets.schema import IMAGE_KEY, SCENE_KEY, STATE_KEY
+
+STACK = 4
+
+
+class DatasetError(ValueError):
+    """A dataset directory that cannot be read as a toolkit LeRobot dataset."""
+
+
+def _decode_png(data: bytes) -> np.ndarray:
+    from PIL import Image
+
+    with Image.open(io.BytesIO(data)) as img:
+        return np.asarray(img.convert("L"))
+
+
+@dataclass
+class FrameStore:
+    frames: np.ndarray  # (N, H, W) uint8
+    states: np.ndarray  # (N, 9) float32
+    actions: np.ndarray  # (N, 3) float32
+    rewards: np.ndarray  # (N,) float32
+    dones: np.ndarray  # (N,) bool
+    successes: np.ndarray  # (N,) bool
+    episode_index: np.ndarray  # (N,) int64, 0..E-1
+    starts: np.ndarray  # (E,) first frame of each episode
+    ends: np.ndarray  # (E,) one past the last frame
+    scenes: list[str]  # (E,) scene JSON per episode
+
+    def __post_init__(self) -> None:
+        n = len(self.frames)
+        for name in ("states", "actions", "rewards", "dones", "successes", "episode_index"):
+            if len(getattr(self, name)) != n:
+                raise DatasetError(f"{name} has {len(getattr(self, name))} rows, frames has {n}")
+        self._start_of = self.starts[self.episode_index]
+        self._last_of = self.ends[self.episode_index] - 1
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    @property
+    def num_episodes(self) -> int:
+        return len(self.starts)
+
+    @classmethod
+    def load(cls, root: str | Path, threads: int = 2) -> FrameStore:
+        """Decode a dataset directory written by `toolkit collect` (or any with our schema)."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        root = Path(root)
+        files = sorted((root / "data").glob("chunk-*/file-*.parquet"))
+        if not files:
+            raise DatasetError(f"{root}: no data/chunk-*/file-*.parquet files; not a LeRobot v3 dataset")
+        try:
+            table = pa.concat_tables([pq.read_table(f) for f in files]).sort_by("index")
+        except (pa.ArrowInvalid, OSError) as e:
+            raise DatasetError(f"{root}: unreadable parquet data ({e})") from None
+        missing = {IMAGE_KEY, STATE_KEY, "action", "episode_index"} - set(table.column_names)
+        if missing:
+            raise DatasetError(f"{root}: missing feature(s) {', '.join(sorted(missing))}")
+        images = table.column(IMAGE_KEY).combine_chunks().field("bytes").to_pylist()
+        with ThreadPoolExecutor(threads) as pool:
+            frames = np.stack(list(pool.map(_decode_png, images, chunksize=256)))
+
+        def col(name, dtype):
+            return np.asarray(table.column(name).to_pylist(), dtype=dtype)
+
+        episode = col("episode_index", np.int64)
+        if np.any(np.diff(episode) < 0):
+            raise DatasetError(f"{root}: episodes are not contiguous")
+        _, starts, counts = np.unique(episode, return_index=True, return_counts=True)
+        dense = np.repeat(np.arange(len(starts)), counts)
+        scenes = [table.column(SCENE_KEY)[int(s)].as_py() for s in starts] if SCENE_KEY in table.column_names else []
+        n = len(frames)
+        zeros = np.zeros(n, dtype=bool)
+        return cls(
+            frames=frames,
+            states=np.asarray(table.column(STATE_KEY).to_pylist(), dtype=np.float32),
+            actions=np.asarray(table.column("action").to_pylist(), dtype=np.float32),
+            rewards=col("next.reward", np.float32).reshape(n) if "next.reward" in table.column_names else np.zeros(n, np.float32),
+            dones=col("next.done", bool).reshape(n) if "next.done" in table.column_names else zeros,
+            successes=col("next.success", bool).reshape(n) if "next.success" in table.column_names else zeros,
+            episode_index=dense,
+            starts=starts.astype(np.int64),
+            ends=(starts + counts).astype(np.int64),
+            scenes=scenes,
+        )
+
+    # -- index arithmetic -------------------------------------------------------------------
+    def stack_indices(self, idx: np.ndarray, stack: int = STACK) -> np.ndarray:
+        """(B, stack) frame indices, oldest first, clamped at each episode's first frame."""
+        idx = np.asarray(idx, dtype=np.int64)
+        offsets = np.arange(-(stack - 1), 1)
+        return np.maximum(idx[:, None] + offsets, self._start_of[idx][:, None])
+
+    def next_index(self, idx: np.ndarray) -> np.ndarray:
+        """The following frame, held at an episode's last frame (where done is set)."""
+        idx = np.asarray(idx, dtype=np.int64)
+        return np.minimum(idx + 1, self._last_of[idx])
+
+    def stacks(self, idx: np.ndarray, stack: int = STACK) -> np.ndarray:
+        return self.frames[self.stack_indices(idx, stack)]
+
+    def episode(self, e: int) -> slice:
+        return slice(int(self.starts[e]), int(self.ends[e]))
+
+    def split_episodes(self, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+        """Train and validation frame indices, split by whole episodes."""
+        rng = np.random.default_rng(seed)
+        order = rng.permutation(self.num_episodes)
+        n_val = max(1, round(val_fraction * self.num_episodes)) if self.num_episodes > 1 else 0
+        val_eps = np.sort(order[:n_val])
+        val = np.isin(self.episode_index, val_eps)
+        return np.flatnonzero(~val), np.flatnonzero(val)
+
+
+class MinMaxNormalizer:
+    """The paper's max-min normalisation to [0, 1], from the data's own min and max."""
+
+    def __init__(self, low: np.ndarray, high: np.ndarray, eps: float = 1e-6) -> None:
+        self.low = np.asarray(low, dtype=np.float32)
+        self.high = np.asarray(high, dtype=np.float32)
+        self.scale = 1.0 / np.maximum(self.high - self.low, eps)
+
+    @classmethod
+    def fit(cls, x: np.ndarray) -> MinMaxNormalizer:
+        return cls(x.min(axis=0), x.max(axis=0))
+
+    def __call__(self, x):
+        if isinstance(x, torch.Tensor):
+            low = torch.as_tensor(self.low, device=x.device)
+            scale = torch.as_tensor(self.scale, device=x.device)
+            return (x - low) * scale
+        return (np.asarray(x, dtype=np.float32) - self.low) * self.scale
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {"low": self.low, "high": self.high}
+
+    @classmethod
+    def from_state_dict(cls, d: dict) -> MinMaxNormalizer:
+        return cls(np.asarray(d["low"]), np.asarray(d["high"]))
+
+
+class Batch(NamedTuple):
+    image: torch.Tensor  # (B, 4, H, W) uint8
+    state: torch.Tensor  # (B, 9) float32, raw
+    action: torch.Tensor  # (B, 3)
+    reward: torch.Tensor  # (B,)
+    next_image: torch.Tensor  # (B, 4, H, W) uint8
+    next_state: torch.Tensor  # (B, 9)
+    done: torch.Tensor  # (B,) float32, 1 at an episode's last transition
+    index: torch.Tensor  # (B,) frame indices
+
+
+class TransitionSampler:
+    """Uniform minibatches of transitions (with next-observation stacks) as torch tensors."""
+
+    def __init__(self, store: FrameStore, indices: np.ndarray | None = None, seed: int = 0) -> None:
+        self.store = store
+        self.indices = np.arange(len(store)) if indices is None else np.asarray(indices, dtype=np.int64)
+        if len(self.indices) == 0:
+            raise DatasetError("no transitions to sample from")
+        self.rng = np.random.default_rng(seed)
+        self._frames = torch.from_numpy(store.frames)
+        self._states = torch.from_numpy(store.states)
+        self._actions = torch.from_numpy(store.actions)
+        self._rewards = torch.from_numpy(store.rewards)
+        self._dones = torch.from_numpy(store.dones.astype(np.float32))
+
+    def batch(self, idx: np.ndarray) -> Batch:
+        s = self.store
+        nxt = s.next_index(idx)
+        t = torch.from_numpy
+        return Batch(
+            image=self._frames[t(s.stack_indices(idx))],
+            state=self._states[t(idx)],
+            action=self._actions[t(idx)],
+            reward=self._rewards[t(idx)],
+            next_image=self._frames[t(s.stack_indices(nxt))],
+            next_state=self._states[t(nxt)],
+            done=self._dones[t(idx)],
+            index=t(np.asarray(idx, dtype=np.int64)),
+        )
+
+    def sample(self, batch_size: int) -> Batch:
+        return self.batch(self.indices[self.rng.integers(0, len(self.indices), batch_size)])
