@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 from pathlib import Path
@@ -53,9 +54,32 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--seed", type=_nonneg_int, default=0)
     collect.add_argument("--planner", default="rrtconnect", choices=PLANNERS)
     collect.add_argument("--camera", default="raycast", choices=("gl", "raycast"))
-    collect.add_argument("--scenes", type=Path, help="a directory of scene specs instead of --family")
-    collect.add_argument("--keep-failures", action="store_true", help="keep crashed flights, flagged")
+    collect.add_argument(
+        "--scenes", type=Path, help="a directory of scene specs instead of --family"
+    )
+    collect.add_argument(
+        "--keep-failures", action="store_true", help="keep crashed flights, flagged"
+    )
     collect.add_argument("--block-size", type=int, default=10, help="attempts per crash-safe shard")
+
+    dataset = sub.add_parser("dataset", help="inspect, check, merge and convert datasets")
+    dsub = dataset.add_subparsers(dest="dataset_command", required=True, parser_class=_Parser)
+    d_info = dsub.add_parser("info", help="episodes, frames, expert success, families, stats")
+    d_info.add_argument("dir", type=Path)
+    d_info.add_argument("--json", action="store_true")
+    dsub.add_parser("validate", help="schema, lerobot loads it, counts, scenes").add_argument(
+        "dir", type=Path
+    )
+    d_merge = dsub.add_parser("merge", help="concatenate datasets (lerobot aggregate)")
+    d_merge.add_argument("out", type=Path)
+    d_merge.add_argument("dirs", type=Path, nargs="+")
+    d_export = dsub.add_parser("export", help="write HDF5 (robomimic) or a Minari dataset")
+    d_export.add_argument("dir", type=Path)
+    d_export.add_argument("out", type=Path)
+    d_export.add_argument("--format", required=True, choices=("robomimic", "minari"))
+    d_import = dsub.add_parser("import", help="a robomimic-layout HDF5 back to LeRobot v3")
+    d_import.add_argument("input", type=Path)
+    d_import.add_argument("out_dir", type=Path)
 
     bench = sub.add_parser("bench", help="print the performance ratio table")
     bench.add_argument("--json", action="store_true", help="print JSON rows instead of a table")
@@ -92,15 +116,67 @@ def _collect(args) -> None:
     if args.episodes <= 0:
         raise UsageError(f"--episodes must be a positive integer, got {args.episodes}")
     cfg = CollectConfig(
-        episodes=args.episodes, family=args.family, seed=args.seed, planner=args.planner,
-        camera=args.camera, scenes=str(args.scenes) if args.scenes else None,
-        keep_failures=args.keep_failures, block_size=args.block_size, workers=args.workers,
+        episodes=args.episodes,
+        family=args.family,
+        seed=args.seed,
+        planner=args.planner,
+        camera=args.camera,
+        scenes=str(args.scenes) if args.scenes else None,
+        keep_failures=args.keep_failures,
+        block_size=args.block_size,
+        workers=args.workers,
     )
     result = collect(cfg, args.out)
     o = result["outcomes"]
-    print(f"{args.out}: {result['episodes']} episodes, {result['frames']} frames; "
-          f"expert success {100 * result['expert_success']:.1f}% "
-          f"({o['crash']} crash, {o['timeout']} timeout, {o['unsolvable']} unsolvable)")
+    print(
+        f"{args.out}: {result['episodes']} episodes, {result['frames']} frames; "
+        f"expert success {100 * result['expert_success']:.1f}% "
+        f"({o['crash']} crash, {o['timeout']} timeout, {o['unsolvable']} unsolvable)"
+    )
+
+
+def _dataset(args) -> None:
+    from toolkit.datasets import tools
+
+    if args.dataset_command == "info":
+        result = tools.info(args.dir)
+        if args.json:
+            print(json.dumps(result, indent=2))
+            return
+        print(
+            f"{result['root']}: {result['episodes']} episodes, {result['frames']} frames at "
+            f"{result['fps']} fps; expert success {100 * result['expert_success']:.1f}%"
+        )
+        print("families: " + ", ".join(f"{k} ({v})" for k, v in sorted(result["families"].items())))
+        length = result["episode_length"]
+        print(f"episode length: {length['min']}-{length['max']} (mean {length['mean']:.1f})")
+        for key, st in result["stats"].items():
+            if key == "observation.images.front":
+                print(f"{key}: min {st['min']} max {st['max']} mean {st['mean']:.3f}")
+            else:
+                fmt = lambda v: "[" + ", ".join(f"{x:.2f}" for x in v) + "]"  # noqa: E731
+                print(f"{key}: min {fmt(st['min'])} max {fmt(st['max'])} mean {fmt(st['mean'])}")
+    elif args.dataset_command == "validate":
+        result = tools.validate(args.dir)
+        print(f"{args.dir}: valid ({result['episodes']} episodes, {result['frames']} frames)")
+    elif args.dataset_command == "merge":
+        result = tools.merge(args.out, args.dirs)
+        print(f"{args.out}: merged {len(args.dirs)} datasets, {result['episodes']} episodes")
+    elif args.dataset_command == "export":
+        if args.format == "robomimic":
+            result = tools.export_robomimic(args.dir, args.out)
+            print(
+                f"{args.out}: {result['episodes']} demos, {result['frames']} samples (robomimic)"
+            )
+        else:
+            result = tools.export_minari(args.dir, args.out)
+            print(
+                f"{args.out}: Minari dataset {result['dataset_id']!r}; read it with "
+                f"MINARI_DATASETS_PATH={args.out} minari.load_dataset({result['dataset_id']!r})"
+            )
+    else:
+        result = tools.import_robomimic(args.input, args.out_dir)
+        print(f"{args.out_dir}: imported {result['episodes']} episodes")
 
 
 def _bench(args) -> None:
@@ -124,12 +200,19 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     args = build_parser().parse_args(argv)
+    from toolkit.datasets.memory import DatasetError
     from toolkit.sim.scene import SceneError
 
-    handlers = {"scene": _scene, "collect": _collect, "bench": _bench, "demo": _demo}
+    handlers = {
+        "scene": _scene,
+        "collect": _collect,
+        "dataset": _dataset,
+        "bench": _bench,
+        "demo": _demo,
+    }
     try:
         handlers[args.command](args)
-    except (UsageError, SceneError, ValueError, FileNotFoundError) as e:
+    except (UsageError, SceneError, DatasetError, ValueError, FileNotFoundError) as e:
         if os.environ.get("TOOLKIT_DEBUG"):
             raise
         print(f"toolkit: error: {e}", file=sys.stderr)

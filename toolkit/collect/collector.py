@@ -53,12 +53,20 @@ class CollectConfig:
     scene_digest: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
-        if isinstance(self.episodes, bool) or not isinstance(self.episodes, int) or self.episodes <= 0:
+        if (
+            isinstance(self.episodes, bool)
+            or not isinstance(self.episodes, int)
+            or self.episodes <= 0
+        ):
             raise ValueError(f"--episodes must be a positive integer, got {self.episodes!r}")
         if self.family not in FAMILIES:
-            raise ValueError(f"unknown family {self.family!r}, expected one of {', '.join(FAMILIES)}")
+            raise ValueError(
+                f"unknown family {self.family!r}, expected one of {', '.join(FAMILIES)}"
+            )
         if self.planner not in PLANNERS:
-            raise ValueError(f"--planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}")
+            raise ValueError(
+                f"--planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}"
+            )
         if self.camera not in CAMERAS:
             raise ValueError(f"--camera must be one of {', '.join(CAMERAS)}, got {self.camera!r}")
         if not isinstance(self.seed, int) or self.seed < 0:
@@ -126,27 +134,48 @@ def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] 
     for index in range(block * cfg.block_size, (block + 1) * cfg.block_size):
         scene = scene_for(cfg, index, scenes)
         if ds is None:
-            ds = LeRobotDataset.create(REPO_ID, fps=FPS, features=features(), root=tmp / "data",
-                                       use_videos=False, image_writer_threads=2,
-                                       video_backend="pyav")
-        result = fly_expert(env, scene, episode_seeds(cfg.seed, index)[1], planner, expert,
-                            add_frame=ds.add_frame)
+            ds = LeRobotDataset.create(
+                REPO_ID,
+                fps=FPS,
+                features=features(),
+                root=tmp / "data",
+                use_videos=False,
+                image_writer_threads=2,
+                video_backend="pyav",
+            )
+        result = fly_expert(
+            env, scene, episode_seeds(cfg.seed, index)[1], planner, expert, add_frame=ds.add_frame
+        )
         keep = result.outcome == "success" or (cfg.keep_failures and result.outcome != "unsolvable")
         if keep:
             with SuppressProgressBars():  # datasets' per-episode "Map" bars
                 ds.save_episode()
         elif ds.has_pending_frames():
             ds.clear_episode_buffer()
-        rows.append({"index": index, "scene": scene.name, "outcome": result.outcome,
-                     "steps": result.steps, "recorded": keep, "path_length": result.path_length,
-                     "plan_length": result.plan_length, "return": result.ret})
+        rows.append(
+            {
+                "index": index,
+                "scene": scene.name,
+                "outcome": result.outcome,
+                "steps": result.steps,
+                "recorded": keep,
+                "path_length": result.path_length,
+                "plan_length": result.plan_length,
+                "return": result.ret,
+            }
+        )
     recorded = sum(r["recorded"] for r in rows)
     if ds is not None:
         ds.finalize()
     if recorded == 0:
         shutil.rmtree(tmp / "data", ignore_errors=True)
-    summary = {"block": block, "recorded": recorded, "frames": sum(r["steps"] for r in rows if r["recorded"]),
-               "seconds": time.perf_counter() - start, "episodes": rows}
+    summary = {
+        "block": block,
+        "recorded": recorded,
+        "frames": sum(r["steps"] for r in rows if r["recorded"]),
+        "seconds": time.perf_counter() - start,
+        "episodes": rows,
+    }
     tmp.mkdir(parents=True, exist_ok=True)
     (tmp / "block.json").write_text(json.dumps(summary, indent=1))
     shutil.rmtree(final, ignore_errors=True)
@@ -167,9 +196,15 @@ def _check_out(out: Path, cfg: CollectConfig) -> dict | None:
         except json.JSONDecodeError:
             raise CollectError(f"{state_path}: corrupt collection state; remove {out}") from None
         if state.get("config") != cfg.content_key():
-            diff = sorted(k for k in cfg.content_key() if state.get("config", {}).get(k) != cfg.content_key()[k])
-            raise CollectError(f"--out {out} was collected with a different config ({', '.join(diff)}); "
-                               "use a new --out")
+            diff = sorted(
+                k
+                for k in cfg.content_key()
+                if state.get("config", {}).get(k) != cfg.content_key()[k]
+            )
+            raise CollectError(
+                f"--out {out} was collected with a different config ({', '.join(diff)}); "
+                "use a new --out"
+            )
         return state
     if out.exists() and any(out.iterdir()):
         raise CollectError(f"--out {out} exists and is not a toolkit collection; use a new --out")
@@ -213,7 +248,9 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
         return state["complete"]
     shards = out / SHARDS
     shards.mkdir(parents=True, exist_ok=True)
-    (out / STATE_FILE).write_text(json.dumps({"config": cfg.content_key(), "complete": None}, indent=1))
+    (out / STATE_FILE).write_text(
+        json.dumps({"config": cfg.content_key(), "complete": None}, indent=1)
+    )
 
     done = _load_blocks(shards)
     max_blocks = int(np.ceil(cfg.max_attempt_factor * cfg.episodes / cfg.block_size)) + 1
@@ -224,7 +261,9 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
         recorded = sum(s["recorded"] for s in done.values())
         failed = sum(not r["recorded"] for s in done.values() for r in s["episodes"])
         bar.n = min(recorded, cfg.episodes)
-        bar.set_postfix(frames_s=f"{frames_new / max(time.perf_counter() - t0, 1e-9):.0f}", failures=failed)
+        bar.set_postfix(
+            frames_s=f"{frames_new / max(time.perf_counter() - t0, 1e-9):.0f}", failures=failed
+        )
         bar.refresh()
 
     report()
@@ -238,10 +277,16 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
 
         def scheduled_yield() -> int:
             """Episodes expected from blocks below next_block (in flight counted as full)."""
-            return sum(s["recorded"] for b, s in done.items() if b < next_block) + cfg.block_size * len(in_flight)
+            return sum(
+                s["recorded"] for b, s in done.items() if b < next_block
+            ) + cfg.block_size * len(in_flight)
 
         while _prefix(done, cfg.episodes) is None:
-            while len(in_flight) < slots and next_block < max_blocks and scheduled_yield() < cfg.episodes:
+            while (
+                len(in_flight) < slots
+                and next_block < max_blocks
+                and scheduled_yield() < cfg.episodes
+            ):
                 block, next_block = next_block, next_block + 1
                 if block in done:
                     continue
@@ -254,8 +299,10 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
             if not in_flight:
                 if _prefix(done, cfg.episodes) is None and next_block >= max_blocks:
                     got = sum(s["recorded"] for s in done.values())
-                    raise CollectError(f"only {got} of {cfg.episodes} episodes could be recorded in "
-                                       f"{next_block * cfg.block_size} attempts")
+                    raise CollectError(
+                        f"only {got} of {cfg.episodes} episodes could be recorded in "
+                        f"{next_block * cfg.block_size} attempts"
+                    )
                 continue
             finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
             for fut in finished:
@@ -272,7 +319,9 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
     blocks = [done[b] for b in range(last + 1)]
     result = _merge(out, shards, blocks, cfg)
     _write_card(out, cfg, blocks, result)
-    (out / STATE_FILE).write_text(json.dumps({"config": cfg.content_key(), "complete": result}, indent=1))
+    (out / STATE_FILE).write_text(
+        json.dumps({"config": cfg.content_key(), "complete": result}, indent=1)
+    )
     return result
 
 
@@ -305,7 +354,10 @@ def _merge(out: Path, shards: Path, blocks: list[dict], cfg: CollectConfig) -> d
     shutil.rmtree(trim, ignore_errors=True)
     rows = [r for b in blocks for r in b["episodes"]]
     kept = [r for r in rows if r["recorded"]][: cfg.episodes]
-    counts = {k: sum(r["outcome"] == k for r in rows) for k in ("success", "crash", "timeout", "unsolvable")}
+    counts = {
+        k: sum(r["outcome"] == k for r in rows)
+        for k in ("success", "crash", "timeout", "unsolvable")
+    }
     flown = [r for r in rows if r["outcome"] != "unsolvable"]
     return {
         "episodes": len(kept),
@@ -317,8 +369,12 @@ def _merge(out: Path, shards: Path, blocks: list[dict], cfg: CollectConfig) -> d
 
 
 def _write_card(out: Path, cfg: CollectConfig, blocks: list[dict], result: dict) -> None:
-    source = f"scene directory `{cfg.scenes}` (digest {cfg.scene_digest})" if cfg.scenes else f"family `{cfg.family}`"
-    o = result["outcomes"]
+    source = (
+        f"scene directory `{cfg.scenes}` (digest {cfg.scene_digest})"
+        if cfg.scenes
+        else f"family `{cfg.family}`"
+    )
+    outcomes = ", ".join(f"{n} {k}" for k, n in result["outcomes"].items())
     card = f"""---
 license: apache-2.0
 task_categories: [robotics]
@@ -334,9 +390,9 @@ Recorded by `toolkit collect` (uav-toolkit) as a LeRobot v3 dataset at {FPS} fps
 | seed | {cfg.seed} (episode i uses `SeedSequence({cfg.seed}, spawn_key=(i,))`) |
 | planner | OMPL `{cfg.planner}`, probe radius = drone radius + {PlannerConfig().margin} m |
 | camera | `{cfg.camera}`, 72x128 grayscale |
-| episodes | {result['episodes']} recorded, {result['frames']} frames |
-| attempts | {result['attempts']}: {o['success']} success, {o['crash']} crash, {o['timeout']} timeout, {o['unsolvable']} unsolvable |
-| expert success | {100 * result['expert_success']:.1f}% of planned flights |
+| episodes | {result["episodes"]} recorded, {result["frames"]} frames |
+| attempts | {result["attempts"]}: {outcomes} |
+| expert success | {100 * result["expert_success"]:.1f}% of planned flights |
 | failures | {"kept and flagged by next.success = false" if cfg.keep_failures else "dropped"} |
 
 Features: `observation.images.front` (one grayscale frame per step; stack 4 when reading),

@@ -39,7 +39,9 @@ class PlannerConfig:
         if self.cost_factor < 1:
             raise ValueError(f"PlannerConfig.cost_factor must be >= 1, got {self.cost_factor}")
         if not isinstance(self.attempts, int) or self.attempts < 1:
-            raise ValueError(f"PlannerConfig.attempts must be a positive integer, got {self.attempts!r}")
+            raise ValueError(
+                f"PlannerConfig.attempts must be a positive integer, got {self.attempts!r}"
+            )
 
 
 class ProbeChecker:
@@ -120,7 +122,9 @@ def plan_path(scene: Scene, cfg: PlannerConfig, seed: int, drone: DroneConfig | 
             planner = og.RRTConnect(si)
         else:
             objective = ob.PathLengthOptimizationObjective(si)
-            objective.setCostThreshold(ob.Cost(cfg.cost_factor * float(np.linalg.norm(goal - start))))
+            objective.setCostThreshold(
+                ob.Cost(cfg.cost_factor * float(np.linalg.norm(goal - start)))
+            )
             ss.setOptimizationObjective(objective)
             planner = og.BITstar(si) if cfg.planner == "bitstar" else og.RRTstar(si)
         ss.setPlanner(planner)
@@ -130,8 +134,9 @@ def plan_path(scene: Scene, cfg: PlannerConfig, seed: int, drone: DroneConfig | 
             continue
         ss.simplifySolution(0.5)
         geometric = ss.getSolutionPath()
-        path = np.array([[geometric.getState(i)[k] for k in range(3)]
-                         for i in range(geometric.getStateCount())])
+        path = np.array(
+            [[geometric.getState(i)[k] for k in range(3)] for i in range(geometric.getStateCount())]
+        )
         if checker.path_is_clear(path, cfg.check_resolution):
             return path
     return None

@@ -49,7 +49,16 @@ def fly_expert(
         flown += float(np.linalg.norm(next_info["position"] - info["position"]))
         info = next_info
         if add_frame is not None:
-            add_frame(frame(image, state, action, reward, terminated or truncated,
-                            bool(info["success"]), scene_json))
+            add_frame(
+                frame(
+                    image,
+                    state,
+                    action,
+                    reward,
+                    terminated or truncated,
+                    bool(info["success"]),
+                    scene_json,
+                )
+            )
     outcome = "success" if info["success"] else ("crash" if terminated else "timeout")
     return FlightResult(outcome, steps, flown, pilot.path.length, ret)

@@ -69,7 +69,9 @@ class FrameStore:
         root = Path(root)
         files = sorted((root / "data").glob("chunk-*/file-*.parquet"))
         if not files:
-            raise DatasetError(f"{root}: no data/chunk-*/file-*.parquet files; not a LeRobot v3 dataset")
+            raise DatasetError(
+                f"{root}: no data/chunk-*/file-*.parquet files; not a LeRobot v3 dataset"
+            )
         try:
             table = pa.concat_tables([pq.read_table(f) for f in files]).sort_by("index")
         except (pa.ArrowInvalid, OSError) as e:
@@ -89,16 +91,24 @@ class FrameStore:
             raise DatasetError(f"{root}: episodes are not contiguous")
         _, starts, counts = np.unique(episode, return_index=True, return_counts=True)
         dense = np.repeat(np.arange(len(starts)), counts)
-        scenes = [table.column(SCENE_KEY)[int(s)].as_py() for s in starts] if SCENE_KEY in table.column_names else []
+        scenes = (
+            [table.column(SCENE_KEY)[int(s)].as_py() for s in starts]
+            if SCENE_KEY in table.column_names
+            else []
+        )
         n = len(frames)
         zeros = np.zeros(n, dtype=bool)
         return cls(
             frames=frames,
             states=np.asarray(table.column(STATE_KEY).to_pylist(), dtype=np.float32),
             actions=np.asarray(table.column("action").to_pylist(), dtype=np.float32),
-            rewards=col("next.reward", np.float32).reshape(n) if "next.reward" in table.column_names else np.zeros(n, np.float32),
+            rewards=col("next.reward", np.float32).reshape(n)
+            if "next.reward" in table.column_names
+            else np.zeros(n, np.float32),
             dones=col("next.done", bool).reshape(n) if "next.done" in table.column_names else zeros,
-            successes=col("next.success", bool).reshape(n) if "next.success" in table.column_names else zeros,
+            successes=col("next.success", bool).reshape(n)
+            if "next.success" in table.column_names
+            else zeros,
             episode_index=dense,
             starts=starts.astype(np.int64),
             ends=(starts + counts).astype(np.int64),
@@ -176,7 +186,9 @@ class TransitionSampler:
 
     def __init__(self, store: FrameStore, indices: np.ndarray | None = None, seed: int = 0) -> None:
         self.store = store
-        self.indices = np.arange(len(store)) if indices is None else np.asarray(indices, dtype=np.int64)
+        self.indices = (
+            np.arange(len(store)) if indices is None else np.asarray(indices, dtype=np.int64)
+        )
         if len(self.indices) == 0:
             raise DatasetError("no transitions to sample from")
         self.rng = np.random.default_rng(seed)

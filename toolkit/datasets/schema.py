@@ -18,7 +18,11 @@ STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz", "goal_dx", "goal_dy", "goal_dz"]
 
 def features(height: int = 72, width: int = 128) -> dict:
     return {
-        IMAGE_KEY: {"dtype": "image", "shape": (height, width, 1), "names": ["height", "width", "channels"]},
+        IMAGE_KEY: {
+            "dtype": "image",
+            "shape": (height, width, 1),
+            "names": ["height", "width", "channels"],
+        },
         STATE_KEY: {"dtype": "float32", "shape": (9,), "names": STATE_NAMES},
         "action": {"dtype": "float32", "shape": (3,), "names": ["vx", "vy", "vz"]},
         "next.reward": {"dtype": "float32", "shape": (1,), "names": None},
@@ -28,7 +32,9 @@ def features(height: int = 72, width: int = 128) -> dict:
     }
 
 
-def frame(image: np.ndarray, state, action, reward: float, done: bool, success: bool, scene_json: str) -> dict:
+def frame(
+    image: np.ndarray, state, action, reward: float, done: bool, success: bool, scene_json: str
+) -> dict:
     from PIL import Image
 
     return {
