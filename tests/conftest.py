@@ -43,3 +43,16 @@ def wall_scene() -> Scene:
 @pytest.fixture
 def column_scene() -> Scene:
     return make_scene([Obstacle("cylinder", (-4.0, 0.0, 2.5), (0.5, 2.5))])
+
+
+TINY = {"family": "spheres", "seed": 3, "block_size": 2}
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory):
+    """Four expert episodes, collected once for the whole session."""
+    from toolkit.collect.collector import CollectConfig, collect
+
+    out = tmp_path_factory.mktemp("data") / "tiny"
+    collect(CollectConfig(episodes=4, **TINY), out, progress=False)
+    return out

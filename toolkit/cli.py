@@ -165,9 +165,7 @@ def _dataset(args) -> None:
     elif args.dataset_command == "export":
         if args.format == "robomimic":
             result = tools.export_robomimic(args.dir, args.out)
-            print(
-                f"{args.out}: {result['episodes']} demos, {result['frames']} samples (robomimic)"
-            )
+            print(f"{args.out}: {result['episodes']} demos, {result['frames']} samples (robomimic)")
         else:
             result = tools.export_minari(args.dir, args.out)
             print(

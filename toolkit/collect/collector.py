@@ -50,6 +50,7 @@ class CollectConfig:
     block_size: int = 10
     workers: int = 1
     max_attempt_factor: float = 3.0  # give up after this many attempts per wanted episode
+    plan_time: float = 3.0  # s per OMPL attempt
     scene_digest: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -78,7 +79,7 @@ class CollectConfig:
 
     def content_key(self) -> dict:
         """What decides the recorded content; a rerun must match it to reuse OUT."""
-        keys = ("family", "seed", "planner", "camera", "keep_failures", "block_size")
+        keys = ("family", "seed", "planner", "camera", "keep_failures", "block_size", "plan_time")
         key = {k: getattr(self, k) for k in keys}
         if self.scenes is not None:
             key["family"] = None
@@ -127,7 +128,7 @@ def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] 
     final = shards / f"block-{block:05d}"
     tmp = shards / f"block-{block:05d}.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
-    planner, expert = PlannerConfig(planner=cfg.planner), ExpertConfig()
+    planner, expert = PlannerConfig(planner=cfg.planner, time_limit=cfg.plan_time), ExpertConfig()
     ds = None
     rows = []
     start = time.perf_counter()

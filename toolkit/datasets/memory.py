@@ -25,11 +25,23 @@ class DatasetError(ValueError):
     """A dataset directory that cannot be read as a toolkit LeRobot dataset."""
 
 
-def _decode_png(data: bytes) -> np.ndarray:
+def _decode_into(frames: np.ndarray, images: list[bytes], start: int, stop: int) -> None:
     from PIL import Image
 
-    with Image.open(io.BytesIO(data)) as img:
-        return np.asarray(img.convert("L"))
+    for i in range(start, stop):
+        with Image.open(io.BytesIO(images[i])) as img:
+            frames[i] = np.asarray(img if img.mode == "L" else img.convert("L"))
+
+
+def _column(table, name: str, dtype, width: int | None = None) -> np.ndarray:
+    """A numeric (or fixed-size list) column as one contiguous array, without Python lists."""
+    import pyarrow as pa
+
+    col = table.column(name).combine_chunks()
+    if pa.types.is_list(col.type) or pa.types.is_fixed_size_list(col.type):
+        col = col.flatten()
+    values = np.array(col.to_numpy(zero_copy_only=False), dtype=dtype)  # owned and writable
+    return values.reshape(-1, width) if width else values
 
 
 @dataclass
@@ -61,10 +73,11 @@ class FrameStore:
         return len(self.starts)
 
     @classmethod
-    def load(cls, root: str | Path, threads: int = 2) -> FrameStore:
+    def load(cls, root: str | Path, threads: int = 1) -> FrameStore:
         """Decode a dataset directory written by `toolkit collect` (or any with our schema)."""
         import pyarrow as pa
         import pyarrow.parquet as pq
+        from PIL import Image
 
         root = Path(root)
         files = sorted((root / "data").glob("chunk-*/file-*.parquet"))
@@ -80,11 +93,26 @@ class FrameStore:
         if missing:
             raise DatasetError(f"{root}: missing feature(s) {', '.join(sorted(missing))}")
         images = table.column(IMAGE_KEY).combine_chunks().field("bytes").to_pylist()
-        with ThreadPoolExecutor(threads) as pool:
-            frames = np.stack(list(pool.map(_decode_png, images, chunksize=256)))
+        if not images:
+            raise DatasetError(f"{root}: holds no frames")
+        with Image.open(io.BytesIO(images[0])) as first:
+            width, height = first.size
+        frames = np.empty((len(images), height, width), dtype=np.uint8)
+        # One thread by default: PIL holds the GIL for most of a small PNG's decode.
+        bounds = np.linspace(0, len(images), threads + 1).astype(int)
+        if threads == 1:
+            _decode_into(frames, images, 0, len(images))
+        else:
+            with ThreadPoolExecutor(threads) as pool:
+                list(
+                    pool.map(
+                        lambda k: _decode_into(frames, images, bounds[k], bounds[k + 1]),
+                        range(threads),
+                    )
+                )
 
-        def col(name, dtype):
-            return np.asarray(table.column(name).to_pylist(), dtype=dtype)
+        def col(name, dtype, width=None):
+            return _column(table, name, dtype, width)
 
         episode = col("episode_index", np.int64)
         if np.any(np.diff(episode) < 0):

@@ -1,0 +1,170 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from tests.conftest import TINY, make_scene
+from toolkit.cli import main
+from toolkit.collect.collector import CollectConfig, CollectError, collect, episode_seeds
+from toolkit.datasets.memory import FrameStore
+from toolkit.datasets.schema import TASK, features
+from toolkit.datasets.tools import validate
+from toolkit.sim.families import sample_scene
+from toolkit.sim.scene import Obstacle, Scene
+
+ARRAYS = ("frames", "states", "actions", "rewards", "dones", "successes", "starts", "ends")
+
+
+def _same(a: FrameStore, b: FrameStore, episodes: int) -> bool:
+    n = int(a.ends[episodes - 1])
+    return all(np.array_equal(getattr(a, k)[:n], getattr(b, k)[:n]) for k in ARRAYS[:6]) and (
+        a.scenes[:episodes] == b.scenes[:episodes]
+    )
+
+
+def test_lerobot_loads_the_collected_dataset_offline(tiny_dataset):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    assert os.environ["HF_HUB_OFFLINE"] == "1"
+    ds = LeRobotDataset("local/uav-expert", root=tiny_dataset, video_backend="pyav")
+    assert ds.meta.total_episodes == 4 and ds.fps == 10
+    item = ds[0]
+    assert item["task"] == TASK
+    assert item["observation.images.front"].shape == (1, 72, 128)
+    assert item["observation.state"].shape == (9,) and item["action"].shape == (3,)
+    for key, spec in features().items():
+        assert ds.meta.features[key]["dtype"] == spec["dtype"]
+        assert tuple(ds.meta.features[key]["shape"]) == spec["shape"]
+    assert validate(tiny_dataset) == {"episodes": 4, "frames": len(ds)}
+
+
+def test_scene_specs_are_recoverable(tiny_dataset):
+    store = FrameStore.load(tiny_dataset)
+    for i, text in enumerate(store.scenes):
+        expected = sample_scene("spheres", episode_seeds(3, i)[0])
+        assert Scene.loads(text) == expected
+    card = (tiny_dataset / "README.md").read_text()
+    assert "spheres" in card and "rrtconnect" in card and "4 recorded" in card
+
+
+def test_content_does_not_depend_on_worker_count(tiny_dataset, tmp_path):
+    out = tmp_path / "two"
+    collect(CollectConfig(episodes=4, workers=2, **TINY), out, progress=False)
+    assert _same(FrameStore.load(tiny_dataset), FrameStore.load(out), 4)
+
+
+def test_resume_after_sigkill(tiny_dataset, tmp_path):
+    out = tmp_path / "killed"
+    cmd = [
+        sys.executable,
+        "-m",
+        "toolkit.cli",
+        "collect",
+        "--family",
+        "spheres",
+        "--seed",
+        "3",
+        "--block-size",
+        "2",
+        "--episodes",
+        "6",
+        "--out",
+        str(out),
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not (out / ".shards" / "block-00000").exists():
+        assert proc.poll() is None and time.time() < deadline, "collector ended before the kill"
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (out / "meta").exists(), "the kill should land before the final merge"
+    result = collect(CollectConfig(episodes=6, **TINY), out, progress=False)
+    assert result["episodes"] == 6
+    assert validate(out)["episodes"] == 6
+    assert not [p for p in (out / ".shards").iterdir() if ".tmp" in p.name]
+    store = FrameStore.load(out)
+    assert len(set(store.scenes)) == 6  # no duplicates
+    assert _same(FrameStore.load(tiny_dataset), store, 4)
+
+
+def test_rerun_of_a_complete_collection_is_a_no_op(tiny_dataset):
+    before = {p: p.stat().st_mtime for p in (tiny_dataset / "data").rglob("*.parquet")}
+    collect(CollectConfig(episodes=4, **TINY), tiny_dataset, progress=False)
+    assert before == {p: p.stat().st_mtime for p in (tiny_dataset / "data").rglob("*.parquet")}
+
+
+def test_scene_dir_and_unsolvable_scenes(tmp_path):
+    scenes = tmp_path / "scenes"
+    ok = make_scene([Obstacle("sphere", (-3.0, 0.0, 1.5), (0.6,))], name="mine-ok")
+    # The start is caged by four walls: no path exists, so it is counted and skipped.
+    cage = [
+        Obstacle("box", (-8.0 + dx, dy, 2.5), (hx, hy, 3.0))
+        for dx, dy, hx, hy in [
+            (1.2, 0, 0.1, 1.3),
+            (-1.2, 0, 0.1, 1.3),
+            (0, 1.2, 1.3, 0.1),
+            (0, -1.2, 1.3, 0.1),
+        ]
+    ]
+    ok.save(scenes / "a.json")
+    make_scene(cage, name="mine-caged").save(scenes / "b.json")
+    out = tmp_path / "out"
+    result = collect(
+        CollectConfig(episodes=2, scenes=str(scenes), block_size=2, plan_time=0.2),
+        out,
+        progress=False,
+    )
+    assert result["episodes"] == 2 and result["outcomes"]["unsolvable"] >= 1
+    store = FrameStore.load(out)
+    assert [Scene.loads(s).name for s in store.scenes] == ["mine-ok", "mine-ok"]
+
+
+def _error(argv, capsys) -> str:
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main(argv))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+def test_bad_collect_input(tiny_dataset, tmp_path, capsys):
+    out = str(tmp_path / "o")
+    assert "invalid choice: 'cones'" in _error(
+        ["collect", "--family", "cones", "--episodes", "2", "--out", out], capsys
+    )
+    assert "--episodes must be a positive integer" in _error(
+        ["collect", "--episodes", "0", "--out", out], capsys
+    )
+    err = _error(
+        [
+            "collect",
+            "--family",
+            "spheres",
+            "--seed",
+            "4",
+            "--block-size",
+            "2",
+            "--episodes",
+            "4",
+            "--out",
+            str(tiny_dataset),
+        ],
+        capsys,
+    )
+    assert "different config (seed)" in err
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "x.json").write_text("{oops")
+    assert "x.json: not valid JSON" in _error(
+        ["collect", "--scenes", str(bad), "--episodes", "1", "--out", out], capsys
+    )
+    with pytest.raises(CollectError, match="not a toolkit collection"):
+        collect(CollectConfig(episodes=1), bad, progress=False)
+    assert json.loads((tiny_dataset / "collect.json").read_text())["config"]["seed"] == 3
