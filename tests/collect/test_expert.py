@@ -21,14 +21,12 @@ def test_expert_reaches_the_goal_within_its_margin(env, family):
     """Small sample here; `toolkit collect` reports the full per-family rates."""
     for seed in (11, 12):
         scene = sample_scene(family, seed)
-        sent, positions = [], []
+        sent = []
         step = env.step
 
-        def recording_step(action, step=step):
+        def recording_step(action, step=step, sent=sent):
             sent.append(np.array(action, copy=True))
-            out = step(action)
-            positions.append(out[4]["position"])
-            return out
+            return step(action)
 
         env.step = recording_step
         frames = []
