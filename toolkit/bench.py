@@ -6,7 +6,7 @@ import importlib.util
 import json
 from pathlib import Path
 
-WORKLOADS = ("sim",)  # one benchmarks/bench_<name>.py each
+WORKLOADS = ("sim", "collect", "data")  # one benchmarks/bench_<name>.py each
 
 
 def benchmarks_dir() -> Path:

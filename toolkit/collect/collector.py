@@ -119,6 +119,13 @@ def _worker_env(camera: str):
     return _ENV
 
 
+def warm_worker(camera: str) -> None:
+    """Import everything and build the worker's env, so that timing excludes start-up."""
+    import lerobot.datasets.lerobot_dataset  # noqa: F401
+
+    _worker_env(camera)
+
+
 def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] | None) -> dict:
     """Fly attempts [block * K, (block + 1) * K) into `shards/block-XXXXX`."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
@@ -162,6 +169,7 @@ def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] 
                 "recorded": keep,
                 "path_length": result.path_length,
                 "plan_length": result.plan_length,
+                "plan_seconds": result.plan_seconds,
                 "return": result.ret,
             }
         )

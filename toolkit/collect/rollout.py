@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +21,7 @@ class FlightResult:
     path_length: float  # m flown
     plan_length: float  # m of the planned path
     ret: float
+    plan_seconds: float = 0.0
 
 
 def fly_expert(
@@ -32,9 +34,11 @@ def fly_expert(
 ) -> FlightResult:
     """Plan and fly `scene`. Each step's observation, the exact action sent and what it
     led to go to `add_frame(dict)` (a LeRobot frame) when given."""
+    t0 = time.perf_counter()
     pilot = make_expert(scene, planner_seed, planner, expert, env.max_speed, env.fps, env.drone)
+    plan_seconds = time.perf_counter() - t0
     if pilot is None:
-        return FlightResult("unsolvable", 0, 0.0, 0.0, 0.0)
+        return FlightResult("unsolvable", 0, 0.0, 0.0, 0.0, plan_seconds)
     scene_json = scene.dumps()
     obs, info = env.reset(options={"scene": scene})
     pilot.reset()
@@ -61,4 +65,4 @@ def fly_expert(
                 )
             )
     outcome = "success" if info["success"] else ("crash" if terminated else "timeout")
-    return FlightResult(outcome, steps, flown, pilot.path.length, ret)
+    return FlightResult(outcome, steps, flown, pilot.path.length, ret, plan_seconds)

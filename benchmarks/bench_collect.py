@@ -1,0 +1,90 @@
+"""Expert collection throughput, against the env's own step rate, with 1 and 2 workers.
+
+Blocks are flown exactly as `toolkit collect` flies them (plan, fly, record through
+lerobot's writer). The pool is started and warmed before timing, so process start-up,
+which a long collection pays once, is not counted.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+from toolkit.collect.collector import CollectConfig, run_block, warm_worker
+from toolkit.sim.env import UavAvoidEnv
+from toolkit.sim.families import sample_scene
+
+
+def _env_rate(seconds: float) -> float:
+    env = UavAvoidEnv(scene=sample_scene("columns", 0), max_episode_steps=10**9)
+    env.reset(seed=0)
+    hover = np.zeros(3, np.float32)
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        env.step(hover)
+        n += 1
+    rate = n / (time.perf_counter() - t0)
+    env.close()
+    return rate
+
+
+def run(quick: bool = False) -> list[dict]:
+    blocks = 2 if quick else 6
+    cfg = CollectConfig(episodes=blocks * 5, family="columns", block_size=5)
+    tmp = Path(tempfile.mkdtemp(prefix="bench_collect_"))
+    try:
+        env_rate = _env_rate(1.0 if quick else 3.0)
+        warm_worker("raycast")
+        t0 = time.perf_counter()
+        one = [run_block(cfg, b, tmp / "one", None) for b in range(blocks)]
+        one_rate = sum(s["frames"] for s in one) / (time.perf_counter() - t0)
+        with ProcessPoolExecutor(2, mp_context=get_context("spawn")) as pool:
+            list(pool.map(warm_worker, ["raycast"] * 2))
+            t0 = time.perf_counter()
+            two = list(
+                pool.map(
+                    run_block,
+                    [cfg] * blocks,
+                    range(blocks),
+                    [tmp / "two"] * blocks,
+                    [None] * blocks,
+                )
+            )
+            two_rate = sum(s["frames"] for s in two) / (time.perf_counter() - t0)
+        rows = [r for s in one for r in s["episodes"]]
+        plan_ms = float(np.median([r["plan_seconds"] for r in rows]) * 1e3)
+        plan_share = sum(r["plan_seconds"] for r in rows) / sum(s["seconds"] for s in one)
+        success = np.mean([r["outcome"] == "success" for r in rows])
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return [
+        {"name": "collect/planner_ms_per_episode", "value": plan_ms, "unit": "ms"},
+        {"name": "collect/planner_share_of_episode", "value": plan_share, "unit": "ratio"},
+        {"name": "collect/env_steps", "value": env_rate, "unit": "steps/s"},
+        {"name": "collect/frames_1_worker", "value": one_rate, "unit": "frames/s"},
+        {
+            "name": "collect/1_worker_vs_env",
+            "value": one_rate / env_rate,
+            "unit": "ratio",
+            "target": 0.8,
+        },
+        {"name": "collect/frames_2_workers", "value": two_rate, "unit": "frames/s"},
+        {
+            "name": "collect/2_vs_1_workers",
+            "value": two_rate / one_rate,
+            "unit": "ratio",
+            "target": 1.7,
+        },
+        {"name": "collect/expert_success", "value": float(success), "unit": "ratio"},
+    ]
+
+
+if __name__ == "__main__":
+    for row in run():
+        print(row)
