@@ -6,9 +6,12 @@ from toolkit.demo import run_demo
 
 
 def test_demo_writes_plots_and_gifs(tmp_path):
-    summary = run_demo(tmp_path, seed=0, families=("columns", "walls"))
-    assert set(summary) == {"columns", "walls"}
+    summary = run_demo(tmp_path, seed=0, families=("columns", "walls"), expert_episodes=2)
     assert json.loads((tmp_path / "summary.json").read_text()) == summary
+    expert = summary.pop("expert_dataset")
+    assert set(summary) == {"columns", "walls"}
+    assert expert["episodes"] == 2 and expert["expert_success"] == 1.0
+    assert iio.imread(tmp_path / "expert_0.png").std() > 5
     for family, row in summary.items():
         assert row["outcome"] in {"success", "crash", "timeout"}
         gif = iio.imread(tmp_path / f"{family}_camera.gif")

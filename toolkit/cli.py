@@ -90,6 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", type=Path, default=Path("out/demo"))
     demo.add_argument("--seed", type=_nonneg_int, default=0)
     demo.add_argument("--camera", choices=("raycast", "gl"), default="raycast")
+    demo.add_argument("--expert-episodes", type=_nonneg_int, default=20)
     return p
 
 
@@ -187,9 +188,21 @@ def _bench(args) -> None:
 def _demo(args) -> None:
     from toolkit.demo import run_demo
 
-    summary = run_demo(args.out, seed=args.seed, camera=args.camera)
+    summary = run_demo(
+        args.out, seed=args.seed, camera=args.camera, expert_episodes=args.expert_episodes
+    )
+    expert = summary.pop("expert_dataset", None)
     for family, row in summary.items():
-        print(f"{family:9s} {row['outcome']:8s} steps={row['steps']:3d} return={row['return']:.2f}")
+        print(
+            f"scripted {family:9s} {row['outcome']:8s} "
+            f"steps={row['steps']:3d} return={row['return']:.2f}"
+        )
+    if expert:
+        print(
+            f"expert dataset {expert['root']}: {expert['episodes']} episodes, "
+            f"{expert['frames']} frames, "
+            f"expert success {100 * expert['expert_success']:.1f}%"
+        )
     print(f"figures and GIFs in {args.out}/")
 
 

@@ -1,7 +1,9 @@
 """`make demo` / `toolkit demo`: the pipeline as it stands, at small scale.
 
-For now: sample one scene per family, fly the scripted pilot through each, and write a
-top-down + side trajectory plot per family and a GIF of the drone's camera stream.
+1. Sample one scene per family, fly the scripted pilot through each, and write a top-down
+   + side trajectory plot per family and a GIF of the drone's camera stream.
+2. Collect expert flights (OMPL + tracking) on `columns` into a LeRobot v3 dataset, check
+   it, and plot the recorded flights.
 """
 
 from __future__ import annotations
@@ -47,7 +49,38 @@ def write_gif(frames: np.ndarray, path: Path, fps: int, scale: int = 3) -> Path:
     return path
 
 
-def run_demo(out: str | Path, seed: int = 0, camera: str = "raycast", families=FAMILIES) -> dict:
+def collect_demo_dataset(out: Path, episodes: int, seed: int, camera: str) -> dict:
+    from toolkit.collect.collector import CollectConfig, collect
+    from toolkit.datasets.memory import FrameStore
+    from toolkit.datasets.tools import validate
+    from toolkit.sim.scene import Scene
+
+    root = out / "expert_columns"
+    result = collect(
+        CollectConfig(episodes=episodes, family="columns", seed=seed, camera=camera), root
+    )
+    validate(root)
+    store = FrameStore.load(root)
+    for e in range(min(3, store.num_episodes)):
+        sl = store.episode(e)
+        scene = Scene.loads(store.scenes[e])
+        plot_scene(
+            scene,
+            out / f"expert_{e}.png",
+            [store.states[sl, :3]],
+            ["success"],
+            title=f"{scene.name}: recorded expert flight ({sl.stop - sl.start} steps)",
+        )
+    return {"root": str(root), **result}
+
+
+def run_demo(
+    out: str | Path,
+    seed: int = 0,
+    camera: str = "raycast",
+    families=FAMILIES,
+    expert_episodes: int = 20,
+) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     env = UavAvoidEnv(camera=camera)
@@ -68,5 +101,7 @@ def run_demo(out: str | Path, seed: int = 0, camera: str = "raycast", families=F
             summary[family] = {k: ep[k] for k in ("outcome", "return", "steps")}
     finally:
         env.close()
+    if expert_episodes:
+        summary["expert_dataset"] = collect_demo_dataset(out, expert_episodes, seed, camera)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
