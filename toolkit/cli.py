@@ -28,6 +28,13 @@ def _nonneg_int(text: str) -> int:
     return value
 
 
+def _positive_int(text: str) -> int:
+    value = _nonneg_int(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError("expected a positive integer, got 0")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     from toolkit.bench import WORKLOADS
     from toolkit.collect.planner import PLANNERS
@@ -80,6 +87,14 @@ def build_parser() -> argparse.ArgumentParser:
     d_import = dsub.add_parser("import", help="a robomimic-layout HDF5 back to LeRobot v3")
     d_import.add_argument("input", type=Path)
     d_import.add_argument("out_dir", type=Path)
+
+    pre = sub.add_parser("pretrain", help="behaviour-clone the expert into the CNN-GRU actor")
+    pre.add_argument("--dataset", required=True, type=Path)
+    pre.add_argument("--out", required=True, type=Path)
+    pre.add_argument("--steps", type=_positive_int, default=2000)
+    pre.add_argument("--batch-size", type=_positive_int, default=64)
+    pre.add_argument("--seed", type=_nonneg_int, default=0)
+    pre.add_argument("--no-gru", action="store_true", help="frames as channels (the ablation)")
 
     bench = sub.add_parser("bench", help="print the performance ratio table")
     bench.add_argument("--json", action="store_true", help="print JSON rows instead of a table")
@@ -178,6 +193,19 @@ def _dataset(args) -> None:
         print(f"{args.out_dir}: imported {result['episodes']} episodes")
 
 
+def _pretrain(args) -> None:
+    from toolkit.agents.bc import BCConfig, pretrain
+    from toolkit.agents.configuration import NetworkConfig
+
+    cfg = BCConfig(steps=args.steps, batch_size=args.batch_size, seed=args.seed)
+    result = pretrain(args.dataset, args.out, cfg, NetworkConfig(use_gru=not args.no_gru))
+    how = "stopped early" if result["stopped_early"] else "done"
+    print(
+        f"{args.out}: {how} at step {result['step']}, "
+        f"best validation MSE {result['best_val_loss']:.4f}"
+    )
+
+
 def _bench(args) -> None:
     from toolkit import bench
 
@@ -211,6 +239,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     args = build_parser().parse_args(argv)
+    from toolkit.agents.checkpoint import CheckpointError
     from toolkit.datasets.memory import DatasetError
     from toolkit.sim.scene import SceneError
 
@@ -218,12 +247,20 @@ def main(argv: list[str] | None = None) -> int:
         "scene": _scene,
         "collect": _collect,
         "dataset": _dataset,
+        "pretrain": _pretrain,
         "bench": _bench,
         "demo": _demo,
     }
     try:
         handlers[args.command](args)
-    except (UsageError, SceneError, DatasetError, ValueError, FileNotFoundError) as e:
+    except (
+        UsageError,
+        SceneError,
+        DatasetError,
+        CheckpointError,
+        ValueError,
+        FileNotFoundError,
+    ) as e:
         if os.environ.get("TOOLKIT_DEBUG"):
             raise
         print(f"toolkit: error: {e}", file=sys.stderr)

@@ -1,0 +1,114 @@
+import numpy as np
+import pytest
+import torch
+from safetensors.torch import load_file
+
+from tests.agents.test_networks import SMALL
+from toolkit.agents import load_policy
+from toolkit.agents.bc import BCConfig, pretrain
+from toolkit.agents.checkpoint import CheckpointError, read_metrics
+from toolkit.agents.policy import load_actor
+from toolkit.cli import main
+from toolkit.sim.env import UavAvoidEnv
+
+
+def _weights(run):
+    return load_file(str(run / "actor.safetensors"))
+
+
+def test_bc_overfits_a_tiny_dataset(tiny_dataset, tmp_path):
+    cfg = BCConfig(steps=150, batch_size=16, lr=1e-3, val_fraction=0.0, eval_every=25, seed=0)
+    pretrain(tiny_dataset, tmp_path / "run", cfg, SMALL, progress=False)
+    rows = read_metrics(tmp_path / "run")
+    assert rows[0]["train_loss"] > 10 * rows[-1]["train_loss"], rows
+    assert (tmp_path / "run" / "loss_curve.png").exists()
+
+
+def test_same_seed_same_weights(tiny_dataset, tmp_path):
+    cfg = BCConfig(steps=6, batch_size=8, eval_every=3, seed=4)
+    pretrain(tiny_dataset, tmp_path / "a", cfg, SMALL, progress=False)
+    pretrain(tiny_dataset, tmp_path / "b", cfg, SMALL, progress=False)
+    wa, wb = _weights(tmp_path / "a"), _weights(tmp_path / "b")
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    pretrain(
+        tiny_dataset,
+        tmp_path / "c",
+        BCConfig(steps=6, batch_size=8, eval_every=3, seed=5),
+        SMALL,
+        progress=False,
+    )
+    assert not all(torch.equal(wa[k], _weights(tmp_path / "c")[k]) for k in wa)
+
+
+def test_resumed_run_equals_uninterrupted(tiny_dataset, tmp_path):
+    full = BCConfig(
+        steps=8, batch_size=8, eval_every=2, checkpoint_every=2, val_fraction=0.0, seed=1
+    )
+    pretrain(tiny_dataset, tmp_path / "full", full, SMALL, progress=False)
+    # "Killed" after 4 steps: a run with steps=4 leaves exactly that checkpoint behind.
+    part = tmp_path / "part"
+    pretrain(tiny_dataset, part, BCConfig(**{**full.__dict__, "steps": 4}), SMALL, progress=False)
+    import json
+
+    cfg = json.loads((part / "config.json").read_text())
+    cfg["bc"]["steps"] = 8
+    (part / "config.json").write_text(json.dumps(cfg, indent=2))
+    pretrain(tiny_dataset, part, full, SMALL, progress=False)
+    wa, wb = _weights(tmp_path / "full"), _weights(part)
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    assert [r["step"] for r in read_metrics(part)] == [2, 4, 6, 8]
+    for a, b in zip(read_metrics(tmp_path / "full"), read_metrics(part), strict=True):
+        assert a["train_loss"] == b["train_loss"]
+
+
+def test_save_load_is_exact_and_policy_caches_features(tiny_dataset, tmp_path):
+    run = tmp_path / "run"
+    pretrain(
+        tiny_dataset, run, BCConfig(steps=4, batch_size=8, eval_every=2), SMALL, progress=False
+    )
+    actor, norm, _ = load_actor(run)
+    saved = _weights(run)
+    for k, v in actor.state_dict().items():
+        assert torch.equal(v, saved[k])
+    policy = load_policy(run)
+    env = UavAvoidEnv()
+    obs, _ = env.reset(seed=2)
+    policy.reset()
+    for _ in range(6):
+        a = policy.act(obs)
+        with torch.no_grad():
+            ref = actor.eval()(
+                torch.from_numpy(obs["image"])[None], torch.from_numpy(norm(obs["state"]))[None]
+            )[0]
+        np.testing.assert_allclose(a, ref.numpy(), atol=1e-6)
+        assert a.shape == (3,) and a.dtype == np.float32
+        obs, *_ = env.step(a)
+
+
+def test_bad_runs_and_checkpoints(tiny_dataset, tmp_path, capsys):
+    with pytest.raises(CheckpointError, match="no such run directory"):
+        load_policy(tmp_path / "nope")
+    run = tmp_path / "run"
+    pretrain(
+        tiny_dataset, run, BCConfig(steps=2, batch_size=8, eval_every=2), SMALL, progress=False
+    )
+    (run / "actor.safetensors").write_bytes(b"not safetensors")
+    with pytest.raises(CheckpointError, match="corrupt weights"):
+        load_policy(run)
+    other = tmp_path / "other"
+    wide = SMALL.__class__(**{**SMALL.to_dict(), "hidden": (64, 16)})
+    pretrain(
+        tiny_dataset, other, BCConfig(steps=2, batch_size=8, eval_every=2), wide, progress=False
+    )
+    (run / "actor.safetensors").write_bytes((other / "actor.safetensors").read_bytes())
+    with pytest.raises(CheckpointError, match="has shape"):
+        load_policy(run)
+    with pytest.raises(CheckpointError, match="different config"):
+        pretrain(
+            tiny_dataset, run, BCConfig(steps=3, batch_size=8, eval_every=2), SMALL, progress=False
+        )
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(
+            main(["pretrain", "--dataset", str(tmp_path / "missing"), "--out", str(tmp_path / "x")])
+        )
+    assert exc.value.code == 2 and "not a LeRobot v3 dataset" in capsys.readouterr().err

@@ -1,0 +1,82 @@
+import math
+
+import pytest
+import torch
+
+from toolkit.agents.configuration import NetworkConfig
+from toolkit.agents.networks import Actor, Critic
+
+SMALL = NetworkConfig(channels=(4, 8, 8, 8), feature_dim=32, gru_hidden=32, hidden=(32, 16))
+
+
+def _inputs(b=5, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    return torch.randint(0, 256, (b, 4, 72, 128), dtype=torch.uint8, generator=g), torch.rand(
+        b, 9, generator=g
+    )
+
+
+@pytest.mark.parametrize("use_gru", [True, False])
+def test_shapes_and_ranges(use_gru):
+    cfg = NetworkConfig(use_gru=use_gru)
+    actor, critic = Actor(cfg), Critic(cfg)
+    img, state = _inputs()
+    a = actor(img, state)
+    assert a.shape == (5, 3) and torch.all(a.abs() <= 1)
+    assert critic(img, state, a).shape == (5,)
+    # Final layers start near zero, so do the outputs.
+    assert a.abs().max() < 0.01
+
+
+def test_paper_initialisation():
+    actor, critic = Actor(NetworkConfig()), Critic(NetworkConfig(critic_layernorm=True))
+    for net in (actor, critic):
+        final = net.head[-1]
+        assert final.weight.abs().max() <= 3e-4 and final.bias.abs().max() <= 3e-4
+        for m in net.modules():
+            if isinstance(m, torch.nn.Conv2d | torch.nn.Linear) and m is not final:
+                bound = 1 / math.sqrt(m.weight[0].numel())
+                assert m.weight.abs().max() <= bound
+                assert m.weight.abs().max() > 0.9 * bound  # uniform over the whole range
+    assert any(isinstance(m, torch.nn.LayerNorm) for m in critic.modules())
+    assert not any(isinstance(m, torch.nn.LayerNorm) for m in Critic(NetworkConfig()).modules())
+    assert any(isinstance(m, torch.nn.BatchNorm2d) for m in actor.modules())
+    assert any(isinstance(m, torch.nn.GRU) for m in actor.modules())
+
+
+def test_gru_order_matters():
+    actor = Actor(SMALL).eval()
+    img, state = _inputs(2)
+    flipped = img.flip(1)
+    assert not torch.allclose(actor.trunk(img), actor.trunk(flipped))
+
+
+def test_no_gru_stacks_frames_as_channels():
+    actor = Actor(NetworkConfig(use_gru=False))
+    assert actor.trunk.gru is None
+    assert actor.trunk.encoder.conv[0].in_channels == 4
+    gru = Actor(NetworkConfig())
+    n_nogru = sum(p.numel() for p in actor.parameters())
+    n_gru = sum(p.numel() for p in gru.parameters())
+    assert 0.5 < n_nogru / n_gru < 1.5  # a similar size
+
+
+def test_config_checks_itself():
+    with pytest.raises(ValueError, match="channels"):
+        NetworkConfig(channels=(4, 8, 8, 8, 8, 8, 8, 8))
+    with pytest.raises(ValueError, match="gru_hidden"):
+        NetworkConfig(gru_hidden=0)
+    cfg = NetworkConfig(hidden=(64,))
+    assert NetworkConfig.from_dict(cfg.to_dict()) == cfg
+    with pytest.raises(ValueError, match="unknown field 'colour'"):
+        NetworkConfig.from_dict({"colour": 1})
+
+
+def test_deterministic_construction():
+    torch.manual_seed(3)
+    a = Actor(SMALL)
+    torch.manual_seed(3)
+    b = Actor(SMALL)
+    for pa, pb in zip(a.parameters(), b.parameters(), strict=True):
+        assert torch.equal(pa, pb)
+    assert all(torch.isfinite(p).all() for p in a.parameters())

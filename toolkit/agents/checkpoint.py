@@ -1,0 +1,160 @@
+"""Run directories: `config.json`, weights as `*.safetensors` (never pickle), the
+normalisation stats, `metrics.jsonl`, and a resumable `checkpoint/` written atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+
+CONFIG = "config.json"
+METRICS = "metrics.jsonl"
+NORMALIZER = "normalizer.safetensors"
+CHECKPOINT = "checkpoint"
+
+
+class CheckpointError(ValueError):
+    """A run directory or weights file that cannot be used; the message says why."""
+
+
+def save_module(module: torch.nn.Module, path: Path) -> None:
+    state = {k: v.detach().contiguous().cpu() for k, v in module.state_dict().items()}
+    save_file(state, str(path))
+
+
+def load_module(module: torch.nn.Module, path: Path) -> None:
+    """Load weights exactly; wrong names or shapes are one-line errors."""
+    if not path.exists():
+        raise CheckpointError(f"{path}: missing")
+    try:
+        state = load_file(str(path))
+    except (SafetensorError, OSError) as e:
+        raise CheckpointError(f"{path}: corrupt weights ({e})") from None
+    own = module.state_dict()
+    missing = sorted(set(own) - set(state))
+    unexpected = sorted(set(state) - set(own))
+    if missing or unexpected:
+        what = f"missing {missing[0]!r}" if missing else f"unexpected {unexpected[0]!r}"
+        raise CheckpointError(f"{path}: does not fit this network ({what})")
+    for k, v in state.items():
+        if v.shape != own[k].shape:
+            raise CheckpointError(
+                f"{path}: {k} has shape {tuple(v.shape)}, the network wants {tuple(own[k].shape)}"
+            )
+    module.load_state_dict(state, strict=True)
+
+
+def optimizer_tensors(opt: torch.optim.Optimizer, prefix: str) -> tuple[dict, dict]:
+    """An optimizer's state as flat tensors plus JSON-able hyper-parameters."""
+    sd = opt.state_dict()
+    tensors = {}
+    for pid, st in sd["state"].items():
+        for k, v in st.items():
+            tensors[f"{prefix}.{pid}.{k}"] = torch.as_tensor(v).clone()
+    return tensors, {"param_groups": sd["param_groups"]}
+
+
+def restore_optimizer(opt: torch.optim.Optimizer, tensors: dict, meta: dict, prefix: str) -> None:
+    state: dict = {}
+    for key, v in tensors.items():
+        if not key.startswith(prefix + "."):
+            continue
+        _, pid, name = key.split(".", 2)
+        state.setdefault(int(pid), {})[name] = v
+    opt.load_state_dict({"state": state, "param_groups": meta["param_groups"]})
+
+
+def write_checkpoint(run: Path, tensors: dict[str, torch.Tensor], meta: dict) -> None:
+    """Replace `run/checkpoint` whole or not at all (tmp dir, then rename)."""
+    tmp = run / f"{CHECKPOINT}.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    save_file({k: v.contiguous() for k, v in tensors.items()}, str(tmp / "state.safetensors"))
+    (tmp / "meta.json").write_text(json.dumps(meta))
+    old = run / f"{CHECKPOINT}.old"
+    shutil.rmtree(old, ignore_errors=True)
+    if (run / CHECKPOINT).exists():
+        os.replace(run / CHECKPOINT, old)
+    os.replace(tmp, run / CHECKPOINT)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def read_checkpoint(run: Path) -> tuple[dict, dict] | None:
+    path = run / CHECKPOINT
+    if not path.exists() and (run / f"{CHECKPOINT}.old").exists():
+        path = run / f"{CHECKPOINT}.old"  # a crash between the two renames
+    if not path.exists():
+        return None
+    try:
+        return load_file(str(path / "state.safetensors")), json.loads(
+            (path / "meta.json").read_text()
+        )
+    except (SafetensorError, OSError, json.JSONDecodeError) as e:
+        raise CheckpointError(
+            f"{path}: corrupt checkpoint ({e}); remove it to start over"
+        ) from None
+
+
+def rng_state(rng: np.random.Generator) -> dict:
+    return rng.bit_generator.state
+
+
+def set_rng_state(rng: np.random.Generator, state: dict) -> None:
+    rng.bit_generator.state = state
+
+
+def append_metrics(run: Path, row: dict) -> None:
+    with open(run / METRICS, "a") as f:
+        f.write(json.dumps(row) + "\n")
+
+
+def truncate_metrics(run: Path, step: int) -> None:
+    """Drop rows past `step`: they belong to work a crash threw away."""
+    path = run / METRICS
+    if not path.exists():
+        return
+    rows = [
+        line for line in path.read_text().splitlines() if line and json.loads(line)["step"] <= step
+    ]
+    path.write_text("".join(r + "\n" for r in rows))
+
+
+def read_metrics(run: Path) -> list[dict]:
+    path = Path(run) / METRICS
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line]
+
+
+def read_config(run: Path) -> dict:
+    run = Path(run)
+    if not run.is_dir():
+        raise CheckpointError(f"{run}: no such run directory")
+    path = run / CONFIG
+    if not path.exists():
+        raise CheckpointError(f"{run}: no {CONFIG}; not a toolkit run")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise CheckpointError(f"{path}: corrupt JSON ({e})") from None
+
+
+def check_same_config(run: Path, config: dict) -> None:
+    """A run directory may only be resumed with the config it was started with."""
+    path = run / CONFIG
+    if path.exists():
+        old = read_config(run)
+        if old != config:
+            diff = sorted(k for k in set(old) | set(config) if old.get(k) != config.get(k))
+            raise CheckpointError(
+                f"{run}: was started with a different config ({', '.join(diff)}); use a new --out"
+            )
+    else:
+        run.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(config, indent=2))

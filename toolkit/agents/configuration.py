@@ -1,0 +1,63 @@
+"""Network configuration, checked on construction (each bad value is named)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """The actor/critic of the paper's Fig. 4: a per-frame CNN, a GRU over the 4 frames,
+    the max-min normalised state joined after it, then tanh layers."""
+
+    stack: int = 4
+    height: int = 72
+    width: int = 128
+    state_dim: int = 9
+    action_dim: int = 3
+    channels: tuple[int, ...] = (16, 32, 32, 64)  # conv widths, each with stride 2
+    feature_dim: int = 256  # per-frame feature from the CNN
+    gru_hidden: int = 256
+    hidden: tuple[int, ...] = (256, 128)  # tanh layers after the GRU
+    use_gru: bool = True  # False: frames stacked as channels (the ablation)
+    critic_layernorm: bool = False  # off in the paper
+    final_init: float = 3e-4  # U[-a, a] for the last layers (pixel case)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "stack",
+            "height",
+            "width",
+            "state_dim",
+            "action_dim",
+            "feature_dim",
+            "gru_hidden",
+        ):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value <= 0:
+                raise ValueError(f"NetworkConfig.{name} must be a positive integer, got {value!r}")
+        for name in ("channels", "hidden"):
+            value = tuple(getattr(self, name))
+            if not value or any(not isinstance(v, int) or v <= 0 for v in value):
+                raise ValueError(f"NetworkConfig.{name} must be positive integers, got {value!r}")
+            object.__setattr__(self, name, value)
+        if not self.final_init > 0:
+            raise ValueError(f"NetworkConfig.final_init must be positive, got {self.final_init!r}")
+        if self.height >> len(self.channels) < 1 or self.width >> len(self.channels) < 1:
+            raise ValueError(
+                f"NetworkConfig.channels: {len(self.channels)} stride-2 layers are too many "
+                f"for {self.height}x{self.width} frames"
+            )
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["channels"], d["hidden"] = list(self.channels), list(self.hidden)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> NetworkConfig:
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"NetworkConfig: unknown field {unknown[0]!r}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
