@@ -96,6 +96,39 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--seed", type=_nonneg_int, default=0)
     pre.add_argument("--no-gru", action="store_true", help="frames as channels (the ablation)")
 
+    warm = sub.add_parser("warmstart", help="fit a critic to the BC actor on demo transitions")
+    warm.add_argument("--dataset", required=True, type=Path)
+    warm.add_argument("--init", required=True, type=Path, help="a `toolkit pretrain` run")
+    warm.add_argument("--out", required=True, type=Path)
+    warm.add_argument("--steps", type=_positive_int, default=2000)
+    warm.add_argument(
+        "--no-mc-bound", action="store_true", help="plain TD targets, no MC lower bound"
+    )
+    warm.add_argument("--seed", type=_nonneg_int, default=0)
+
+    def online_args(p, with_demos: bool) -> None:
+        p.add_argument("--out", required=True, type=Path)
+        p.add_argument("--env-steps", type=_positive_int, default=5000)
+        p.add_argument("--family", default="columns", choices=FAMILIES)
+        p.add_argument("--eval-family", default="boxes", choices=FAMILIES)
+        p.add_argument("--eval-every", type=_positive_int, default=1000)
+        p.add_argument("--eval-episodes", type=_positive_int, default=5)
+        p.add_argument("--noise", default="gaussian", choices=("gaussian", "ou"))
+        p.add_argument("--noise-sigma", type=float, default=0.1)
+        p.add_argument("--batch-size", type=_positive_int, default=256)
+        p.add_argument("--seed", type=_nonneg_int, default=0)
+        if with_demos:
+            p.add_argument("--demo-ratio", type=float, default=0.5)
+            p.add_argument("--actor-warmup", type=_nonneg_int, default=500)
+            p.add_argument("--bc-weight", type=float, default=0.0)
+
+    fine = sub.add_parser("finetune", help="online DDPG from a warm-started run, with demos")
+    fine.add_argument("--init", required=True, type=Path, help="a `toolkit warmstart` run")
+    fine.add_argument("--dataset", required=True, type=Path)
+    online_args(fine, True)
+    scr = sub.add_parser("scratch", help="the paper's DDPG from random initialisation")
+    online_args(scr, False)
+
     bench = sub.add_parser("bench", help="print the performance ratio table")
     bench.add_argument("--json", action="store_true", help="print JSON rows instead of a table")
     bench.add_argument("--only", choices=WORKLOADS)
@@ -206,6 +239,66 @@ def _pretrain(args) -> None:
     )
 
 
+def _warmstart(args) -> None:
+    from toolkit.agents.ddpg import DDPGConfig
+    from toolkit.agents.warmstart import WarmstartConfig, warmstart
+
+    cfg = WarmstartConfig(
+        steps=args.steps, seed=args.seed, ddpg=DDPGConfig(mc_lower_bound=not args.no_mc_bound)
+    )
+    r = warmstart(args.dataset, args.init, args.out, cfg)
+    print(
+        f"{args.out}: mean Q {r['mean_q']:.3f} vs MC return {r['mean_mc_return']:.3f} on "
+        f"{r['held_out_episodes']} held-out episodes ({100 * r['calibration_error']:.1f}% off)"
+    )
+
+
+def _online_config(args, with_demos: bool):
+    from toolkit.agents.ddpg import DDPGConfig
+    from toolkit.agents.online import OnlineConfig
+
+    extra = {}
+    if with_demos:
+        extra = {
+            "demo_ratio": args.demo_ratio,
+            "actor_warmup": args.actor_warmup,
+            "bc_weight": args.bc_weight,
+        }
+    return OnlineConfig(
+        env_steps=args.env_steps,
+        family=args.family,
+        eval_family=args.eval_family,
+        eval_every=args.eval_every,
+        eval_episodes=args.eval_episodes,
+        noise=args.noise,
+        noise_sigma=args.noise_sigma,
+        seed=args.seed,
+        ddpg=DDPGConfig(batch_size=args.batch_size),
+        **extra,
+    )
+
+
+def _report_online(out, r) -> None:
+    print(
+        f"{out}: {r['env_steps']} env steps, {r['episodes']} episodes; held-out success "
+        f"{100 * r['initial_eval_success']:.0f}% -> {100 * r['final_eval_success']:.0f}%"
+    )
+
+
+def _finetune(args) -> None:
+    from toolkit.agents.online import finetune
+
+    _report_online(
+        args.out, finetune(args.init, args.dataset, args.out, _online_config(args, True))
+    )
+
+
+def _scratch(args) -> None:
+    from toolkit.agents.online import scratch
+
+    _report_online(args.out, scratch(args.out, _online_config(args, False)))
+
+
 def _bench(args) -> None:
     from toolkit import bench
 
@@ -248,6 +341,9 @@ def main(argv: list[str] | None = None) -> int:
         "collect": _collect,
         "dataset": _dataset,
         "pretrain": _pretrain,
+        "warmstart": _warmstart,
+        "finetune": _finetune,
+        "scratch": _scratch,
         "bench": _bench,
         "demo": _demo,
     }

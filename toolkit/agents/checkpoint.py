@@ -75,7 +75,11 @@ def write_checkpoint(run: Path, tensors: dict[str, torch.Tensor], meta: dict) ->
     tmp = run / f"{CHECKPOINT}.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    save_file({k: v.contiguous() for k, v in tensors.items()}, str(tmp / "state.safetensors"))
+    # Clones: modules may share tensors (the critic reuses the actor's frozen encoder).
+    save_file(
+        {k: v.detach().clone().contiguous() for k, v in tensors.items()},
+        str(tmp / "state.safetensors"),
+    )
     (tmp / "meta.json").write_text(json.dumps(meta))
     old = run / f"{CHECKPOINT}.old"
     shutil.rmtree(old, ignore_errors=True)

@@ -1,0 +1,198 @@
+"""DDPG on frozen per-frame features: the update step, the critic warm-start and the
+online loop shared by `finetune` (from a warm-started run, with demos) and `scratch` (the
+paper's DDPG from random initialisation, no demos).
+
+On a CPU an end-to-end update of the paper-size CNN-GRU runs ~1/s, so the per-frame CNN is
+frozen (BC-pretrained for finetune, random for scratch) and its features are computed once,
+when a frame enters replay; the GRUs and heads of actor and critic learn.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from toolkit.agents.networks import Actor, Critic
+from toolkit.agents.replay import FeatureBatch, FeatureReplay, discounted_returns
+from toolkit.datasets.memory import FrameStore, MinMaxNormalizer
+
+
+@dataclass(frozen=True)
+class DDPGConfig:
+    gamma: float = 0.99
+    tau: float = 0.001
+    actor_lr: float = 1e-4
+    critic_lr: float = 1e-3
+    critic_l2: float = 1e-2
+    batch_size: int = 256
+    mc_lower_bound: bool = True  # Cal-QL-style: TD targets never below the demo's MC return
+
+    def __post_init__(self) -> None:
+        if not 0 < self.gamma <= 1:
+            raise ValueError(f"gamma must be in (0, 1], got {self.gamma!r}")
+        if not 0 < self.tau <= 1:
+            raise ValueError(f"tau must be in (0, 1], got {self.tau!r}")
+        for name in ("actor_lr", "critic_lr"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+        if self.critic_l2 < 0:
+            raise ValueError(f"critic_l2 must be >= 0, got {self.critic_l2!r}")
+        if not isinstance(self.batch_size, int) or self.batch_size <= 0:
+            raise ValueError(f"batch_size must be a positive integer, got {self.batch_size!r}")
+
+
+# -- networks on features ---------------------------------------------------------------------
+def act_from_features(actor: Actor, feats: torch.Tensor, state_n: torch.Tensor) -> torch.Tensor:
+    return actor.from_trunk(actor.trunk.from_features(feats), state_n)
+
+
+def q_from_features(
+    critic: Critic, feats: torch.Tensor, state_n: torch.Tensor, action: torch.Tensor
+):
+    return critic.from_trunk(critic.trunk.from_features(feats), state_n, action)
+
+
+@torch.no_grad()
+def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
+    """target <- tau * source + (1 - tau) * target, parameters and buffers alike."""
+    for t, s in zip(target.parameters(), source.parameters(), strict=True):
+        t.lerp_(s, tau)
+    for t, s in zip(target.buffers(), source.buffers(), strict=True):
+        if t.dtype.is_floating_point:
+            t.lerp_(s, tau)
+        else:
+            t.copy_(s)
+
+
+@torch.no_grad()
+def encode_frames(actor: Actor, frames: np.ndarray, batch: int = 512) -> torch.Tensor:
+    """Frozen per-frame features of uint8 frames (N, H, W) -> (N, F)."""
+    enc = actor.trunk.encoder.eval()
+    out = []
+    for i in range(0, len(frames), batch):
+        x = torch.from_numpy(frames[i : i + batch]).float().div_(255.0).unsqueeze(1)
+        out.append(enc(x))
+    return torch.cat(out) if out else torch.zeros(0, actor.cfg.feature_dim)
+
+
+def demo_replay(
+    store: FrameStore, feats: torch.Tensor, gamma: float, episodes=None
+) -> FeatureReplay:
+    """The dataset as feature replay; each episode's last frame is repeated as its final
+    observation (recorded successes end in a terminal, so its value is never used)."""
+    episodes = range(store.num_episodes) if episodes is None else episodes
+    rows = sum(store.ends[e] - store.starts[e] + 1 for e in episodes)
+    replay = FeatureReplay(int(rows), feats.shape[1])
+    for e in episodes:
+        sl = store.episode(e)
+        obs = np.append(np.arange(sl.start, sl.stop), sl.stop - 1)
+        rewards = store.rewards[sl]
+        terminal = bool(store.dones[sl.stop - 1]) and (
+            bool(store.successes[sl.stop - 1]) or rewards[-1] <= -2
+        )
+        replay.add_episode(
+            feats[obs],
+            store.states[obs],
+            store.actions[sl],
+            rewards,
+            terminal,
+            discounted_returns(rewards, gamma),
+        )
+    return replay
+
+
+# -- the update step --------------------------------------------------------------------------
+class Learner:
+    """Actor, critic, their targets and optimisers; `update` is one DDPG step."""
+
+    def __init__(
+        self, actor: Actor, critic: Critic, normalizer: MinMaxNormalizer, cfg: DDPGConfig
+    ) -> None:
+        self.actor, self.critic, self.normalizer, self.cfg = actor, critic, normalizer, cfg
+        for m in (actor.trunk.encoder, critic.trunk.encoder):
+            m.eval().requires_grad_(False)  # frozen: features are cached in replay
+        self.actor_target = copy.deepcopy(actor).requires_grad_(False)
+        self.critic_target = copy.deepcopy(critic).requires_grad_(False)
+        trainable = lambda m: [p for p in m.parameters() if p.requires_grad]  # noqa: E731
+        self.actor_opt = torch.optim.Adam(trainable(actor), lr=cfg.actor_lr)
+        self.critic_opt = torch.optim.Adam(
+            trainable(critic), lr=cfg.critic_lr, weight_decay=cfg.critic_l2
+        )
+
+    def td_target(self, b: FeatureBatch) -> torch.Tensor:
+        with torch.no_grad():
+            ns = self.normalizer(b.next_state)
+            next_q = q_from_features(
+                self.critic_target,
+                b.next_feats,
+                ns,
+                act_from_features(self.actor_target, b.next_feats, ns),
+            )
+            y = b.reward + self.cfg.gamma * (1.0 - b.terminal) * next_q
+            if self.cfg.mc_lower_bound:
+                y = torch.maximum(y, b.mc_return)
+        return y
+
+    def critic_loss(self, b: FeatureBatch) -> torch.Tensor:
+        q = q_from_features(self.critic, b.feats, self.normalizer(b.state), b.action)
+        return torch.mean((q - self.td_target(b)) ** 2)
+
+    def update(
+        self,
+        b: FeatureBatch,
+        update_actor: bool = True,
+        bc_weight: float = 0.0,
+        bc_batch: FeatureBatch | None = None,
+    ) -> dict[str, torch.Tensor]:
+        critic_loss = self.critic_loss(b)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+        out = {"critic_loss": critic_loss.detach()}
+        if update_actor:
+            s = self.normalizer(b.state)
+            actor_loss = -q_from_features(
+                self.critic, b.feats, s, act_from_features(self.actor, b.feats, s)
+            ).mean()
+            if bc_weight > 0 and bc_batch is not None:  # TD3+BC-style pull toward the demos
+                a = act_from_features(self.actor, bc_batch.feats, self.normalizer(bc_batch.state))
+                actor_loss = actor_loss + bc_weight * torch.mean((a - bc_batch.action) ** 2)
+            self.actor_opt.zero_grad(set_to_none=True)
+            actor_loss.backward()
+            self.actor_opt.step()
+            out["actor_loss"] = actor_loss.detach()
+            soft_update(self.actor_target, self.actor, self.cfg.tau)
+        soft_update(self.critic_target, self.critic, self.cfg.tau)
+        return out
+
+    def modules(self) -> dict[str, nn.Module]:
+        return {
+            "actor": self.actor,
+            "critic": self.critic,
+            "actor_target": self.actor_target,
+            "critic_target": self.critic_target,
+        }
+
+
+@torch.no_grad()
+def calibration(learner: Learner, replay: FeatureReplay, batch: int = 1024) -> dict[str, float]:
+    """Mean Q(s, a) on demo transitions against their mean discounted MC return."""
+    rows = np.flatnonzero(replay.valid[: replay.size])
+    q_sum = g_sum = 0.0
+    for i in range(0, len(rows), batch):
+        b = replay.batch(rows[i : i + batch])
+        q = q_from_features(learner.critic, b.feats, learner.normalizer(b.state), b.action)
+        q_sum += float(q.sum())
+        g_sum += float(b.mc_return.sum())
+    n = max(len(rows), 1)
+    mean_q, mean_g = q_sum / n, g_sum / n
+    return {
+        "mean_q": mean_q,
+        "mean_mc_return": mean_g,
+        "q_over_mc": mean_q / mean_g if abs(mean_g) > 1e-9 else math.nan,
+    }

@@ -1,0 +1,176 @@
+"""`toolkit warmstart`: fit a critic to the BC actor on demo transitions before any online
+step, so that fine-tuning does not start from a random critic (the "unlearning" dip that
+IBRL, Cal-QL and WSRL document). TD targets come from target networks with the actor's own
+actions at next states; by default they are bounded below by the Monte-Carlo return."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors.torch import save_file
+
+from toolkit.agents import checkpoint as ck
+from toolkit.agents.configuration import NetworkConfig
+from toolkit.agents.ddpg import DDPGConfig, Learner, calibration, demo_replay, encode_frames
+from toolkit.agents.networks import Critic
+from toolkit.agents.policy import load_actor
+from toolkit.datasets.memory import FrameStore
+
+
+@dataclass(frozen=True)
+class WarmstartConfig:
+    steps: int = 2000
+    val_fraction: float = 0.2  # held-out demo episodes for the calibration figure
+    eval_every: int = 200
+    seed: int = 0
+    ddpg: DDPGConfig = field(default_factory=DDPGConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("steps", "eval_every"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+                raise ValueError(
+                    f"WarmstartConfig.{name} must be a positive integer, got {value!r}"
+                )
+        if not 0 < self.val_fraction < 1:
+            raise ValueError(
+                f"WarmstartConfig.val_fraction must be in (0, 1), got {self.val_fraction!r}"
+            )
+
+
+def build_critic(actor, net: NetworkConfig) -> Critic:
+    """A critic sharing the actor's frozen frame encoder; its GRU starts from the actor's."""
+    critic = Critic(net)
+    critic.trunk.encoder = actor.trunk.encoder
+    critic.trunk.gru.load_state_dict(actor.trunk.gru.state_dict())
+    return critic
+
+
+def save_run(out: Path, learner: Learner) -> None:
+    for name, module in learner.modules().items():
+        ck.save_module(module, out / f"{name}.safetensors")
+    save_file(
+        {k: torch.from_numpy(v) for k, v in learner.normalizer.state_dict().items()},
+        str(out / ck.NORMALIZER),
+    )
+
+
+def warmstart(
+    dataset: str | Path,
+    init: str | Path,
+    out: str | Path,
+    cfg: WarmstartConfig,
+    progress: bool = True,
+) -> dict:
+    from tqdm import tqdm
+
+    out, init = Path(out), Path(init)
+    actor, normalizer, init_config = load_actor(init)
+    net = NetworkConfig.from_dict(init_config["network"])
+    if not net.use_gru:
+        raise ck.CheckpointError(
+            f"{init}: a --no-gru actor has no per-frame features to freeze; "
+            "warm-start and fine-tune need the GRU actor"
+        )
+    config = {
+        "kind": "warmstart",
+        "dataset": str(Path(dataset).resolve()),
+        "init": str(init.resolve()),
+        "warmstart": {**asdict(cfg), "ddpg": asdict(cfg.ddpg)},
+        "network": net.to_dict(),
+    }
+    ck.check_same_config(out, config)
+    torch.manual_seed(cfg.seed)
+    critic = build_critic(actor, net)
+    learner = Learner(actor, critic, normalizer, cfg.ddpg)
+
+    store = FrameStore.load(dataset)
+    feats = encode_frames(actor, store.frames)
+    rng = np.random.default_rng(cfg.seed)
+    order = rng.permutation(store.num_episodes)
+    n_val = max(1, round(cfg.val_fraction * store.num_episodes))
+    if store.num_episodes < 2:
+        raise ValueError(f"{dataset}: warm-start needs at least 2 episodes (one held out)")
+    train = demo_replay(store, feats, cfg.ddpg.gamma, sorted(order[n_val:]))
+    val = demo_replay(store, feats, cfg.ddpg.gamma, sorted(order[:n_val]))
+
+    step = 0
+    saved = ck.read_checkpoint(out)
+    if saved is not None:
+        tensors, meta = saved
+        for name in ("critic", "critic_target"):
+            getattr(learner, name).load_state_dict(
+                {k[len(name) + 1 :]: v for k, v in tensors.items() if k.startswith(name + ".")}
+            )
+        ck.restore_optimizer(learner.critic_opt, tensors, meta["optimizer"], "opt")
+        ck.set_rng_state(rng, meta["rng"])
+        torch.set_rng_state(tensors["torch_rng"])
+        step = meta["step"]
+        ck.truncate_metrics(out, step)
+    elif (out / ck.METRICS).exists():
+        (out / ck.METRICS).unlink()
+
+    bar = tqdm(total=cfg.steps, initial=step, desc="warmstart", unit="step", disable=not progress)
+    losses = []
+    while step < cfg.steps:
+        out_losses = learner.update(train.sample(rng, cfg.ddpg.batch_size), update_actor=False)
+        losses.append(out_losses["critic_loss"])
+        step += 1
+        bar.update(1)
+        if step % cfg.eval_every == 0 or step == cfg.steps:
+            row = {
+                "step": step,
+                "critic_loss": float(torch.stack(losses).mean()),
+                **calibration(learner, val),
+            }
+            losses = []
+            ck.append_metrics(out, row)
+            bar.set_postfix(q=f"{row['mean_q']:.2f}", mc=f"{row['mean_mc_return']:.2f}")
+            tensors = {f"critic.{k}": v for k, v in learner.critic.state_dict().items()}
+            tensors.update(
+                {f"critic_target.{k}": v for k, v in learner.critic_target.state_dict().items()}
+            )
+            opt_t, opt_meta = ck.optimizer_tensors(learner.critic_opt, "opt")
+            tensors.update(opt_t)
+            tensors["torch_rng"] = torch.get_rng_state()
+            ck.write_checkpoint(
+                out, tensors, {"step": step, "optimizer": opt_meta, "rng": ck.rng_state(rng)}
+            )
+    bar.close()
+    save_run(out, learner)
+    result = {"step": step, **calibration(learner, val), "held_out_episodes": n_val}
+    result["calibration_error"] = (
+        abs(result["q_over_mc"] - 1.0) if not math.isnan(result["q_over_mc"]) else math.nan
+    )
+    (out / "calibration.json").write_text(json.dumps(result, indent=2))
+    plot_calibration(out)
+    return result
+
+
+def plot_calibration(run: Path) -> Path | None:
+    rows = ck.read_metrics(run)
+    if not rows:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    steps = [r["step"] for r in rows]
+    ax.plot(steps, [r["mean_q"] for r in rows], label="mean Q(s, a), held-out demos")
+    ax.axhline(rows[-1]["mean_mc_return"], color="k", ls="--", label="mean MC return")
+    ax.set_xlabel("critic update")
+    ax.set_ylabel("value")
+    ax.set_title("critic warm-start calibration")
+    ax.legend()
+    fig.tight_layout()
+    path = Path(run) / "calibration.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
