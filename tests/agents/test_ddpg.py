@@ -11,7 +11,7 @@ from toolkit.agents import checkpoint as ck
 from toolkit.agents import load_policy
 from toolkit.agents.bc import BCConfig, pretrain
 from toolkit.agents.ddpg import DDPGConfig, Learner, demo_replay, encode_frames, soft_update
-from toolkit.agents.networks import Actor, Critic
+from toolkit.agents.networks import Actor
 from toolkit.agents.online import OnlineConfig, finetune, scratch
 from toolkit.agents.replay import FeatureReplay, discounted_returns
 from toolkit.agents.warmstart import WarmstartConfig, build_critic, warmstart
