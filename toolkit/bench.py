@@ -6,7 +6,7 @@ import importlib.util
 import json
 from pathlib import Path
 
-WORKLOADS = ("sim", "collect", "data")  # one benchmarks/bench_<name>.py each
+WORKLOADS = ("sim", "collect", "data", "agents")  # one benchmarks/bench_<name>.py each
 
 
 def benchmarks_dir() -> Path:
@@ -34,9 +34,13 @@ def run(only: str | None = None, quick: bool = False) -> list[dict]:
 def format_table(rows: list[dict]) -> str:
     lines = ["| benchmark | value | unit | target | met |", "|---|---:|---|---:|---|"]
     for r in rows:
-        target = r.get("target")
-        met = "" if target is None else ("yes" if r["value"] >= target else "no")
-        goal = "" if target is None else f">= {target}"
+        target, ceiling = r.get("target"), r.get("max")
+        if target is not None:
+            goal, met = f">= {target}", "yes" if r["value"] >= target else "no"
+        elif ceiling is not None:
+            goal, met = f"<= {ceiling}", "yes" if r["value"] <= ceiling else "no"
+        else:
+            goal = met = ""
         value = f"{r['value']:.3g}" if r["unit"] == "ratio" else f"{r['value']:,.0f}"
         lines.append(f"| {r['name']} | {value} | {r['unit']} | {goal} | {met} |")
     return "\n".join(lines)

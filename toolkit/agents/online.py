@@ -155,6 +155,7 @@ def train_online(
     from toolkit.sim.env import UavAvoidEnv
 
     actor, normalizer = learner.actor, learner.normalizer
+    out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(cfg.seed)
     noise = Noise(cfg, np.random.default_rng(cfg.seed + 1))
     # An episode of T steps takes T + 1 rows, so 2 * env_steps rows always suffice.

@@ -1,0 +1,124 @@
+"""Agent throughput: BC and DDPG updates against a bare forward/backward of the same
+networks on a fixed batch (the ratio is what sampling and bookkeeping cost), env steps/s
+while fine-tuning, and replay memory per transition in frames."""
+
+from __future__ import annotations
+
+import shutil
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from toolkit.agents.bc import bc_loss
+from toolkit.agents.checkpoint import read_metrics
+from toolkit.agents.configuration import NetworkConfig
+from toolkit.agents.ddpg import DDPGConfig, Learner, demo_replay, encode_frames
+from toolkit.agents.networks import Actor
+from toolkit.agents.online import OnlineConfig, train_online
+from toolkit.agents.warmstart import build_critic
+from toolkit.collect.collector import CollectConfig, collect
+from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
+
+
+def _rate(fn, batch: int, seconds: float, repeats: int) -> float:
+    fn()
+    rates = []
+    for _ in range(repeats):
+        n, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            fn()
+            n += batch
+        rates.append(n / (time.perf_counter() - t0))
+    return statistics.median(rates)
+
+
+def run(quick: bool = False) -> list[dict]:
+    seconds, repeats = (1.0, 3) if quick else (3.0, 5)
+    tmp = Path(tempfile.mkdtemp(prefix="bench_agents_"))
+    try:
+        collect(
+            CollectConfig(episodes=4, family="spheres", block_size=4), tmp / "ds", progress=False
+        )
+        store = FrameStore.load(tmp / "ds")
+        norm = MinMaxNormalizer.fit(store.states)
+        net = NetworkConfig()
+        torch.manual_seed(0)
+
+        # -- BC: our step (sample, normalise, forward, backward, Adam) vs a fixed batch.
+        actor = Actor(net)
+        opt = torch.optim.Adam(actor.parameters(), lr=1e-4)
+        sampler = TransitionSampler(store, seed=0)
+        bc_batch = 64
+        fixed = sampler.sample(bc_batch)
+        fixed_state = norm(fixed.state)
+
+        def bare_bc():
+            loss = torch.mean((actor(fixed.image, fixed_state) - fixed.action) ** 2)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+
+        def our_bc():
+            loss = bc_loss(actor, sampler.sample(bc_batch), norm)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+
+        bc_bare = _rate(bare_bc, bc_batch, seconds, repeats)
+        bc_ours = _rate(our_bc, bc_batch, seconds, repeats)
+
+        # -- DDPG on cached features at B=256.
+        cfg = DDPGConfig()
+        learner = Learner(actor, build_critic(actor, net), norm, cfg)
+        demos = demo_replay(store, encode_frames(actor, store.frames), cfg.gamma)
+        rng = np.random.default_rng(0)
+        fixed_fb = demos.sample(rng, cfg.batch_size)
+        ddpg_bare = _rate(lambda: learner.update(fixed_fb), cfg.batch_size, seconds, repeats)
+        ddpg_ours = _rate(
+            lambda: learner.update(demos.sample(rng, cfg.batch_size)),
+            cfg.batch_size,
+            seconds,
+            repeats,
+        )
+
+        # -- A short fine-tune: env steps/s with one update per step, and replay size.
+        online = OnlineConfig(
+            env_steps=60 if quick else 200, eval_every=10**6, eval_episodes=1, actor_warmup=0
+        )
+        result = train_online(learner, demos, tmp / "ft", online, progress=False)
+        env_rate = [r for r in read_metrics(tmp / "ft") if "env_steps_per_s" in r][-1][
+            "env_steps_per_s"
+        ]
+        frame_bytes = store.frames[0].nbytes
+        replay_frames = result["replay_bytes_per_transition"] / frame_bytes
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return [
+        {"name": "agents/bc_bare_b64", "value": bc_bare, "unit": "samples/s"},
+        {"name": "agents/bc_b64", "value": bc_ours, "unit": "samples/s"},
+        {"name": "agents/bc_vs_bare", "value": bc_ours / bc_bare, "unit": "ratio", "target": 0.85},
+        {"name": "agents/ddpg_bare_b256", "value": ddpg_bare, "unit": "samples/s"},
+        {"name": "agents/ddpg_b256", "value": ddpg_ours, "unit": "samples/s"},
+        {
+            "name": "agents/ddpg_vs_bare",
+            "value": ddpg_ours / ddpg_bare,
+            "unit": "ratio",
+            "target": 0.85,
+        },
+        {"name": "agents/finetune_env_steps", "value": env_rate, "unit": "steps/s"},
+        {
+            "name": "agents/replay_frames_per_transition",
+            "value": replay_frames,
+            "unit": "ratio",
+            "max": 1.1,
+        },
+    ]
+
+
+if __name__ == "__main__":
+    for row in run():
+        print(row)
