@@ -38,6 +38,7 @@ def _positive_int(text: str) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from toolkit.bench import WORKLOADS
     from toolkit.collect.planner import PLANNERS
+    from toolkit.eval.suites import SUITES
     from toolkit.sim.families import FAMILIES
 
     p = _Parser(prog="toolkit", description="UAV obstacle-avoidance toolkit")
@@ -128,6 +129,21 @@ def build_parser() -> argparse.ArgumentParser:
     online_args(fine, True)
     scr = sub.add_parser("scratch", help="the paper's DDPG from random initialisation")
     online_args(scr, False)
+
+    ev = sub.add_parser("eval", help="roll a policy out over a suite or a scene directory")
+    ev.add_argument("--policy", required=True, help="a run directory, or 'expert'")
+    where = ev.add_mutually_exclusive_group(required=True)
+    where.add_argument("--suite", choices=SUITES)
+    where.add_argument("--scenes", type=Path)
+    ev.add_argument("--episodes", type=_positive_int, required=True, help="per suite row")
+    ev.add_argument("--out", required=True, type=Path)
+    ev.add_argument("--workers", type=_positive_int, default=1)
+    ev.add_argument("--camera", default="raycast", choices=("gl", "raycast"))
+    ev.add_argument("--no-videos", action="store_true")
+
+    rep = sub.add_parser("report", help="markdown + PNG figures from eval and run directories")
+    rep.add_argument("dirs", type=Path, nargs="+")
+    rep.add_argument("--out", type=Path, default=Path("report"))
 
     bench = sub.add_parser("bench", help="print the performance ratio table")
     bench.add_argument("--json", action="store_true", help="print JSON rows instead of a table")
@@ -299,6 +315,36 @@ def _scratch(args) -> None:
     _report_online(args.out, scratch(args.out, _online_config(args, False)))
 
 
+def _eval(args) -> None:
+    from toolkit.eval.runner import EvalConfig, evaluate
+
+    cfg = EvalConfig(
+        policy=args.policy,
+        episodes=args.episodes,
+        suite=args.suite,
+        scenes=str(args.scenes) if args.scenes else None,
+        workers=args.workers,
+        camera=args.camera,
+        videos=not args.no_videos,
+    )
+    result = evaluate(cfg, args.out)
+    for row, s in result["suites"].items():
+        lo, hi = s["success_ci"]
+        print(
+            f"{row:18s} success {100 * s['success_rate']:5.1f}% [{100 * lo:.0f}, {100 * hi:.0f}]  "
+            f"collision {100 * s['collision_rate']:5.1f}%  "
+            f"timeout {100 * s['timeout_rate']:5.1f}%  "
+            f"SPL {s['spl']:.2f}"
+        )
+    print(f"results in {args.out}/results.json")
+
+
+def _report(args) -> None:
+    from toolkit.eval.report import report
+
+    print(f"wrote {report(args.dirs, args.out)}")
+
+
 def _bench(args) -> None:
     from toolkit import bench
 
@@ -344,6 +390,8 @@ def main(argv: list[str] | None = None) -> int:
         "warmstart": _warmstart,
         "finetune": _finetune,
         "scratch": _scratch,
+        "eval": _eval,
+        "report": _report,
         "bench": _bench,
         "demo": _demo,
     }

@@ -1,0 +1,1 @@
+"""Evaluation on held-out obstacle shapes: suites, rollouts, metrics, figures, reports."""
