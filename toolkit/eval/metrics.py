@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -58,10 +59,12 @@ def iqm_with_ci(
     from rliable import metrics
 
     scores = np.atleast_2d(np.asarray(scores, dtype=float))
-    est, cis = rly.get_interval_estimates(
-        {"x": scores},
-        lambda x: np.array([metrics.aggregate_iqm(x)]),
-        reps=reps,
-        random_state=np.random.RandomState(seed),
-    )
+    with warnings.catch_warnings():  # arch's notice about rliable's random_state argument
+        warnings.simplefilter("ignore", FutureWarning)
+        est, cis = rly.get_interval_estimates(
+            {"x": scores},
+            lambda x: np.array([metrics.aggregate_iqm(x)]),
+            reps=reps,
+            random_state=np.random.RandomState(seed),
+        )
     return float(est["x"][0]), (float(cis["x"][0, 0]), float(cis["x"][1, 0]))

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
 from pathlib import Path
 
@@ -175,4 +174,4 @@ def report(dirs: list[str | Path], out: str | Path) -> Path:
         ]
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n")
-    return Path(os.path.relpath(path))
+    return path

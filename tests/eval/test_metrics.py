@@ -1,0 +1,62 @@
+import numpy as np
+import pytest
+
+from toolkit.eval.metrics import iqm_with_ci, spl, summarize, wilson_interval
+
+
+@pytest.mark.parametrize(
+    "k, n, lo, hi",
+    [
+        (8, 10, 0.4902, 0.9433),
+        (0, 10, 0.0, 0.2775),
+        (10, 10, 0.7225, 1.0),
+        (50, 100, 0.4038, 0.5962),
+    ],
+)
+def test_wilson_against_known_values(k, n, lo, hi):
+    a, b = wilson_interval(k, n)
+    assert a == pytest.approx(lo, abs=1e-4) and b == pytest.approx(hi, abs=1e-4)
+
+
+def test_spl_by_hand():
+    # success with a detour, success shorter than the reference, a failure, an unsolvable reference
+    assert spl(
+        [True, True, False, True], [12.0, 9.0, 3.0, 5.0], [10.0, 10.0, 10.0, 0.0]
+    ) == pytest.approx((10 / 12 + 1.0 + 0 + 0) / 4)
+    assert spl([], [], []) == 0.0
+
+
+def test_summary_fields():
+    rows = [
+        {
+            "success": True,
+            "collision": False,
+            "timeout": False,
+            "path_length": 10.0,
+            "expert_path_length": 10.0,
+            "min_clearance": 0.5,
+            "return": 3.0,
+        },
+        {
+            "success": False,
+            "collision": True,
+            "timeout": False,
+            "path_length": 4.0,
+            "expert_path_length": 10.0,
+            "min_clearance": -0.1,
+            "return": -1.0,
+        },
+    ]
+    s = summarize(rows)
+    assert s["episodes"] == 2 and s["success_rate"] == 0.5 and s["collision_rate"] == 0.5
+    assert s["timeout_rate"] == 0.0 and s["spl"] == 0.5
+    assert s["success_ci"] == list(wilson_interval(1, 2))
+    assert s["mean_min_clearance"] == pytest.approx(0.2)
+
+
+def test_iqm_with_bootstrap_ci():
+    scores = np.array([[0.0, 0.5, 0.5, 1.0]])
+    iqm, (lo, hi) = iqm_with_ci(scores, reps=500)
+    assert iqm == pytest.approx(0.5)
+    assert lo <= iqm <= hi
+    assert iqm_with_ci(scores, reps=500) == iqm_with_ci(scores, reps=500)  # seeded

@@ -1,0 +1,107 @@
+import json
+
+import imageio.v3 as iio
+import pytest
+
+from toolkit.cli import main
+from toolkit.eval.report import report
+from toolkit.eval.runner import EvalConfig, evaluate
+from toolkit.eval.suites import SUITES, suite_rows
+from toolkit.sim.families import sample_scene
+
+
+def test_suites_are_deterministic():
+    for suite in SUITES:
+        a, b = suite_rows(suite, 3), suite_rows(suite, 3)
+        assert a == b
+        assert all(len(v) == 3 for v in a.values())
+    assert set(suite_rows("heldout", 1)) == {
+        f"heldout/{f}" for f in ("boxes", "spheres", "capsules", "walls", "mixed")
+    }
+    moved = suite_rows("moved-start", 4)["moved-start"]
+    assert len({s.obstacles for s in moved}) == 1  # the same column ...
+    assert len({s.start_position for s in moved}) == 4  # ... from different starts
+    assert len({s.start_velocity for s in moved}) == 4  # ... and speeds
+
+
+@pytest.mark.parametrize("suite", SUITES)
+def test_the_expert_is_the_ceiling(suite, tmp_path):
+    result = evaluate(
+        EvalConfig(policy="expert", suite=suite, episodes=3, videos=False), tmp_path, progress=False
+    )
+    for row, s in result["suites"].items():
+        assert s["success_rate"] >= 0.98, (row, s)
+        assert s["spl"] > 0.9
+
+
+def test_results_json_and_figures(tmp_path):
+    out = tmp_path / "ev"
+    evaluate(EvalConfig(policy="expert", suite="moved-start", episodes=2), out, progress=False)
+    results = json.loads((out / "results.json").read_text())
+    s = results["suites"]["moved-start"]
+    for key in ("episodes", "success_rate", "success_ci", "collision_rate", "timeout_rate", "spl"):
+        assert key in s
+    row = results["episodes"][0]
+    for key in (
+        "scene",
+        "success",
+        "collision",
+        "timeout",
+        "steps",
+        "path_length",
+        "time_to_goal",
+        "min_clearance",
+        "return",
+    ):
+        assert key in row
+    png = iio.imread(out / "trajectories_moved-start.png")
+    assert png.std() > 5
+    gif = iio.imread(out / "video_moved-start.gif")
+    assert gif.shape[0] == row["steps"] or gif.shape[0] > 10
+    assert gif.std() > 5
+    md = report([out], tmp_path / "report")
+    text = md.read_text()
+    assert "| expert |" in text and "success_bars.png" in text
+    assert iio.imread(tmp_path / "report" / "success_bars.png").std() > 5
+
+
+def test_worker_count_does_not_change_results(tmp_path):
+    cfg = dict(policy="expert", suite="heldout", episodes=1, videos=False)
+    a = evaluate(EvalConfig(workers=1, **cfg), tmp_path / "a", progress=False)
+    b = evaluate(EvalConfig(workers=2, **cfg), tmp_path / "b", progress=False)
+    assert a["episodes"] == b["episodes"]
+
+
+def test_bad_inputs(tmp_path, capsys):
+    def error(argv):
+        with pytest.raises(SystemExit) as exc:
+            raise SystemExit(main(argv))
+        assert exc.value.code == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1, err
+        return err
+
+    out = str(tmp_path / "o")
+    assert "no such run directory" in error(
+        [
+            "eval",
+            "--policy",
+            str(tmp_path / "nope"),
+            "--suite",
+            "train",
+            "--episodes",
+            "1",
+            "--out",
+            out,
+        ]
+    )
+    assert "invalid choice: 'cones'" in error(
+        ["eval", "--policy", "expert", "--suite", "cones", "--episodes", "1", "--out", out]
+    )
+    scenes = tmp_path / "scenes"
+    sample_scene("boxes", 1).save(scenes / "a.json")
+    (scenes / "b.json").write_text('{"format": "toolkit-scene/1", "name": "x"}')
+    assert "b.json: bounds: missing" in error(
+        ["eval", "--policy", "expert", "--scenes", str(scenes), "--episodes", "1", "--out", out]
+    )
+    assert "neither an eval directory" in error(["report", str(tmp_path), "--out", out])
