@@ -6,7 +6,7 @@ import importlib.util
 import json
 from pathlib import Path
 
-WORKLOADS = ("sim", "collect", "data", "agents")  # one benchmarks/bench_<name>.py each
+WORKLOADS = ("sim", "collect", "data", "agents", "eval")  # one benchmarks/bench_<name>.py each
 
 
 def benchmarks_dir() -> Path:
