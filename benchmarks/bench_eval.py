@@ -17,7 +17,9 @@ def run(quick: bool = False) -> list[dict]:
     rates = {}
     try:
         for workers in (1, 2):
-            cfg = EvalConfig(policy="expert", suite="heldout", episodes=episodes, workers=workers, videos=False)
+            cfg = EvalConfig(
+                policy="expert", suite="heldout", episodes=episodes, workers=workers, videos=False
+            )
             t0 = time.perf_counter()
             result = evaluate(cfg, tmp / f"w{workers}", progress=False)
             rates[workers] = len(result["episodes"]) / (time.perf_counter() - t0)
