@@ -2,12 +2,26 @@ import json
 
 import imageio.v3 as iio
 
-from toolkit.demo import run_demo
+from toolkit.demo import DemoSizes, run_demo
 
 
 def test_demo_writes_plots_and_gifs(tmp_path):
-    summary = run_demo(tmp_path, seed=0, families=("columns", "walls"), expert_episodes=2)
+    sizes = DemoSizes(
+        expert_episodes=2,
+        bc_steps=4,
+        warmstart_steps=8,
+        finetune_steps=20,
+        eval_episodes=1,
+        eval_workers=1,
+        max_episode_steps=15,
+    )
+    summary = run_demo(tmp_path, seed=0, families=("columns", "walls"), sizes=sizes)
     assert json.loads((tmp_path / "summary.json").read_text()) == summary
+    pipeline = summary.pop("pipeline")
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert pipeline["report"].endswith("report.md")
+    for policy in ("expert", "bc", "finetune"):
+        assert f"| {policy} |" in report or f"| {policy}" in report
     expert = summary.pop("expert_dataset")
     assert set(summary) == {"columns", "walls"}
     assert expert["episodes"] == 2 and expert["expert_success"] == 1.0

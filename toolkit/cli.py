@@ -155,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seed", type=_nonneg_int, default=0)
     demo.add_argument("--camera", choices=("raycast", "gl"), default="raycast")
     demo.add_argument("--expert-episodes", type=_nonneg_int, default=20)
+    demo.add_argument("--bc-steps", type=_nonneg_int, default=300, help="0 skips training")
     return p
 
 
@@ -353,12 +354,12 @@ def _bench(args) -> None:
 
 
 def _demo(args) -> None:
-    from toolkit.demo import run_demo
+    from toolkit.demo import DemoSizes, run_demo
 
-    summary = run_demo(
-        args.out, seed=args.seed, camera=args.camera, expert_episodes=args.expert_episodes
-    )
+    sizes = DemoSizes(expert_episodes=args.expert_episodes, bc_steps=args.bc_steps)
+    summary = run_demo(args.out, seed=args.seed, camera=args.camera, sizes=sizes)
     expert = summary.pop("expert_dataset", None)
+    pipeline = summary.pop("pipeline", None)
     for family, row in summary.items():
         print(
             f"scripted {family:9s} {row['outcome']:8s} "
@@ -370,6 +371,12 @@ def _demo(args) -> None:
             f"{expert['frames']} frames, "
             f"expert success {100 * expert['expert_success']:.1f}%"
         )
+    if pipeline:
+        print(
+            f"warm-start calibration {100 * pipeline['calibration_error']:.1f}% off; "
+            f"fine-tuned held-out success {100 * pipeline['finetune_eval_success']:.0f}%"
+        )
+        print(f"report: {pipeline['report']}")
     print(f"figures and GIFs in {args.out}/")
 
 

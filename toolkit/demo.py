@@ -4,11 +4,15 @@
    + side trajectory plot per family and a GIF of the drone's camera stream.
 2. Collect expert flights (OMPL + tracking) on `columns` into a LeRobot v3 dataset, check
    it, and plot the recorded flights.
+3. Pretrain the CNN-GRU actor on them (BC), warm-start the critic, fine-tune with DDPG,
+   evaluate the expert, BC and the fine-tuned policy on the held-out and moved-start
+   suites, and write a report. Sizes are small so that it runs in minutes on a CPU.
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -74,12 +78,76 @@ def collect_demo_dataset(out: Path, episodes: int, seed: int, camera: str) -> di
     return {"root": str(root), **result}
 
 
+@dataclass(frozen=True)
+class DemoSizes:
+    expert_episodes: int = 20
+    bc_steps: int = 300
+    warmstart_steps: int = 200
+    finetune_steps: int = 300
+    eval_episodes: int = 2  # per suite row
+    eval_workers: int = 2
+    max_episode_steps: int = 300
+
+    @property
+    def trains(self) -> bool:
+        return self.bc_steps > 0 and self.expert_episodes > 1
+
+
+def train_and_evaluate(out: Path, dataset: Path, sizes: DemoSizes, seed: int) -> dict:
+    from toolkit.agents.bc import BCConfig, pretrain
+    from toolkit.agents.configuration import NetworkConfig
+    from toolkit.agents.ddpg import DDPGConfig
+    from toolkit.agents.online import OnlineConfig, finetune
+    from toolkit.agents.warmstart import WarmstartConfig, warmstart
+    from toolkit.eval.report import report
+    from toolkit.eval.runner import EvalConfig, evaluate
+
+    bc, ws, ft = out / "bc", out / "warmstart", out / "finetune"
+    bc_cfg = BCConfig(
+        steps=sizes.bc_steps, batch_size=32, eval_every=max(sizes.bc_steps // 5, 1), seed=seed
+    )
+    pretrain(dataset, bc, bc_cfg, NetworkConfig())
+    ws_cfg = WarmstartConfig(
+        steps=sizes.warmstart_steps, seed=seed, eval_every=max(sizes.warmstart_steps // 4, 1)
+    )
+    calib = warmstart(dataset, bc, ws, ws_cfg)
+    online = OnlineConfig(
+        env_steps=sizes.finetune_steps,
+        eval_every=max(sizes.finetune_steps // 2, 1),
+        eval_episodes=sizes.eval_episodes,
+        actor_warmup=sizes.finetune_steps // 3,
+        seed=seed,
+        ddpg=DDPGConfig(batch_size=64),
+        max_episode_steps=sizes.max_episode_steps,
+    )
+    tuned = finetune(ws, dataset, ft, online)
+    evals = []
+    for name, policy in (("expert", "expert"), ("bc", str(bc)), ("finetune", str(ft))):
+        for suite in ("heldout", "moved-start"):
+            d = out / f"eval_{name}_{suite}"
+            cfg = EvalConfig(
+                policy=policy,
+                suite=suite,
+                episodes=sizes.eval_episodes,
+                workers=sizes.eval_workers,
+                max_episode_steps=sizes.max_episode_steps,
+            )
+            evaluate(cfg, d)
+            evals.append(d)
+    path = report([*evals, bc, ws, ft], out / "report")
+    return {
+        "report": str(path),
+        "calibration_error": calib["calibration_error"],
+        "finetune_eval_success": tuned["final_eval_success"],
+    }
+
+
 def run_demo(
     out: str | Path,
     seed: int = 0,
     camera: str = "raycast",
     families=FAMILIES,
-    expert_episodes: int = 20,
+    sizes: DemoSizes | None = None,
 ) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -101,7 +169,12 @@ def run_demo(
             summary[family] = {k: ep[k] for k in ("outcome", "return", "steps")}
     finally:
         env.close()
-    if expert_episodes:
-        summary["expert_dataset"] = collect_demo_dataset(out, expert_episodes, seed, camera)
+    sizes = sizes or DemoSizes()
+    if sizes.expert_episodes:
+        summary["expert_dataset"] = collect_demo_dataset(out, sizes.expert_episodes, seed, camera)
+    if sizes.trains:
+        summary["pipeline"] = train_and_evaluate(
+            out, Path(summary["expert_dataset"]["root"]), sizes, seed
+        )
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
