@@ -19,6 +19,7 @@ from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.networks import Actor
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
+from toolkit.plotting import line_plot
 
 
 @dataclass(frozen=True)
@@ -188,23 +189,15 @@ def plot_losses(run: Path) -> Path | None:
     rows = ck.read_metrics(run)
     if not rows:
         return None
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
     steps = [r["step"] for r in rows]
-    ax.plot(steps, [r["train_loss"] for r in rows], label="train")
+    series = [(steps, [r["train_loss"] for r in rows], "train")]
     if "val_loss" in rows[0]:
-        ax.plot(steps, [r["val_loss"] for r in rows], label="validation")
-    ax.set_yscale("log")
-    ax.set_xlabel("update")
-    ax.set_ylabel("MSE to expert action")
-    ax.set_title("behaviour cloning")
-    ax.legend()
-    fig.tight_layout()
-    path = Path(run) / "loss_curve.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+        series.append((steps, [r["val_loss"] for r in rows], "validation"))
+    return line_plot(
+        Path(run) / "loss_curve.png",
+        series,
+        "update",
+        "MSE to expert action",
+        "behaviour cloning",
+        logy=True,
+    )

@@ -211,21 +211,14 @@ def train_online(
     n_demo = int(round(cfg.ddpg.batch_size * cfg.demo_ratio)) if demos is not None else 0
     next_eval = (env_steps // cfg.eval_every + 1) * cfg.eval_every
     t0 = time.perf_counter()
-    if env_steps == 0:
-        ck.append_metrics(
-            out,
-            {
-                "step": 0,
-                **evaluate(
-                    actor,
-                    normalizer,
-                    cfg.eval_family,
-                    cfg.eval_episodes,
-                    cfg.seed,
-                    cfg.max_episode_steps,
-                ),
-            },
+
+    def held_out() -> dict:
+        return evaluate(
+            actor, normalizer, cfg.eval_family, cfg.eval_episodes, cfg.seed, cfg.max_episode_steps
         )
+
+    if env_steps == 0:
+        ck.append_metrics(out, {"step": 0, **held_out()})
     while env_steps < cfg.env_steps:
         # -- one episode ------------------------------------------------------------------
         obs, _ = env.reset(seed=episode_seed(cfg.seed, episode))
@@ -275,14 +268,7 @@ def train_online(
                     bc_batch=bc_batch,
                 )
             if env_steps >= next_eval or env_steps == cfg.env_steps:
-                row = evaluate(
-                    actor,
-                    normalizer,
-                    cfg.eval_family,
-                    cfg.eval_episodes,
-                    cfg.seed,
-                    cfg.max_episode_steps,
-                )
+                row = held_out()
                 row.update(
                     step=env_steps, env_steps_per_s=env_steps / max(time.perf_counter() - t0, 1e-9)
                 )

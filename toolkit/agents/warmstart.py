@@ -20,6 +20,7 @@ from toolkit.agents.ddpg import DDPGConfig, Learner, calibration, demo_replay, e
 from toolkit.agents.networks import Critic
 from toolkit.agents.policy import load_actor
 from toolkit.datasets.memory import FrameStore
+from toolkit.plotting import line_plot
 
 
 @dataclass(frozen=True)
@@ -156,21 +157,12 @@ def plot_calibration(run: Path) -> Path | None:
     rows = ck.read_metrics(run)
     if not rows:
         return None
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
     steps = [r["step"] for r in rows]
-    ax.plot(steps, [r["mean_q"] for r in rows], label="mean Q(s, a), held-out demos")
-    ax.axhline(rows[-1]["mean_mc_return"], color="k", ls="--", label="mean MC return")
-    ax.set_xlabel("critic update")
-    ax.set_ylabel("value")
-    ax.set_title("critic warm-start calibration")
-    ax.legend()
-    fig.tight_layout()
-    path = Path(run) / "calibration.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return line_plot(
+        Path(run) / "calibration.png",
+        [(steps, [r["mean_q"] for r in rows], "mean Q(s, a), held-out demos")],
+        "critic update",
+        "value",
+        "critic warm-start calibration",
+        hline=(rows[-1]["mean_mc_return"], "mean MC return"),
+    )

@@ -10,15 +10,7 @@ import numpy as np
 
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.eval.metrics import iqm_with_ci
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
+from toolkit.plotting import line_plot, pyplot
 
 
 def _label(results: dict, path: Path) -> str:
@@ -28,7 +20,7 @@ def _label(results: dict, path: Path) -> str:
 
 def bar_chart(evals: list[tuple[str, dict]], path: Path) -> Path:
     """Success rate per policy and suite row, with the Wilson 95% intervals."""
-    plt = _plt()
+    plt = pyplot()
     rows = sorted({row for _, r in evals for row in r["suites"]})
     width = 0.8 / max(len(evals), 1)
     fig, ax = plt.subplots(figsize=(max(6, 1.4 * len(rows) + 2), 3.8))
@@ -57,23 +49,18 @@ def bar_chart(evals: list[tuple[str, dict]], path: Path) -> Path:
 
 
 def learning_curve(run: Path, path: Path) -> Path | None:
+    """Held-out success against env steps, with the step-0 (BC) level as a line."""
     rows = [r for r in read_metrics(run) if "eval_success" in r]
     if not rows:
         return None
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(
-        [r["step"] for r in rows], [r["eval_success"] for r in rows], marker="o", label=run.name
+    return line_plot(
+        path,
+        [([r["step"] for r in rows], [r["eval_success"] for r in rows], run.name)],
+        "env steps",
+        f"success on {rows[0].get('eval_family', 'eval')}",
+        hline=(rows[0]["eval_success"], "at step 0 (BC level)"),
+        ylim=(-0.05, 1.05),
     )
-    ax.axhline(rows[0]["eval_success"], color="k", ls="--", lw=1, label="at step 0 (BC level)")
-    ax.set_xlabel("env steps")
-    ax.set_ylabel(f"success on {rows[0].get('eval_family', 'eval')}")
-    ax.set_ylim(-0.05, 1.05)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
 
 
 def _copy(src: Path, dst_dir: Path, prefix: str) -> str:

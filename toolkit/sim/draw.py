@@ -67,11 +67,9 @@ def plot_scene(
 ) -> Path:
     """Write a PNG with the top-down view above the side view; one line per trajectory,
     coloured by outcome ("success", "crash", "timeout")."""
-    import matplotlib
+    from toolkit.plotting import pyplot
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     lo, hi = scene.bounds_min, scene.bounds_max
     w = 9.0
     ratio_top = (hi[1] - lo[1] + 1) / (hi[0] - lo[0] + 1)
