@@ -27,13 +27,15 @@ def bar_chart(evals: list[tuple[str, dict]], path: Path) -> Path:
     for k, (label, r) in enumerate(evals):
         x = np.arange(len(rows)) + k * width
         rates = [r["suites"].get(row, {}).get("success_rate", np.nan) for row in rows]
+        ci = [r["suites"][row]["success_ci"] if row in r["suites"] else (0.0, 0.0) for row in rows]
+        # Clipped at 0: rounding can put a bound a hair inside the rate.
         lo = [
-            rate - r["suites"][row]["success_ci"][0] if row in r["suites"] else 0
-            for rate, row in zip(rates, rows, strict=True)
+            max(rate - c[0], 0.0) if row in r["suites"] else 0.0
+            for rate, c, row in zip(rates, ci, rows, strict=True)
         ]
         hi = [
-            r["suites"][row]["success_ci"][1] - rate if row in r["suites"] else 0
-            for rate, row in zip(rates, rows, strict=True)
+            max(c[1] - rate, 0.0) if row in r["suites"] else 0.0
+            for rate, c, row in zip(rates, ci, rows, strict=True)
         ]
         ax.bar(x, rates, width, yerr=[lo, hi], capsize=3, label=label)
     ax.set_xticks(
@@ -87,14 +89,20 @@ def report(dirs: list[str | Path], out: str | Path) -> Path:
             )
     lines = ["# Report", ""]
     if evals:
-        labelled = [(_label(r, d), r) for d, r in evals]
+        # One table row per policy: its eval dirs (one per suite, say) are pooled.
+        by_policy: dict[str, dict] = {}
+        for d, r in evals:
+            merged = by_policy.setdefault(_label(r, d), {"suites": {}})
+            merged["suites"].update(r["suites"])
+        labelled = list(by_policy.items())
         rows = sorted({row for _, r in labelled for row in r["suites"]})
         lines += [
             "## Policies x suites",
             "",
             "Success rate with its Wilson 95% interval, collision rate and SPL; "
             "last column the IQM "
-            "of the per-row success rates with a stratified-bootstrap 95% CI (rliable).",
+            "of the per-row success rates with a stratified-bootstrap 95% CI (rliable), which "
+            "resamples runs: it is only informative when the report pools several runs.",
             "",
             "| policy | " + " | ".join(rows) + " | IQM |",
             "|---|" + "---|" * (len(rows) + 1),
@@ -125,8 +133,9 @@ def report(dirs: list[str | Path], out: str | Path) -> Path:
             f"![success by suite]({bar_chart(labelled, out / 'success_bars.png').name})",
             "",
         ]
-        for (d, _), (label, _) in zip(evals, labelled, strict=True):
-            lines += [f"### {label}", ""]
+        for d, r in evals:
+            label = _label(r, d)
+            lines += [f"### {label}: {d.name}", ""]
             for png in sorted(d.glob("trajectories_*.png"))[:6]:
                 lines.append(f"![{png.stem}]({_copy(png, out, label)})")
             for gif in sorted(d.glob("video_*.gif"))[:3]:
