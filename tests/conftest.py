@@ -48,6 +48,22 @@ def column_scene() -> Scene:
 TINY = {"family": "spheres", "seed": 3, "block_size": 2}
 
 
+@pytest.fixture
+def cli_error(capsys):
+    """Run the CLI on bad input: assert exit status 2 and one line on stderr; return it."""
+    from toolkit.cli import main
+
+    def run(argv: list[str]) -> str:
+        with pytest.raises(SystemExit) as exc:
+            raise SystemExit(main(argv))
+        assert exc.value.code == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1, err
+        return err
+
+    return run
+
+
 @pytest.fixture(scope="session")
 def tiny_dataset(tmp_path_factory):
     """Four expert episodes, collected once for the whole session."""

@@ -24,22 +24,12 @@ def test_scene_sample_and_show(tmp_path, capsys):
     assert "wrote" in capsys.readouterr().out
 
 
-def _error(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        code = main(argv)
-        raise SystemExit(code)
-    err = capsys.readouterr().err.strip()
-    assert exc.value.code == 2
-    assert len(err.splitlines()) == 1, err
-    return err
-
-
-def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys):
-    assert "invalid choice: 'cones'" in _error(
-        ["scene", "sample", "--family", "cones", "--out", "x.json"], capsys
+def test_bad_arguments_exit_2_with_one_line(tmp_path, cli_error):
+    assert "invalid choice: 'cones'" in cli_error(
+        ["scene", "sample", "--family", "cones", "--out", "x.json"]
     )
-    assert "non-negative integer" in _error(
-        ["scene", "sample", "--family", "walls", "--seed", "-3", "--out", "x.json"], capsys
+    assert "non-negative integer" in cli_error(
+        ["scene", "sample", "--family", "walls", "--seed", "-3", "--out", "x.json"]
     )
     bad = tmp_path / "bad.json"
     bad.write_text(
@@ -54,14 +44,14 @@ def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys):
             }
         )
     )
-    err = _error(["scene", "show", str(bad), "--out", str(tmp_path / "b.png")], capsys)
+    err = cli_error(["scene", "show", str(bad), "--out", str(tmp_path / "b.png")])
     assert "bad.json: obstacles[0].type: unknown type 'cone'" in err
-    err = _error(
-        ["scene", "show", str(tmp_path / "none.json"), "--out", str(tmp_path / "b.png")], capsys
+    err = cli_error(
+        ["scene", "show", str(tmp_path / "none.json"), "--out", str(tmp_path / "b.png")]
     )
     assert "none.json: cannot read" in err
-    assert "--out must end in .png" in _error(
-        ["scene", "show", str(bad), "--out", str(tmp_path / "b.jpg")], capsys
+    assert "--out must end in .png" in cli_error(
+        ["scene", "show", str(bad), "--out", str(tmp_path / "b.jpg")]
     )
 
 

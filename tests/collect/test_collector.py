@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from tests.conftest import TINY, make_scene
-from toolkit.cli import main
 from toolkit.collect.collector import CollectConfig, CollectError, collect, episode_seeds
 from toolkit.datasets.memory import FrameStore
 from toolkit.datasets.schema import TASK, features
@@ -125,24 +124,15 @@ def test_scene_dir_and_unsolvable_scenes(tmp_path):
     assert [Scene.loads(s).name for s in store.scenes] == ["mine-ok", "mine-ok"]
 
 
-def _error(argv, capsys) -> str:
-    with pytest.raises(SystemExit) as exc:
-        raise SystemExit(main(argv))
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1, err
-    return err
-
-
-def test_bad_collect_input(tiny_dataset, tmp_path, capsys):
+def test_bad_collect_input(tiny_dataset, tmp_path, cli_error):
     out = str(tmp_path / "o")
-    assert "invalid choice: 'cones'" in _error(
-        ["collect", "--family", "cones", "--episodes", "2", "--out", out], capsys
+    assert "invalid choice: 'cones'" in cli_error(
+        ["collect", "--family", "cones", "--episodes", "2", "--out", out]
     )
-    assert "--episodes must be a positive integer" in _error(
-        ["collect", "--episodes", "0", "--out", out], capsys
+    assert "--episodes must be a positive integer" in cli_error(
+        ["collect", "--episodes", "0", "--out", out]
     )
-    err = _error(
+    err = cli_error(
         [
             "collect",
             "--family",
@@ -155,15 +145,14 @@ def test_bad_collect_input(tiny_dataset, tmp_path, capsys):
             "4",
             "--out",
             str(tiny_dataset),
-        ],
-        capsys,
+        ]
     )
     assert "different config (seed)" in err
     bad = tmp_path / "bad"
     bad.mkdir()
     (bad / "x.json").write_text("{oops")
-    assert "x.json: not valid JSON" in _error(
-        ["collect", "--scenes", str(bad), "--episodes", "1", "--out", out], capsys
+    assert "x.json: not valid JSON" in cli_error(
+        ["collect", "--scenes", str(bad), "--episodes", "1", "--out", out]
     )
     with pytest.raises(CollectError, match="not a toolkit collection"):
         collect(CollectConfig(episodes=1), bad, progress=False)

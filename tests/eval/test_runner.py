@@ -3,7 +3,6 @@ import json
 import imageio.v3 as iio
 import pytest
 
-from toolkit.cli import main
 from toolkit.eval.report import report
 from toolkit.eval.runner import EvalConfig, evaluate
 from toolkit.eval.suites import SUITES, suite_rows
@@ -72,17 +71,9 @@ def test_worker_count_does_not_change_results(tmp_path):
     assert a["episodes"] == b["episodes"]
 
 
-def test_bad_inputs(tmp_path, capsys):
-    def error(argv):
-        with pytest.raises(SystemExit) as exc:
-            raise SystemExit(main(argv))
-        assert exc.value.code == 2
-        err = capsys.readouterr().err.strip()
-        assert len(err.splitlines()) == 1, err
-        return err
-
+def test_bad_inputs(tmp_path, cli_error):
     out = str(tmp_path / "o")
-    assert "no such run directory" in error(
+    assert "no such run directory" in cli_error(
         [
             "eval",
             "--policy",
@@ -95,13 +86,13 @@ def test_bad_inputs(tmp_path, capsys):
             out,
         ]
     )
-    assert "invalid choice: 'cones'" in error(
+    assert "invalid choice: 'cones'" in cli_error(
         ["eval", "--policy", "expert", "--suite", "cones", "--episodes", "1", "--out", out]
     )
     scenes = tmp_path / "scenes"
     sample_scene("boxes", 1).save(scenes / "a.json")
     (scenes / "b.json").write_text('{"format": "toolkit-scene/1", "name": "x"}')
-    assert "b.json: bounds: missing" in error(
+    assert "b.json: bounds: missing" in cli_error(
         ["eval", "--policy", "expert", "--scenes", str(scenes), "--episodes", "1", "--out", out]
     )
-    assert "neither an eval directory" in error(["report", str(tmp_path), "--out", out])
+    assert "neither an eval directory" in cli_error(["report", str(tmp_path), "--out", out])
