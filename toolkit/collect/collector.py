@@ -28,14 +28,13 @@ import numpy as np
 from toolkit.collect.expert import ExpertConfig
 from toolkit.collect.planner import PLANNERS, PlannerConfig
 from toolkit.collect.rollout import fly_expert
-from toolkit.datasets.schema import FPS, features
+from toolkit.datasets.schema import FPS, REPO_ID, features
 from toolkit.sim.camera import CAMERAS
 from toolkit.sim.families import FAMILIES, sample_scene
 from toolkit.sim.scene import Scene, load_scene_dir
 
 STATE_FILE = "collect.json"
 SHARDS = ".shards"
-REPO_ID = "local/uav-expert"
 
 
 @dataclass(frozen=True)

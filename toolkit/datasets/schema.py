@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 FPS = 10
+REPO_ID = "local/uav-expert"  # lerobot wants one; our datasets live on disk, never on the Hub
 TASK = "fly to the goal and avoid obstacles"
 IMAGE_KEY = "observation.images.front"
 STATE_KEY = "observation.state"

@@ -10,10 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.datasets.memory import DatasetError, FrameStore
-from toolkit.datasets.schema import FPS, IMAGE_KEY, TASK, features, frame
+from toolkit.datasets.schema import FPS, IMAGE_KEY, REPO_ID, TASK, features, frame
 from toolkit.sim.scene import Scene, SceneError
-
-REPO_ID = "local/uav-expert"
 
 
 def _info_json(root: Path) -> dict:
