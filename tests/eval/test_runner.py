@@ -96,3 +96,39 @@ def test_bad_inputs(tmp_path, cli_error):
         ["eval", "--policy", "expert", "--scenes", str(scenes), "--episodes", "1", "--out", out]
     )
     assert "neither an eval directory" in cli_error(["report", str(tmp_path), "--out", out])
+
+
+def test_report_pools_seeds_of_one_method(tiny_dataset, tmp_path):
+    from tests.agents.test_networks import SMALL
+    from toolkit.agents.bc import BCConfig, pretrain
+
+    evals = []
+    for seed in (0, 1):
+        run = tmp_path / f"bc_s{seed}"
+        pretrain(
+            tiny_dataset,
+            run,
+            BCConfig(steps=2, batch_size=8, eval_every=2, seed=seed),
+            SMALL,
+            progress=False,
+        )
+        d = tmp_path / f"eval_s{seed}"
+        evaluate(
+            EvalConfig(
+                policy=str(run), suite="moved-start", episodes=2, videos=False, max_episode_steps=10
+            ),
+            d,
+            progress=False,
+        )
+        evals.append(d)
+    expert = tmp_path / "eval_expert"
+    evaluate(
+        EvalConfig(policy="expert", suite="moved-start", episodes=2, videos=False),
+        expert,
+        progress=False,
+    )
+    text = report([*evals, expert], tmp_path / "report").read_text()
+    assert "| bc_s0 (2 runs) |" in text  # the two seeds are one method
+    assert "| expert |" in text
+    line = next(x for x in text.splitlines() if x.startswith("| bc_s0"))
+    assert "[0, 49]" in line  # 0 of 4 pooled episodes: Wilson upper bound 49%

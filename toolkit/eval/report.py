@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.agents.checkpoint import read_metrics
-from toolkit.eval.metrics import iqm_with_ci
+from toolkit.eval.metrics import iqm_with_ci, wilson_interval
 from toolkit.plotting import line_plot, pyplot
 
 
@@ -65,6 +65,57 @@ def learning_curve(run: Path, path: Path) -> Path | None:
     )
 
 
+def _strip_seeds(x):
+    """A run config with what differs between seeds of one method removed."""
+    if isinstance(x, dict):
+        return {k: _strip_seeds(v) for k, v in x.items() if k not in ("seed", "init", "dataset")}
+    if isinstance(x, list):
+        return [_strip_seeds(v) for v in x]
+    return x
+
+
+def method_key(results: dict) -> str:
+    policy = results.get("policy", "?")
+    if policy == "expert":
+        return "expert"
+    try:
+        config = json.loads((Path(policy) / "config.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        return str(policy)
+    return json.dumps(_strip_seeds(config), sort_keys=True)
+
+
+def group_methods(evals: list[tuple[Path, dict]]) -> list[dict]:
+    """Eval dirs -> methods. A method's runs are its distinct policies; each run may be
+    spread over several eval dirs (one per suite). Returns, per method, a label, the
+    per-row summaries pooled over runs, and a runs x rows success matrix for the IQM."""
+    groups: dict[str, dict] = {}
+    for d, r in evals:
+        g = groups.setdefault(method_key(r), {"label": _label(r, d), "runs": {}})
+        g["runs"].setdefault(r.get("policy", str(d)), {}).update(r["suites"])
+    out = []
+    for g in groups.values():
+        runs = list(g["runs"].values())
+        rows = sorted(set().union(*runs))
+        pooled = {}
+        for row in rows:
+            have = [run[row] for run in runs if row in run]
+            n = sum(s["episodes"] for s in have)
+            k = round(sum(s["success_rate"] * s["episodes"] for s in have))
+            pooled[row] = {
+                "episodes": n,
+                "success_rate": k / n,
+                "success_ci": list(wilson_interval(k, n)),
+                "collision_rate": sum(s["collision_rate"] * s["episodes"] for s in have) / n,
+                "spl": sum(s["spl"] * s["episodes"] for s in have) / n,
+            }
+        common = [row for row in rows if all(row in run for run in runs)]
+        scores = np.array([[run[row]["success_rate"] for row in common] for run in runs])
+        label = g["label"] + (f" ({len(runs)} runs)" if len(runs) > 1 else "")
+        out.append({"label": label, "pooled": pooled, "scores": scores})
+    return out
+
+
 def _copy(src: Path, dst_dir: Path, prefix: str) -> str:
     dst = dst_dir / f"{prefix}_{src.name}"
     shutil.copyfile(src, dst)
@@ -89,28 +140,24 @@ def report(dirs: list[str | Path], out: str | Path) -> Path:
             )
     lines = ["# Report", ""]
     if evals:
-        # One table row per policy: its eval dirs (one per suite, say) are pooled.
-        by_policy: dict[str, dict] = {}
-        for d, r in evals:
-            merged = by_policy.setdefault(_label(r, d), {"suites": {}})
-            merged["suites"].update(r["suites"])
-        labelled = list(by_policy.items())
+        groups = group_methods(evals)
+        labelled = [(g["label"], {"suites": g["pooled"]}) for g in groups]
         rows = sorted({row for _, r in labelled for row in r["suites"]})
         lines += [
             "## Policies x suites",
             "",
-            "Success rate with its Wilson 95% interval, collision rate and SPL; "
-            "last column the IQM "
-            "of the per-row success rates with a stratified-bootstrap 95% CI (rliable), which "
-            "resamples runs: it is only informative when the report pools several runs.",
+            "Success rate with its Wilson 95% interval (pooled over a method's runs), collision "
+            "rate and SPL. Runs whose configs differ only in seeds are one method; the last "
+            "column is the IQM of the per-run, per-row success rates with rliable's "
+            "stratified-bootstrap 95% CI, which is only informative with several runs.",
             "",
             "| policy | " + " | ".join(rows) + " | IQM |",
             "|---|" + "---|" * (len(rows) + 1),
         ]
-        for label, r in labelled:
+        for g in groups:
             cells = []
             for row in rows:
-                s = r["suites"].get(row)
+                s = g["pooled"].get(row)
                 if s is None:
                     cells.append("")
                     continue
@@ -119,12 +166,9 @@ def report(dirs: list[str | Path], out: str | Path) -> Path:
                     f"{100 * s['success_rate']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] "
                     f"coll {100 * s['collision_rate']:.0f}% SPL {s['spl']:.2f}"
                 )
-            rates = np.array(
-                [[r["suites"][row]["success_rate"] for row in rows if row in r["suites"]]]
-            )
-            iqm, (lo, hi) = iqm_with_ci(rates, reps=1000)
+            iqm, (lo, hi) = iqm_with_ci(g["scores"], reps=1000)
             lines.append(
-                f"| {label} | "
+                f"| {g['label']} | "
                 + " | ".join(cells)
                 + f" | {100 * iqm:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] |"
             )
