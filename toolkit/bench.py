@@ -41,7 +41,8 @@ def format_table(rows: list[dict]) -> str:
             goal, met = f"<= {ceiling}", "yes" if r["value"] <= ceiling else "no"
         else:
             goal = met = ""
-        value = f"{r['value']:.3g}" if r["unit"] == "ratio" else f"{r['value']:,.0f}"
+        small = r["unit"] == "ratio" or abs(r["value"]) < 100
+        value = f"{r['value']:.3g}" if small else f"{r['value']:,.0f}"
         lines.append(f"| {r['name']} | {value} | {r['unit']} | {goal} | {met} |")
     return "\n".join(lines)
 
