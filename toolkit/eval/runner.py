@@ -83,9 +83,16 @@ _WORKER: dict = {}
 
 
 def _worker(cfg: EvalConfig):
-    if "env" not in _WORKER:
+    # One env and policy per process, rebuilt when another evaluation asks for different ones.
+    weights = Path(cfg.policy) / "actor.safetensors"
+    stamp = weights.stat().st_mtime_ns if cfg.policy != "expert" and weights.exists() else None
+    key = (cfg.policy, stamp, cfg.camera, cfg.max_episode_steps)
+    if _WORKER.get("key") != key:
         from toolkit.sim.env import UavAvoidEnv
 
+        if "env" in _WORKER:
+            _WORKER["env"].close()
+        _WORKER["key"] = key
         _WORKER["env"] = UavAvoidEnv(
             camera=cfg.camera, max_episode_steps=cfg.max_episode_steps, render_mode="rgb_array"
         )
