@@ -8,6 +8,17 @@ from toolkit.sim.env import UavAvoidEnv
 from toolkit.sim.reward import flight_terms, paper_reward
 
 
+def _fly_until_end(scene, action, steps=40):
+    """Hold one command until the episode ends; return the last step."""
+    env = UavAvoidEnv(scene=scene)
+    env.reset(seed=0)
+    for _ in range(steps):
+        _, reward, terminated, truncated, info = env.step(np.array(action, np.float32))
+        if terminated or truncated:
+            break
+    return reward, terminated, truncated, info
+
+
 def test_terms_by_hand():
     r1, r2 = flight_terms((0, 0, 0), (1, 0, 0), (1, 1, 0), (4, 0, 0))
     assert r1 == pytest.approx(1.0)
@@ -43,12 +54,7 @@ def test_reward_recomputed_from_info(alpha, beta):
 
 
 def test_crash_gives_minus_two_and_terminates(wall_scene):
-    env = UavAvoidEnv(scene=wall_scene)
-    env.reset(seed=0)
-    for _ in range(40):
-        _, reward, terminated, truncated, info = env.step(np.array([1, 0, 0], np.float32))
-        if terminated:
-            break
+    reward, terminated, truncated, info = _fly_until_end(wall_scene, [1, 0, 0])
     assert terminated and not truncated
     assert reward == -2.0
     assert info["collided"] and not info["success"]
@@ -57,26 +63,16 @@ def test_crash_gives_minus_two_and_terminates(wall_scene):
 
 
 def test_leaving_bounds_is_a_crash(empty_scene):
-    env = UavAvoidEnv(scene=empty_scene)
-    env.reset(seed=0)
-    for _ in range(40):
-        _, reward, terminated, _, info = env.step(np.array([0, 0, 1], np.float32))
-        if terminated:
-            break
-    assert info["out_of_bounds"] and not info["collided"]
+    reward, terminated, _, info = _fly_until_end(empty_scene, [0, 0, 1])
+    assert terminated and info["out_of_bounds"] and not info["collided"]
     assert reward == -2.0
     assert info["position"][2] > empty_scene.bounds_max[2]
 
 
 def test_reaching_the_goal_gives_plus_two():
     scene = make_scene(start=(-8, 0, 1.5), goal=(-4, 0, 1.5), goal_radius=1.0)
-    env = UavAvoidEnv(scene=scene)
-    env.reset(seed=0)
-    for _ in range(40):
-        _, reward, terminated, _, info = env.step(np.array([1, 0, 0], np.float32))
-        if terminated:
-            break
-    assert info["success"] and not info["collided"]
+    reward, terminated, _, info = _fly_until_end(scene, [1, 0, 0])
+    assert terminated and info["success"] and not info["collided"]
     assert reward == 2.0
     assert info["distance_to_goal"] <= 1.0
 

@@ -13,6 +13,8 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
+from toolkit.jsonio import read_json
+
 CONFIG = "config.json"
 METRICS = "metrics.jsonl"
 NORMALIZER = "normalizer.safetensors"
@@ -143,10 +145,7 @@ def read_config(run: Path) -> dict:
     path = run / CONFIG
     if not path.exists():
         raise CheckpointError(f"{run}: no {CONFIG}; not a toolkit run")
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as e:
-        raise CheckpointError(f"{path}: corrupt JSON ({e})") from None
+    return read_json(path, CheckpointError)
 
 
 def check_same_config(run: Path, config: dict) -> None:

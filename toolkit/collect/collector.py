@@ -336,8 +336,9 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
 def _merge(out: Path, shards: Path, blocks: list[dict], cfg: CollectConfig) -> dict:
     from lerobot.datasets.aggregate import aggregate_datasets
     from lerobot.datasets.dataset_tools import delete_episodes
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
     from lerobot.utils.utils import SuppressProgressBars
+
+    from toolkit.datasets.tools import open_lerobot
 
     roots, surplus = [], sum(b["recorded"] for b in blocks) - cfg.episodes
     for b in blocks:
@@ -346,7 +347,7 @@ def _merge(out: Path, shards: Path, blocks: list[dict], cfg: CollectConfig) -> d
     trim = shards / "trim.tmp"
     shutil.rmtree(trim, ignore_errors=True)
     if surplus > 0:  # drop the last block's extra episodes, latest first
-        last = LeRobotDataset(REPO_ID, root=roots[-1], video_backend="pyav")
+        last = open_lerobot(roots[-1])
         n = last.meta.total_episodes
         with SuppressProgressBars():
             delete_episodes(last, list(range(n - surplus, n)), output_dir=trim, repo_id=REPO_ID)

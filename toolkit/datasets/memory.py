@@ -178,6 +178,7 @@ class MinMaxNormalizer:
         self.low = np.asarray(low, dtype=np.float32)
         self.high = np.asarray(high, dtype=np.float32)
         self.scale = 1.0 / np.maximum(self.high - self.low, eps)
+        self._torch: dict = {}  # device -> (low, scale), built once: it runs on every update
 
     @classmethod
     def fit(cls, x: np.ndarray) -> MinMaxNormalizer:
@@ -185,8 +186,12 @@ class MinMaxNormalizer:
 
     def __call__(self, x):
         if isinstance(x, torch.Tensor):
-            low = torch.as_tensor(self.low, device=x.device)
-            scale = torch.as_tensor(self.scale, device=x.device)
+            if x.device not in self._torch:
+                self._torch[x.device] = (
+                    torch.as_tensor(self.low, device=x.device),
+                    torch.as_tensor(self.scale, device=x.device),
+                )
+            low, scale = self._torch[x.device]
             return (x - low) * scale
         return (np.asarray(x, dtype=np.float32) - self.low) * self.scale
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from toolkit.datasets.memory import DatasetError, FrameStore
 from toolkit.datasets.schema import FPS, IMAGE_KEY, REPO_ID, TASK, features, frame
+from toolkit.jsonio import read_json
 from toolkit.sim.scene import Scene, SceneError
 
 
@@ -18,10 +19,7 @@ def _info_json(root: Path) -> dict:
     path = root / "meta" / "info.json"
     if not path.exists():
         raise DatasetError(f"{root}: no meta/info.json; not a LeRobot v3 dataset")
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as e:
-        raise DatasetError(f"{path}: corrupt JSON ({e})") from None
+    return read_json(path, DatasetError)
 
 
 def open_lerobot(root: Path, **kwargs):

@@ -10,6 +10,7 @@ import numpy as np
 
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.eval.metrics import iqm_with_ci, wilson_interval
+from toolkit.jsonio import read_json
 from toolkit.plotting import line_plot, pyplot
 
 
@@ -128,10 +129,7 @@ def report(dirs: list[str | Path], out: str | Path) -> Path:
     evals, runs = [], []
     for d in map(Path, dirs):
         if (d / "results.json").exists():
-            try:
-                evals.append((d, json.loads((d / "results.json").read_text())))
-            except json.JSONDecodeError as e:
-                raise ValueError(f"{d}/results.json: corrupt JSON ({e})") from None
+            evals.append((d, read_json(d / "results.json")))
         elif (d / "config.json").exists():
             runs.append(d)
         else:
