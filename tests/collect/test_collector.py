@@ -157,3 +157,10 @@ def test_bad_collect_input(tiny_dataset, tmp_path, cli_error):
     with pytest.raises(CollectError, match="not a toolkit collection"):
         collect(CollectConfig(episodes=1), bad, progress=False)
     assert json.loads((tiny_dataset / "collect.json").read_text())["config"]["seed"] == 3
+
+
+def test_surplus_of_the_last_block_is_trimmed(tiny_dataset, tmp_path):
+    # 3 episodes from blocks of 2: the second block's extra episode is dropped.
+    result = collect(CollectConfig(episodes=3, **TINY), tmp_path / "three", progress=False)
+    assert result["episodes"] == 3 and validate(tmp_path / "three")["episodes"] == 3
+    assert _same(FrameStore.load(tiny_dataset), FrameStore.load(tmp_path / "three"), 3)
