@@ -1,6 +1,7 @@
 """Agent throughput: BC and DDPG updates against a bare forward/backward of the same
 networks on a fixed batch (the ratio is what sampling and bookkeeping cost), env steps/s
-while fine-tuning, and replay memory per transition in frames."""
+while fine-tuning, replay memory per transition in frames, and what end-to-end training
+costs against cached features."""
 
 from __future__ import annotations
 
@@ -85,6 +86,17 @@ def run(quick: bool = False) -> list[dict]:
             repeats,
         )
 
+        # -- End-to-end (frames in replay, encoders learn) against cached features, B=32:
+        # what the `--end-to-end` switch costs per update on this machine.
+        small = DDPGConfig(batch_size=32)
+        e2e_actor = Actor(net)
+        e2e = Learner(e2e_actor, build_critic(e2e_actor, net), norm, small, end_to_end=True)
+        e2e_demos = demo_replay(store, e2e.rows(store.frames), small.gamma)
+        e2e_rate = _rate(
+            lambda: e2e.update(e2e_demos.sample(rng, 32)), 32, seconds, max(1, repeats - 2)
+        )
+        cached_rate = _rate(lambda: learner.update(demos.sample(rng, 32)), 32, seconds, repeats)
+
         # -- A short fine-tune: env steps/s with one update per step, and replay size.
         online = OnlineConfig(
             env_steps=60 if quick else 200, eval_every=10**6, eval_episodes=1, actor_warmup=0
@@ -108,6 +120,12 @@ def run(quick: bool = False) -> list[dict]:
             "value": ddpg_ours / ddpg_bare,
             "unit": "ratio",
             "target": 0.85,
+        },
+        {"name": "agents/ddpg_end_to_end_b32", "value": e2e_rate, "unit": "samples/s"},
+        {
+            "name": "agents/end_to_end_vs_cached_b32",
+            "value": e2e_rate / cached_rate,
+            "unit": "ratio",
         },
         {"name": "agents/finetune_env_steps", "value": env_rate, "unit": "steps/s"},
         {

@@ -106,6 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-mc-bound", action="store_true", help="plain TD targets, no MC lower bound"
     )
     warm.add_argument("--seed", type=_nonneg_int, default=0)
+    warm.add_argument(
+        "--critic-layernorm", action="store_true", help="LayerNorm in the critic's head"
+    )
 
     def online_args(p, with_demos: bool) -> None:
         p.add_argument("--out", required=True, type=Path)
@@ -118,6 +121,11 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--noise-sigma", type=float, default=0.1)
         p.add_argument("--batch-size", type=_positive_int, default=256)
         p.add_argument("--seed", type=_nonneg_int, default=0)
+        p.add_argument(
+            "--end-to-end",
+            action="store_true",
+            help="train the frame encoders too (slow on a CPU; frames kept in replay)",
+        )
         if with_demos:
             p.add_argument("--demo-ratio", type=float, default=0.5)
             p.add_argument("--actor-warmup", type=_nonneg_int, default=500)
@@ -129,6 +137,10 @@ def build_parser() -> argparse.ArgumentParser:
     online_args(fine, True)
     scr = sub.add_parser("scratch", help="the paper's DDPG from random initialisation")
     online_args(scr, False)
+    scr.add_argument("--no-gru", action="store_true", help="frames as channels (the ablation)")
+    scr.add_argument(
+        "--critic-layernorm", action="store_true", help="LayerNorm in the critic's head"
+    )
 
     ev = sub.add_parser("eval", help="roll a policy out over a suite or a scene directory")
     ev.add_argument("--policy", required=True, help="a run directory, or 'expert'")
@@ -263,7 +275,7 @@ def _warmstart(args) -> None:
     cfg = WarmstartConfig(
         steps=args.steps, seed=args.seed, ddpg=DDPGConfig(mc_lower_bound=not args.no_mc_bound)
     )
-    r = warmstart(args.dataset, args.init, args.out, cfg)
+    r = warmstart(args.dataset, args.init, args.out, cfg, critic_layernorm=args.critic_layernorm)
     print(
         f"{args.out}: mean Q {r['mean_q']:.3f} vs MC return {r['mean_mc_return']:.3f} on "
         f"{r['held_out_episodes']} held-out episodes ({100 * r['calibration_error']:.1f}% off)"
@@ -290,6 +302,7 @@ def _online_config(args, with_demos: bool):
         noise=args.noise,
         noise_sigma=args.noise_sigma,
         seed=args.seed,
+        end_to_end=args.end_to_end,
         ddpg=DDPGConfig(batch_size=args.batch_size),
         **extra,
     )
@@ -311,9 +324,11 @@ def _finetune(args) -> None:
 
 
 def _scratch(args) -> None:
+    from toolkit.agents.configuration import NetworkConfig
     from toolkit.agents.online import scratch
 
-    _report_online(args.out, scratch(args.out, _online_config(args, False)))
+    net = NetworkConfig(use_gru=not args.no_gru, critic_layernorm=args.critic_layernorm)
+    _report_online(args.out, scratch(args.out, _online_config(args, False), net))
 
 
 def _eval(args) -> None:

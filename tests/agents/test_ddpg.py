@@ -10,7 +10,7 @@ from tests.agents.test_networks import SMALL
 from toolkit.agents import checkpoint as ck
 from toolkit.agents import load_policy
 from toolkit.agents.bc import BCConfig, pretrain
-from toolkit.agents.ddpg import DDPGConfig, Learner, demo_replay, encode_frames, soft_update
+from toolkit.agents.ddpg import DDPGConfig, Learner, demo_replay, soft_update
 from toolkit.agents.networks import Actor
 from toolkit.agents.online import OnlineConfig, finetune, scratch
 from toolkit.agents.replay import FeatureReplay, discounted_returns
@@ -50,11 +50,12 @@ def ws_run(tiny_dataset, bc_run, tmp_path_factory):
     return run
 
 
-def _learner(store, seed=0, cfg=FAST):
+def _learner(store, seed=0, cfg=FAST, net=SMALL, end_to_end=False):
     torch.manual_seed(seed)
-    actor = Actor(SMALL)
-    learner = Learner(actor, build_critic(actor, SMALL), MinMaxNormalizer.fit(store.states), cfg)
-    return learner, demo_replay(store, encode_frames(actor, store.frames), cfg.gamma)
+    actor = Actor(net)
+    norm = MinMaxNormalizer.fit(store.states)
+    learner = Learner(actor, build_critic(actor, net), norm, cfg, end_to_end)
+    return learner, demo_replay(store, learner.rows(store.frames), cfg.gamma)
 
 
 def test_soft_update_arithmetic():
@@ -94,6 +95,30 @@ def test_frozen_encoder_and_optimised_parameters(tiny_dataset):
     assert learner.critic.trunk.encoder is learner.actor.trunk.encoder
 
 
+@pytest.mark.parametrize("use_gru", [True, False])
+def test_end_to_end_trains_the_encoders_from_frames_in_replay(tiny_dataset, use_gru):
+    store = FrameStore.load(tiny_dataset)
+    net = SMALL.__class__(**{**SMALL.to_dict(), "use_gru": use_gru})
+    learner, demos = _learner(store, net=net, end_to_end=True)
+    assert demos.feats.dtype == torch.uint8 and demos.feats.shape[1:] == (72, 128)
+    first = store.episode(0)
+    assert np.array_equal(demos.feats[: first.stop - first.start].numpy(), store.frames[first])
+    actor_enc = learner.actor.trunk.encoder
+    assert learner.critic.trunk.encoder is not actor_enc  # each learns its own
+    before = {n: copy.deepcopy(m.trunk.encoder.state_dict()) for n, m in learner.modules().items()}
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        learner.update(demos.sample(rng, 16))
+    for name in ("actor", "critic"):
+        enc = learner.modules()[name].trunk.encoder.state_dict()
+        weight = next(k for k in enc if k.endswith("conv.0.weight"))
+        assert not torch.equal(enc[weight], before[name][weight]), name
+        stats = [k for k in enc if "running" in k]  # BatchNorm keeps its statistics
+        assert stats and all(torch.equal(enc[k], before[name][k]) for k in stats)
+    # One frame per row plus a few scalars: still under 1.1 frames per transition.
+    assert 72 * 128 < demos.bytes_per_transition() < 1.1 * 72 * 128
+
+
 def test_same_seed_same_weights_after_updates(tiny_dataset):
     store = FrameStore.load(tiny_dataset)
     states = []
@@ -107,7 +132,7 @@ def test_same_seed_same_weights_after_updates(tiny_dataset):
 
 
 def test_replay_stores_each_frame_once():
-    replay = FeatureReplay(20, 4)
+    replay = FeatureReplay(20, (4,))
     feats = torch.arange(6, dtype=torch.float32)[:, None].repeat(1, 4)
     replay.add_episode(
         feats,
@@ -227,3 +252,54 @@ def test_bad_online_config():
         OnlineConfig(eval_family="cones")
     with pytest.raises(ValueError, match="gamma"):
         DDPGConfig(gamma=0)
+
+
+def test_no_gru_ablation_with_a_layernorm_critic(tiny_dataset, tmp_path):
+    net = SMALL.__class__(**{**SMALL.to_dict(), "use_gru": False})
+    pretrain(tiny_dataset, tmp_path / "bc", BCConfig(steps=4, batch_size=8), net, progress=False)
+    warmstart(
+        tiny_dataset,
+        tmp_path / "bc",
+        tmp_path / "ws",
+        WarmstartConfig(steps=6, eval_every=3, val_fraction=0.25, ddpg=FAST),
+        progress=False,
+        critic_layernorm=True,
+    )
+    config = json.loads((tmp_path / "ws" / "config.json").read_text())["network"]
+    assert config["use_gru"] is False and config["critic_layernorm"] is True
+    critic = load_file(str(tmp_path / "ws" / "critic.safetensors"))
+    assert not any("gru" in k for k in critic)
+    # The head is Linear, LayerNorm, Tanh, ...: a LayerNorm has a 1-d weight at index 1.
+    assert critic["head.1.weight"].ndim == 1
+    cfg = OnlineConfig(
+        env_steps=30, eval_every=30, eval_episodes=1, actor_warmup=10, ddpg=DDPGConfig(batch_size=8)
+    )
+    r = finetune(tmp_path / "ws", tiny_dataset, tmp_path / "ft", cfg, progress=False)
+    assert r["env_steps"] == 30
+    # Frames, not features, in replay: the stacked-channel encoder has no per-frame feature.
+    assert 72 * 128 < r["replay_bytes_per_transition"] < 1.1 * 72 * 128
+    a0 = load_file(str(tmp_path / "ws" / "actor.safetensors"))
+    a1 = load_file(str(tmp_path / "ft" / "actor.safetensors"))
+    assert all(torch.equal(a0[k], a1[k]) for k in a0 if k.startswith("trunk."))  # frozen
+    assert not all(torch.equal(a0[k], a1[k]) for k in a0 if k.startswith("head."))
+
+
+def test_scratch_end_to_end_trains_its_random_encoder(tmp_path):
+    cfg = OnlineConfig(
+        env_steps=40,
+        eval_every=40,
+        eval_episodes=1,
+        learning_starts=8,
+        max_episode_steps=10,  # replay takes whole episodes
+        end_to_end=True,
+        seed=5,
+        ddpg=DDPGConfig(batch_size=8),
+    )
+    scratch(tmp_path / "sc", cfg, net=SMALL, progress=False)
+    torch.manual_seed(5)
+    init = Actor(SMALL).state_dict()
+    trained = load_file(str(tmp_path / "sc" / "actor.safetensors"))
+    assert not torch.equal(
+        trained["trunk.encoder.conv.0.weight"], init["trunk.encoder.conv.0.weight"]
+    )
+    assert json.loads((tmp_path / "sc" / "config.json").read_text())["online"]["end_to_end"]

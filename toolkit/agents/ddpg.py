@@ -1,10 +1,13 @@
-"""DDPG on frozen per-frame features: the update step, the critic warm-start and the
-online loop shared by `finetune` (from a warm-started run, with demos) and `scratch` (the
-paper's DDPG from random initialisation, no demos).
+"""The DDPG update step, shared by the critic warm-start, `finetune` (from a warm-started
+run, with demos) and `scratch` (the paper's DDPG from random initialisation, no demos).
 
-On a CPU an end-to-end update of the paper-size CNN-GRU runs ~1/s, so the per-frame CNN is
-frozen (BC-pretrained for finetune, random for scratch) and its features are computed once,
-when a frame enters replay; the GRUs and heads of actor and critic learn.
+On a CPU an end-to-end update of the paper-size CNN-GRU runs ~1/s, so by default the
+per-frame CNN is frozen (BC-pretrained for finetune, random for scratch) and its features
+are computed once, when a frame enters replay; the GRUs and heads of actor and critic learn.
+`end_to_end=True` keeps uint8 frames in replay instead and trains the encoders too (the
+critic then gets its own copy). The no-GRU ablation always keeps frames: its encoder sees
+the 4 frames as channels, so there is no per-frame feature to cache. BatchNorm keeps its
+running statistics in every mode, so acting and learning see the same normalisation.
 """
 
 from __future__ import annotations
@@ -46,15 +49,13 @@ class DDPGConfig:
             raise ValueError(f"batch_size must be a positive integer, got {self.batch_size!r}")
 
 
-# -- networks on features ---------------------------------------------------------------------
-def act_from_features(actor: Actor, feats: torch.Tensor, state_n: torch.Tensor) -> torch.Tensor:
-    return actor.from_trunk(actor.trunk.from_features(feats), state_n)
+# -- networks on replay rows ------------------------------------------------------------------
+def act_from_rows(actor: Actor, rows: torch.Tensor, state_n: torch.Tensor) -> torch.Tensor:
+    return actor.from_trunk(actor.trunk.from_rows(rows), state_n)
 
 
-def q_from_features(
-    critic: Critic, feats: torch.Tensor, state_n: torch.Tensor, action: torch.Tensor
-):
-    return critic.from_trunk(critic.trunk.from_features(feats), state_n, action)
+def q_from_rows(critic: Critic, rows: torch.Tensor, state_n: torch.Tensor, action: torch.Tensor):
+    return critic.from_trunk(critic.trunk.from_rows(rows), state_n, action)
 
 
 @torch.no_grad()
@@ -83,11 +84,12 @@ def encode_frames(actor: Actor, frames: np.ndarray, batch: int = 512) -> torch.T
 def demo_replay(
     store: FrameStore, feats: torch.Tensor, gamma: float, episodes=None
 ) -> FeatureReplay:
-    """The dataset as feature replay; each episode's last frame is repeated as its final
-    observation (recorded successes end in a terminal, so its value is never used)."""
+    """The dataset as replay (`feats`: one row per frame, from `Learner.rows`); each
+    episode's last frame is repeated as its final observation (recorded successes end in a
+    terminal, so its value is never used)."""
     episodes = range(store.num_episodes) if episodes is None else episodes
     rows = sum(store.ends[e] - store.starts[e] + 1 for e in episodes)
-    replay = FeatureReplay(int(rows), feats.shape[1])
+    replay = FeatureReplay(int(rows), tuple(feats.shape[1:]), feats.dtype)
     for e in episodes:
         sl = store.episode(e)
         obs = np.append(np.arange(sl.start, sl.stop), sl.stop - 1)
@@ -111,11 +113,20 @@ class Learner:
     """Actor, critic, their targets and optimisers; `update` is one DDPG step."""
 
     def __init__(
-        self, actor: Actor, critic: Critic, normalizer: MinMaxNormalizer, cfg: DDPGConfig
+        self,
+        actor: Actor,
+        critic: Critic,
+        normalizer: MinMaxNormalizer,
+        cfg: DDPGConfig,
+        end_to_end: bool = False,
     ) -> None:
         self.actor, self.critic, self.normalizer, self.cfg = actor, critic, normalizer, cfg
+        self.end_to_end = end_to_end
+        self.raw_rows = end_to_end or actor.trunk.gru is None
+        if end_to_end and critic.trunk.encoder is actor.trunk.encoder:
+            critic.trunk.encoder = copy.deepcopy(actor.trunk.encoder)
         for m in (actor.trunk.encoder, critic.trunk.encoder):
-            m.eval().requires_grad_(False)  # frozen: features are cached in replay
+            m.eval().requires_grad_(end_to_end)
         self.actor_target = copy.deepcopy(actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(critic).requires_grad_(False)
         trainable = lambda m: [p for p in m.parameters() if p.requires_grad]  # noqa: E731
@@ -124,14 +135,20 @@ class Learner:
             trainable(critic), lr=cfg.critic_lr, weight_decay=cfg.critic_l2
         )
 
+    def rows(self, frames: np.ndarray) -> torch.Tensor:
+        """Replay rows of uint8 frames (N, H, W): the frames, or their frozen features."""
+        if self.raw_rows:
+            return torch.tensor(frames)  # a copy: env observations may be reused buffers
+        return encode_frames(self.actor, frames)
+
     def td_target(self, b: FeatureBatch) -> torch.Tensor:
         with torch.no_grad():
             ns = self.normalizer(b.next_state)
-            next_q = q_from_features(
+            next_q = q_from_rows(
                 self.critic_target,
                 b.next_feats,
                 ns,
-                act_from_features(self.actor_target, b.next_feats, ns),
+                act_from_rows(self.actor_target, b.next_feats, ns),
             )
             y = b.reward + self.cfg.gamma * (1.0 - b.terminal) * next_q
             if self.cfg.mc_lower_bound:
@@ -139,7 +156,7 @@ class Learner:
         return y
 
     def critic_loss(self, b: FeatureBatch) -> torch.Tensor:
-        q = q_from_features(self.critic, b.feats, self.normalizer(b.state), b.action)
+        q = q_from_rows(self.critic, b.feats, self.normalizer(b.state), b.action)
         return torch.mean((q - self.td_target(b)) ** 2)
 
     def update(
@@ -156,11 +173,11 @@ class Learner:
         out = {"critic_loss": critic_loss.detach()}
         if update_actor:
             s = self.normalizer(b.state)
-            actor_loss = -q_from_features(
-                self.critic, b.feats, s, act_from_features(self.actor, b.feats, s)
+            actor_loss = -q_from_rows(
+                self.critic, b.feats, s, act_from_rows(self.actor, b.feats, s)
             ).mean()
             if bc_weight > 0 and bc_batch is not None:  # TD3+BC-style pull toward the demos
-                a = act_from_features(self.actor, bc_batch.feats, self.normalizer(bc_batch.state))
+                a = act_from_rows(self.actor, bc_batch.feats, self.normalizer(bc_batch.state))
                 actor_loss = actor_loss + bc_weight * torch.mean((a - bc_batch.action) ** 2)
             self.actor_opt.zero_grad(set_to_none=True)
             actor_loss.backward()
@@ -186,7 +203,7 @@ def calibration(learner: Learner, replay: FeatureReplay, batch: int = 1024) -> d
     q_sum = g_sum = 0.0
     for i in range(0, len(rows), batch):
         b = replay.batch(rows[i : i + batch])
-        q = q_from_features(learner.critic, b.feats, learner.normalizer(b.state), b.action)
+        q = q_from_rows(learner.critic, b.feats, learner.normalizer(b.state), b.action)
         q_sum += float(q.sum())
         g_sum += float(b.mc_return.sum())
     n = max(len(rows), 1)

@@ -95,6 +95,11 @@ class VisualTrunk(nn.Module):
             return self.encoder(self.to_float(images))
         return self.from_features(self.features(images))
 
+    def from_rows(self, rows: torch.Tensor) -> torch.Tensor:
+        """Replay rows (B, S, ...): uint8 frames go through the whole trunk, float
+        per-frame features (a frozen encoder's) only through the GRU."""
+        return self.forward(rows) if rows.dtype == torch.uint8 else self.from_features(rows)
+
 
 def _mlp(
     in_dim: int, hidden: tuple[int, ...], out_dim: int, layernorm: bool, final: float

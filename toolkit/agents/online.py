@@ -23,9 +23,8 @@ from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.ddpg import (
     DDPGConfig,
     Learner,
-    act_from_features,
+    act_from_rows,
     demo_replay,
-    encode_frames,
 )
 from toolkit.agents.networks import Actor, Critic
 from toolkit.agents.policy import Policy, load_actor
@@ -53,6 +52,7 @@ class OnlineConfig:
     learning_starts: int = 256  # transitions before updates begin (scratch)
     max_episode_steps: int = 300
     checkpoint_every: int = 1000  # env steps, taken at the next episode end
+    end_to_end: bool = False  # train the frame encoders too (frames, not features, in replay)
     seed: int = 0
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
@@ -159,7 +159,8 @@ def train_online(
     rng = np.random.default_rng(cfg.seed)
     noise = Noise(cfg, np.random.default_rng(cfg.seed + 1))
     # An episode of T steps takes T + 1 rows, so 2 * env_steps rows always suffice.
-    online = FeatureReplay(2 * cfg.env_steps + 1, actor.cfg.feature_dim)
+    probe = learner.rows(np.zeros((1, actor.cfg.height, actor.cfg.width), np.uint8))
+    online = FeatureReplay(2 * cfg.env_steps + 1, tuple(probe.shape[1:]), probe.dtype)
     env_steps = episode = 0
     last_ckpt = 0
 
@@ -223,20 +224,20 @@ def train_online(
         # -- one episode ------------------------------------------------------------------
         obs, _ = env.reset(seed=episode_seed(cfg.seed, episode))
         noise.reset()
-        feats = [encode_frames(actor, obs["image"][-1:])[0]]
+        feats = [learner.rows(obs["image"][-1:])[0]]
         states, actions, rewards = [obs["state"]], [], []
         done = terminated = False
         ret = 0.0
         while not done:
             with torch.no_grad():
                 stack = torch.stack([feats[max(0, len(feats) - 4 + i)] for i in range(4)])[None]
-                a = act_from_features(
-                    actor, stack, normalizer(torch.from_numpy(obs["state"]))[None]
-                )[0].numpy()
+                a = act_from_rows(actor, stack, normalizer(torch.from_numpy(obs["state"]))[None])[
+                    0
+                ].numpy()
             action = np.clip(a + noise(), -1.0, 1.0).astype(np.float32)
             obs, reward, terminated, truncated, info = env.step(action)
             done = terminated or truncated
-            feats.append(encode_frames(actor, obs["image"][-1:])[0])
+            feats.append(learner.rows(obs["image"][-1:])[0])
             states.append(obs["state"])
             actions.append(action)
             rewards.append(reward)
@@ -330,10 +331,10 @@ def finetune(
     critic = build_critic(actor, net)
     load_module(critic, init / "critic.safetensors")
     critic.trunk.encoder = actor.trunk.encoder
-    learner = Learner(actor, critic, normalizer, cfg.ddpg)
+    learner = Learner(actor, critic, normalizer, cfg.ddpg, cfg.end_to_end)
     load_module(learner.critic_target, init / "critic_target.safetensors")
     store = FrameStore.load(dataset)
-    demos = demo_replay(store, encode_frames(actor, store.frames), cfg.ddpg.gamma)
+    demos = demo_replay(store, learner.rows(store.frames), cfg.ddpg.gamma)
     if cfg.demo_ratio == 0:
         demos = None
     return train_online(learner, demos, out, cfg, progress)
@@ -346,7 +347,8 @@ def scratch(
     normalizer: MinMaxNormalizer | None = None,
     progress: bool = True,
 ) -> dict:
-    """The paper's DDPG from random initialisation: no demos, random frozen frame encoder."""
+    """The paper's DDPG from random initialisation: no demos; the frame encoder stays at its
+    random initialisation unless `cfg.end_to_end`."""
     out = Path(out)
     net = net or NetworkConfig()
     cfg = OnlineConfig(
@@ -363,7 +365,7 @@ def scratch(
     actor = Actor(net)
     critic = Critic(net)
     critic.trunk.encoder = actor.trunk.encoder
-    learner = Learner(actor, critic, normalizer, cfg.ddpg)
+    learner = Learner(actor, critic, normalizer, cfg.ddpg, cfg.end_to_end)
     return train_online(learner, None, out, cfg, progress)
 
 

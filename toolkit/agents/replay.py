@@ -1,7 +1,9 @@
-"""Replay of per-frame features. Each frame is stored once (as its frozen-encoder feature);
-a transition is a row index, and its 4-stacks are rebuilt by index arithmetic clamped at
-the episode start, exactly like `FrameStore`. An episode of T steps takes T + 1 rows (its
-final observation has a row but no transition)."""
+"""Replay of per-frame rows. Each frame is stored once: as its frozen-encoder feature
+(float, the CPU default) or as the uint8 frame itself (end-to-end training and the no-GRU
+ablation, whose encoder sees the 4 frames at once). A transition is a row index, and its
+4-stacks are rebuilt by index arithmetic clamped at the episode start, exactly like
+`FrameStore`. An episode of T steps takes T + 1 rows (its final observation has a row but
+no transition)."""
 
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ STACK = 4
 
 
 class FeatureBatch(NamedTuple):
-    feats: torch.Tensor  # (B, 4, F)
+    feats: torch.Tensor  # (B, 4, F) features or (B, 4, H, W) uint8 frames
     state: torch.Tensor  # (B, 9) raw
     action: torch.Tensor  # (B, 3)
     reward: torch.Tensor  # (B,)
@@ -26,10 +28,15 @@ class FeatureBatch(NamedTuple):
 
 class FeatureReplay:
     def __init__(
-        self, capacity: int, feature_dim: int, state_dim: int = 9, action_dim: int = 3
+        self,
+        capacity: int,
+        row_shape: tuple[int, ...],
+        row_dtype: torch.dtype = torch.float32,
+        state_dim: int = 9,
+        action_dim: int = 3,
     ) -> None:
         self.capacity = capacity
-        self.feats = torch.zeros(capacity, feature_dim)
+        self.feats = torch.zeros(capacity, *row_shape, dtype=row_dtype)
         self.state = torch.zeros(capacity, state_dim)
         self.action = torch.zeros(capacity, action_dim)
         self.reward = torch.zeros(capacity)
@@ -66,7 +73,7 @@ class FeatureReplay:
         if self.size + n > self.capacity:
             raise ValueError(f"replay is full ({self.capacity} rows)")
         s = slice(self.size, self.size + n)
-        self.feats[s] = torch.as_tensor(feats, dtype=torch.float32)
+        self.feats[s] = torch.as_tensor(feats, dtype=self.feats.dtype)
         self.state[s] = torch.as_tensor(np.asarray(states), dtype=torch.float32)
         self.action[self.size : self.size + t] = torch.as_tensor(
             np.asarray(actions), dtype=torch.float32

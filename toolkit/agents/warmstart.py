@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +16,7 @@ from safetensors.torch import save_file
 
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
-from toolkit.agents.ddpg import DDPGConfig, Learner, calibration, demo_replay, encode_frames
+from toolkit.agents.ddpg import DDPGConfig, Learner, calibration, demo_replay
 from toolkit.agents.networks import Critic
 from toolkit.agents.policy import load_actor
 from toolkit.datasets.memory import FrameStore
@@ -45,10 +45,12 @@ class WarmstartConfig:
 
 
 def build_critic(actor, net: NetworkConfig) -> Critic:
-    """A critic sharing the actor's frozen frame encoder; its GRU starts from the actor's."""
+    """A critic sharing the actor's frozen frame encoder; its GRU starts from the actor's.
+    `net` may differ from the actor's config in the critic's own switches (LayerNorm)."""
     critic = Critic(net)
     critic.trunk.encoder = actor.trunk.encoder
-    critic.trunk.gru.load_state_dict(actor.trunk.gru.state_dict())
+    if critic.trunk.gru is not None:
+        critic.trunk.gru.load_state_dict(actor.trunk.gru.state_dict())
     return critic
 
 
@@ -67,17 +69,15 @@ def warmstart(
     out: str | Path,
     cfg: WarmstartConfig,
     progress: bool = True,
+    critic_layernorm: bool = False,
 ) -> dict:
     from tqdm import tqdm
 
     out, init = Path(out), Path(init)
     actor, normalizer, init_config = load_actor(init)
-    net = NetworkConfig.from_dict(init_config["network"])
-    if not net.use_gru:
-        raise ck.CheckpointError(
-            f"{init}: a --no-gru actor has no per-frame features to freeze; "
-            "warm-start and fine-tune need the GRU actor"
-        )
+    net = replace(
+        NetworkConfig.from_dict(init_config["network"]), critic_layernorm=critic_layernorm
+    )
     config = {
         "kind": "warmstart",
         "dataset": str(Path(dataset).resolve()),
@@ -91,7 +91,7 @@ def warmstart(
     learner = Learner(actor, critic, normalizer, cfg.ddpg)
 
     store = FrameStore.load(dataset)
-    feats = encode_frames(actor, store.frames)
+    feats = learner.rows(store.frames)
     rng = np.random.default_rng(cfg.seed)
     order = rng.permutation(store.num_episodes)
     n_val = max(1, round(cfg.val_fraction * store.num_episodes))
