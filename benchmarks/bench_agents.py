@@ -91,7 +91,7 @@ def run(quick: bool = False) -> list[dict]:
         small = DDPGConfig(batch_size=32)
         e2e_actor = Actor(net)
         e2e = Learner(e2e_actor, build_critic(e2e_actor, net), norm, small, end_to_end=True)
-        e2e_demos = demo_replay(store, e2e.rows(store.frames), small.gamma)
+        e2e_demos = demo_replay(store, e2e.store_rows(store), small.gamma)
         e2e_rate = _rate(
             lambda: e2e.update(e2e_demos.sample(rng, 32)), 32, seconds, max(1, repeats - 2)
         )

@@ -69,6 +69,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--keep-failures", action="store_true", help="keep crashed flights, flagged"
     )
     collect.add_argument("--block-size", type=int, default=10, help="attempts per crash-safe shard")
+    collect.add_argument(
+        "--action-noise",
+        type=float,
+        default=0.0,
+        help="std of Gaussian noise added to the executed command (DART); labels stay clean",
+    )
 
     dataset = sub.add_parser("dataset", help="inspect, check, merge and convert datasets")
     dsub = dataset.add_subparsers(dest="dataset_command", required=True, parser_class=_Parser)
@@ -132,7 +138,12 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--bc-weight", type=float, default=0.0)
 
     fine = sub.add_parser("finetune", help="online DDPG from a warm-started run, with demos")
-    fine.add_argument("--init", required=True, type=Path, help="a `toolkit warmstart` run")
+    fine.add_argument(
+        "--init",
+        required=True,
+        type=Path,
+        help="a `toolkit warmstart` run (a `toolkit pretrain` run starts the critic fresh)",
+    )
     fine.add_argument("--dataset", required=True, type=Path)
     online_args(fine, True)
     scr = sub.add_parser("scratch", help="the paper's DDPG from random initialisation")
@@ -203,6 +214,7 @@ def _collect(args) -> None:
         keep_failures=args.keep_failures,
         block_size=args.block_size,
         workers=args.workers,
+        action_noise=args.action_noise,
     )
     result = collect(cfg, args.out)
     o = result["outcomes"]

@@ -10,7 +10,7 @@ from tests.agents.test_networks import SMALL
 from toolkit.agents import checkpoint as ck
 from toolkit.agents import load_policy
 from toolkit.agents.bc import BCConfig, pretrain
-from toolkit.agents.ddpg import DDPGConfig, Learner, demo_replay, soft_update
+from toolkit.agents.ddpg import DDPGConfig, Learner, act_from_rows, demo_replay, soft_update
 from toolkit.agents.networks import Actor
 from toolkit.agents.online import OnlineConfig, finetune, scratch
 from toolkit.agents.replay import FeatureReplay, discounted_returns
@@ -55,7 +55,7 @@ def _learner(store, seed=0, cfg=FAST, net=SMALL, end_to_end=False):
     actor = Actor(net)
     norm = MinMaxNormalizer.fit(store.states)
     learner = Learner(actor, build_critic(actor, net), norm, cfg, end_to_end)
-    return learner, demo_replay(store, learner.rows(store.frames), cfg.gamma)
+    return learner, demo_replay(store, learner.store_rows(store), cfg.gamma)
 
 
 def test_soft_update_arithmetic():
@@ -276,8 +276,8 @@ def test_no_gru_ablation_with_a_layernorm_critic(tiny_dataset, tmp_path):
     )
     r = finetune(tmp_path / "ws", tiny_dataset, tmp_path / "ft", cfg, progress=False)
     assert r["env_steps"] == 30
-    # Frames, not features, in replay: the stacked-channel encoder has no per-frame feature.
-    assert 72 * 128 < r["replay_bytes_per_transition"] < 1.1 * 72 * 128
+    # Frozen whole-stack features in replay, one per frame: far under a frame each.
+    assert r["replay_bytes_per_transition"] < 0.2 * 72 * 128
     a0 = load_file(str(tmp_path / "ws" / "actor.safetensors"))
     a1 = load_file(str(tmp_path / "ft" / "actor.safetensors"))
     assert all(torch.equal(a0[k], a1[k]) for k in a0 if k.startswith("trunk."))  # frozen
@@ -303,3 +303,49 @@ def test_scratch_end_to_end_trains_its_random_encoder(tmp_path):
         trained["trunk.encoder.conv.0.weight"], init["trunk.encoder.conv.0.weight"]
     )
     assert json.loads((tmp_path / "sc" / "config.json").read_text())["online"]["end_to_end"]
+
+
+def test_bc_term_pulls_the_actor_toward_the_demos(tiny_dataset):
+    store = FrameStore.load(tiny_dataset)
+    learner, demos = _learner(store, cfg=DDPGConfig(batch_size=64, actor_lr=1e-3))
+    batch = demos.sample(np.random.default_rng(0), 64)
+
+    def mse():
+        s = learner.normalizer(batch.state)
+        with torch.no_grad():
+            return float(
+                torch.mean((act_from_rows(learner.actor, batch.feats, s) - batch.action) ** 2)
+            )
+
+    before = mse()
+    for _ in range(40):
+        learner.update(batch, bc_weight=1.0, bc_batch=batch)
+    assert mse() < 0.5 * before
+
+
+def test_finetune_from_a_pretrain_run_starts_a_fresh_critic(tiny_dataset, bc_run, tmp_path):
+    cfg = OnlineConfig(env_steps=20, eval_every=20, eval_episodes=1, actor_warmup=0, ddpg=FAST)
+    finetune(bc_run, tiny_dataset, tmp_path / "naive", cfg, progress=False)
+    config = json.loads((tmp_path / "naive" / "config.json").read_text())
+    assert config["init"].endswith("bc")
+    with pytest.raises(ck.CheckpointError, match="finetune starts from"):
+        finetune(tmp_path / "naive", tiny_dataset, tmp_path / "again", cfg, progress=False)
+
+
+@pytest.mark.parametrize("use_gru", [True, False])
+@pytest.mark.parametrize("end_to_end", [False, True])
+def test_replay_rows_reproduce_the_networks_on_frame_stacks(tiny_dataset, use_gru, end_to_end):
+    store = FrameStore.load(tiny_dataset)
+    net = SMALL.__class__(**{**SMALL.to_dict(), "use_gru": use_gru})
+    learner, demos = _learner(store, net=net, end_to_end=end_to_end)
+    rows = np.array([0, 1, 2, 5])  # episode 0 starts at row and frame 0
+    b = demos.batch(rows)
+    images = torch.from_numpy(store.frames[store.stack_indices(rows)])
+    state = learner.normalizer(b.state)
+    actor = learner.actor.eval()
+    with torch.no_grad():
+        torch.testing.assert_close(act_from_rows(actor, b.feats, state), actor(images, state))
+        online = learner.rows(store.frames[store.stack_indices(rows)])
+        torch.testing.assert_close(
+            online, demos.feats[torch.from_numpy(rows)]
+        )  # batch sizes differ

@@ -164,3 +164,19 @@ def test_surplus_of_the_last_block_is_trimmed(tiny_dataset, tmp_path):
     result = collect(CollectConfig(episodes=3, **TINY), tmp_path / "three", progress=False)
     assert result["episodes"] == 3 and validate(tmp_path / "three")["episodes"] == 3
     assert _same(FrameStore.load(tiny_dataset), FrameStore.load(tmp_path / "three"), 3)
+
+
+def test_action_noise_perturbs_the_executed_command_and_keeps_clean_labels(tiny_dataset, tmp_path):
+    out = tmp_path / "dart"
+    result = collect(CollectConfig(episodes=2, action_noise=0.2, **TINY), out, progress=False)
+    assert result["episodes"] == 2
+    clean, noisy = FrameStore.load(tiny_dataset), FrameStore.load(out)
+    assert np.array_equal(clean.actions, clean.expert_actions)  # no noise, same labels
+    diff = noisy.actions - noisy.expert_actions
+    inside = np.all(np.abs(noisy.actions) < 1, axis=1)  # clipping shrinks the rest
+    assert 0.15 < diff[inside].std() < 0.25 and abs(diff[inside].mean()) < 0.05
+    assert noisy.scenes[0] == clean.scenes[0]  # same scene seeds, different flights
+    assert not np.array_equal(noisy.states[:20], clean.states[:20])
+    assert validate(out)["episodes"] == 2
+    with pytest.raises(ValueError, match="--action-noise"):
+        CollectConfig(episodes=1, action_noise=-0.1)

@@ -1,4 +1,4 @@
-"""`toolkit pretrain`: behaviour cloning of the expert (MSE to its action).
+"""`toolkit pretrain`: behaviour cloning of the expert (MSE to its own action, `action.expert`).
 
 Train/validation split by whole episodes; early stopping on validation loss (the best
 weights are what `actor.safetensors` holds); checkpoints that resume exactly after a kill.
@@ -53,7 +53,7 @@ class BCConfig:
 
 
 def bc_loss(actor: Actor, batch, normalizer: MinMaxNormalizer) -> torch.Tensor:
-    return torch.mean((actor(batch.image, normalizer(batch.state)) - batch.action) ** 2)
+    return torch.mean((actor(batch.image, normalizer(batch.state)) - batch.expert_action) ** 2)
 
 
 @torch.no_grad()

@@ -5,9 +5,10 @@ On a CPU an end-to-end update of the paper-size CNN-GRU runs ~1/s, so by default
 per-frame CNN is frozen (BC-pretrained for finetune, random for scratch) and its features
 are computed once, when a frame enters replay; the GRUs and heads of actor and critic learn.
 `end_to_end=True` keeps uint8 frames in replay instead and trains the encoders too (the
-critic then gets its own copy). The no-GRU ablation always keeps frames: its encoder sees
-the 4 frames as channels, so there is no per-frame feature to cache. BatchNorm keeps its
-running statistics in every mode, so acting and learning see the same normalisation.
+critic then gets its own copy). The no-GRU ablation's encoder sees the 4 frames as
+channels, so its frozen rows are whole-stack features: row i encodes the stack ending at
+frame i. BatchNorm keeps its running statistics in every mode, so acting and learning see
+the same normalisation.
 """
 
 from __future__ import annotations
@@ -122,7 +123,6 @@ class Learner:
     ) -> None:
         self.actor, self.critic, self.normalizer, self.cfg = actor, critic, normalizer, cfg
         self.end_to_end = end_to_end
-        self.raw_rows = end_to_end or actor.trunk.gru is None
         if end_to_end and critic.trunk.encoder is actor.trunk.encoder:
             critic.trunk.encoder = copy.deepcopy(actor.trunk.encoder)
         for m in (actor.trunk.encoder, critic.trunk.encoder):
@@ -135,11 +135,26 @@ class Learner:
             trainable(critic), lr=cfg.critic_lr, weight_decay=cfg.critic_l2
         )
 
-    def rows(self, frames: np.ndarray) -> torch.Tensor:
-        """Replay rows of uint8 frames (N, H, W): the frames, or their frozen features."""
-        if self.raw_rows:
-            return torch.tensor(frames)  # a copy: env observations may be reused buffers
-        return encode_frames(self.actor, frames)
+    def rows(self, stacks: np.ndarray) -> torch.Tensor:
+        """One replay row per uint8 observation stack (N, 4, H, W), for its newest frame."""
+        if self.end_to_end:
+            return torch.tensor(stacks[:, -1])  # a copy: env observations may be reused
+        if self.actor.trunk.gru is not None:
+            return encode_frames(self.actor, stacks[:, -1])
+        with torch.no_grad():
+            return self.actor.trunk.eval()(torch.from_numpy(np.ascontiguousarray(stacks)))
+
+    def store_rows(self, store: FrameStore, batch: int = 512) -> torch.Tensor:
+        """`rows` for every frame of a dataset, its stacks clamped at episode starts."""
+        if self.end_to_end:
+            return torch.from_numpy(store.frames)
+        if self.actor.trunk.gru is not None:
+            return encode_frames(self.actor, store.frames)
+        out = []
+        for i in range(0, len(store), batch):
+            idx = store.stack_indices(np.arange(i, min(i + batch, len(store))))
+            out.append(self.rows(store.frames[idx]))
+        return torch.cat(out)
 
     def td_target(self, b: FeatureBatch) -> torch.Tensor:
         with torch.no_grad():
@@ -173,11 +188,13 @@ class Learner:
         out = {"critic_loss": critic_loss.detach()}
         if update_actor:
             s = self.normalizer(b.state)
-            actor_loss = -q_from_rows(
-                self.critic, b.feats, s, act_from_rows(self.actor, b.feats, s)
-            ).mean()
-            if bc_weight > 0 and bc_batch is not None:  # TD3+BC-style pull toward the demos
+            q = q_from_rows(self.critic, b.feats, s, act_from_rows(self.actor, b.feats, s))
+            actor_loss = -q.mean()
+            if bc_weight > 0 and bc_batch is not None:
+                # TD3+BC: Q scaled by its mean magnitude, so `bc_weight` is 1/alpha whatever
+                # the reward scale (TD3+BC's alpha = 2.5 is bc_weight 0.4).
                 a = act_from_rows(self.actor, bc_batch.feats, self.normalizer(bc_batch.state))
+                actor_loss = actor_loss / q.abs().mean().detach().clamp_min(1e-6)
                 actor_loss = actor_loss + bc_weight * torch.mean((a - bc_batch.action) ** 2)
             self.actor_opt.zero_grad(set_to_none=True)
             actor_loss.backward()

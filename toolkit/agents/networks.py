@@ -96,9 +96,12 @@ class VisualTrunk(nn.Module):
         return self.from_features(self.features(images))
 
     def from_rows(self, rows: torch.Tensor) -> torch.Tensor:
-        """Replay rows (B, S, ...): uint8 frames go through the whole trunk, float
-        per-frame features (a frozen encoder's) only through the GRU."""
-        return self.forward(rows) if rows.dtype == torch.uint8 else self.from_features(rows)
+        """Replay rows (B, S, ...): uint8 frames go through the whole trunk; float rows are
+        a frozen encoder's, per-frame features for the GRU, or without it whole-stack
+        features of which the newest is the answer."""
+        if rows.dtype == torch.uint8:
+            return self.forward(rows)
+        return self.from_features(rows) if self.gru is not None else rows[:, -1]
 
 
 def _mlp(

@@ -48,7 +48,7 @@ class OnlineConfig:
     noise_sigma: float = 0.1
     ou_theta: float = 0.15
     actor_warmup: int = 500  # env steps during which only the critic learns
-    bc_weight: float = 0.0  # TD3+BC-style term; 0 is plain DDPG
+    bc_weight: float = 0.0  # TD3+BC term (1/alpha; 0.4 is its alpha 2.5); 0 is plain DDPG
     learning_starts: int = 256  # transitions before updates begin (scratch)
     max_episode_steps: int = 300
     checkpoint_every: int = 1000  # env steps, taken at the next episode end
@@ -159,7 +159,9 @@ def train_online(
     rng = np.random.default_rng(cfg.seed)
     noise = Noise(cfg, np.random.default_rng(cfg.seed + 1))
     # An episode of T steps takes T + 1 rows, so 2 * env_steps rows always suffice.
-    probe = learner.rows(np.zeros((1, actor.cfg.height, actor.cfg.width), np.uint8))
+    probe = learner.rows(
+        np.zeros((1, actor.cfg.stack, actor.cfg.height, actor.cfg.width), np.uint8)
+    )
     online = FeatureReplay(2 * cfg.env_steps + 1, tuple(probe.shape[1:]), probe.dtype)
     env_steps = episode = 0
     last_ckpt = 0
@@ -224,7 +226,7 @@ def train_online(
         # -- one episode ------------------------------------------------------------------
         obs, _ = env.reset(seed=episode_seed(cfg.seed, episode))
         noise.reset()
-        feats = [learner.rows(obs["image"][-1:])[0]]
+        feats = [learner.rows(obs["image"][None])[0]]
         states, actions, rewards = [obs["state"]], [], []
         done = terminated = False
         ret = 0.0
@@ -237,7 +239,7 @@ def train_online(
             action = np.clip(a + noise(), -1.0, 1.0).astype(np.float32)
             obs, reward, terminated, truncated, info = env.step(action)
             done = terminated or truncated
-            feats.append(learner.rows(obs["image"][-1:])[0])
+            feats.append(learner.rows(obs["image"][None])[0])
             states.append(obs["state"])
             actions.append(action)
             rewards.append(reward)
@@ -314,10 +316,11 @@ def finetune(
     init, out = Path(init), Path(out)
     actor, normalizer, init_config = load_actor(init)
     net = NetworkConfig.from_dict(init_config["network"])
-    if init_config.get("kind") != "warmstart":
+    kind = init_config.get("kind")
+    if kind not in ("warmstart", "bc"):
         raise ck.CheckpointError(
-            f"{init}: finetune starts from a `toolkit warmstart` run, this is a "
-            f"{init_config.get('kind')!r} run"
+            f"{init}: finetune starts from a `toolkit warmstart` run (or a `toolkit pretrain` "
+            f"run, with a fresh critic), this is a {kind!r} run"
         )
     config = {
         "kind": "finetune",
@@ -329,12 +332,16 @@ def finetune(
     ck.check_same_config(out, config)
     torch.manual_seed(cfg.seed)
     critic = build_critic(actor, net)
-    load_module(critic, init / "critic.safetensors")
-    critic.trunk.encoder = actor.trunk.encoder
+    if kind == "warmstart":
+        load_module(critic, init / "critic.safetensors")
+        critic.trunk.encoder = actor.trunk.encoder
+    # From a pretrain run the critic starts untrained: the naive baseline whose
+    # "unlearning" dip the warm-start exists to avoid.
     learner = Learner(actor, critic, normalizer, cfg.ddpg, cfg.end_to_end)
-    load_module(learner.critic_target, init / "critic_target.safetensors")
+    if kind == "warmstart":
+        load_module(learner.critic_target, init / "critic_target.safetensors")
     store = FrameStore.load(dataset)
-    demos = demo_replay(store, learner.rows(store.frames), cfg.ddpg.gamma)
+    demos = demo_replay(store, learner.store_rows(store), cfg.ddpg.gamma)
     if cfg.demo_ratio == 0:
         demos = None
     return train_online(learner, demos, out, cfg, progress)

@@ -91,7 +91,7 @@ def warmstart(
     learner = Learner(actor, critic, normalizer, cfg.ddpg)
 
     store = FrameStore.load(dataset)
-    feats = learner.rows(store.frames)
+    feats = learner.store_rows(store)
     rng = np.random.default_rng(cfg.seed)
     order = rng.permutation(store.num_episodes)
     n_val = max(1, round(cfg.val_fraction * store.num_episodes))

@@ -50,6 +50,7 @@ class CollectConfig:
     workers: int = 1
     max_attempt_factor: float = 3.0  # give up after this many attempts per wanted episode
     plan_time: float = 3.0  # s per OMPL attempt
+    action_noise: float = 0.0  # DART: std of the noise on the executed command
     scene_digest: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -75,21 +76,25 @@ class CollectConfig:
             raise ValueError(f"--workers must be a positive integer, got {self.workers!r}")
         if not isinstance(self.block_size, int) or self.block_size < 1:
             raise ValueError(f"block_size must be a positive integer, got {self.block_size!r}")
+        if not (isinstance(self.action_noise, int | float) and 0 <= self.action_noise <= 1):
+            raise ValueError(f"--action-noise must be in [0, 1], got {self.action_noise!r}")
 
     def content_key(self) -> dict:
         """What decides the recorded content; a rerun must match it to reuse OUT."""
         keys = ("family", "seed", "planner", "camera", "keep_failures", "block_size", "plan_time")
         key = {k: getattr(self, k) for k in keys}
+        if self.action_noise:  # absent when 0, so older datasets still resume
+            key["action_noise"] = self.action_noise
         if self.scenes is not None:
             key["family"] = None
             key["scene_digest"] = self.scene_digest
         return key
 
 
-def episode_seeds(seed: int, index: int) -> tuple[int, int]:
-    """(scene seed, planner seed) of attempt `index`."""
-    a, b = np.random.SeedSequence(seed, spawn_key=(index,)).generate_state(2)
-    return int(a) & 0x7FFFFFFF, int(b) & 0x7FFFFFFF
+def episode_seeds(seed: int, index: int) -> tuple[int, int, int]:
+    """(scene seed, planner seed, action-noise seed) of attempt `index`."""
+    words = np.random.SeedSequence(seed, spawn_key=(index,)).generate_state(3)
+    return tuple(int(w) & 0x7FFFFFFF for w in words)
 
 
 def scene_for(cfg: CollectConfig, index: int, scenes: list[Scene] | None) -> Scene:
@@ -150,8 +155,16 @@ def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] 
                 image_writer_threads=2,
                 video_backend="pyav",
             )
+        _, planner_seed, noise_seed = episode_seeds(cfg.seed, index)
         result = fly_expert(
-            env, scene, episode_seeds(cfg.seed, index)[1], planner, expert, add_frame=ds.add_frame
+            env,
+            scene,
+            planner_seed,
+            planner,
+            expert,
+            add_frame=ds.add_frame,
+            action_noise=cfg.action_noise,
+            noise_seed=noise_seed,
         )
         keep = result.outcome == "success" or (cfg.keep_failures and result.outcome != "unsolvable")
         if keep:

@@ -31,9 +31,12 @@ def fly_expert(
     planner: PlannerConfig,
     expert: ExpertConfig,
     add_frame=None,
+    action_noise: float = 0.0,
+    noise_seed: int = 0,
 ) -> FlightResult:
-    """Plan and fly `scene`. Each step's observation, the exact action sent and what it
-    led to go to `add_frame(dict)` (a LeRobot frame) when given."""
+    """Plan and fly `scene`. Each step's observation, the exact action sent, the expert's
+    own command and what it led to go to `add_frame(dict)` (a LeRobot frame) when given.
+    With `action_noise` > 0 the sent action is the expert's plus clipped Gaussian noise."""
     t0 = time.perf_counter()
     pilot = make_expert(scene, planner_seed, planner, expert, env.max_speed, env.fps, env.drone)
     plan_seconds = time.perf_counter() - t0
@@ -42,10 +45,15 @@ def fly_expert(
     scene_json = scene.dumps()
     obs, info = env.reset(options={"scene": scene})
     pilot.reset()
+    rng = np.random.default_rng(noise_seed)
     ret, flown, steps = 0.0, 0.0, 0
     terminated = truncated = False
     while not (terminated or truncated):
-        action = pilot.act(obs)
+        expert_action = pilot.act(obs)
+        action = expert_action
+        if action_noise > 0:
+            noise = rng.normal(0.0, action_noise, 3)
+            action = np.clip(expert_action + noise, -1.0, 1.0).astype(np.float32)
         image, state = obs["image"][-1], obs["state"]
         obs, reward, terminated, truncated, next_info = env.step(action)
         steps += 1
@@ -62,6 +70,7 @@ def fly_expert(
                     terminated or truncated,
                     bool(info["success"]),
                     scene_json,
+                    expert_action,
                 )
             )
     outcome = "success" if info["success"] else ("crash" if terminated else "timeout")

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-from toolkit.datasets.schema import IMAGE_KEY, SCENE_KEY, STATE_KEY
+from toolkit.datasets.schema import EXPERT_ACTION_KEY, IMAGE_KEY, SCENE_KEY, STATE_KEY
 
 STACK = 4
 
@@ -56,10 +56,21 @@ class FrameStore:
     starts: np.ndarray  # (E,) first frame of each episode
     ends: np.ndarray  # (E,) one past the last frame
     scenes: list[str]  # (E,) scene JSON per episode
+    expert_actions: np.ndarray | None = None  # (N, 3) BC labels; `actions` when not given
 
     def __post_init__(self) -> None:
         n = len(self.frames)
-        for name in ("states", "actions", "rewards", "dones", "successes", "episode_index"):
+        if self.expert_actions is None:
+            self.expert_actions = self.actions
+        for name in (
+            "states",
+            "actions",
+            "expert_actions",
+            "rewards",
+            "dones",
+            "successes",
+            "episode_index",
+        ):
             if len(getattr(self, name)) != n:
                 raise DatasetError(f"{name} has {len(getattr(self, name))} rows, frames has {n}")
         self._start_of = self.starts[self.episode_index]
@@ -141,6 +152,9 @@ class FrameStore:
             starts=starts.astype(np.int64),
             ends=(starts + counts).astype(np.int64),
             scenes=scenes,
+            expert_actions=np.asarray(table.column(EXPERT_ACTION_KEY).to_pylist(), np.float32)
+            if EXPERT_ACTION_KEY in table.column_names
+            else None,
         )
 
     # -- index arithmetic -------------------------------------------------------------------
@@ -206,12 +220,13 @@ class MinMaxNormalizer:
 class Batch(NamedTuple):
     image: torch.Tensor  # (B, 4, H, W) uint8
     state: torch.Tensor  # (B, 9) float32, raw
-    action: torch.Tensor  # (B, 3)
+    action: torch.Tensor  # (B, 3) as sent to the env
     reward: torch.Tensor  # (B,)
     next_image: torch.Tensor  # (B, 4, H, W) uint8
     next_state: torch.Tensor  # (B, 9)
     done: torch.Tensor  # (B,) float32, 1 at an episode's last transition
     index: torch.Tensor  # (B,) frame indices
+    expert_action: torch.Tensor  # (B, 3) the BC label (== action unless noise was injected)
 
 
 class TransitionSampler:
@@ -228,6 +243,7 @@ class TransitionSampler:
         self._frames = torch.from_numpy(store.frames)
         self._states = torch.from_numpy(store.states)
         self._actions = torch.from_numpy(store.actions)
+        self._expert_actions = torch.from_numpy(store.expert_actions)
         self._rewards = torch.from_numpy(store.rewards)
         self._dones = torch.from_numpy(store.dones.astype(np.float32))
 
@@ -244,6 +260,7 @@ class TransitionSampler:
             next_state=self._states[t(nxt)],
             done=self._dones[t(idx)],
             index=t(np.asarray(idx, dtype=np.int64)),
+            expert_action=self._expert_actions[t(idx)],
         )
 
     def sample(self, batch_size: int) -> Batch:

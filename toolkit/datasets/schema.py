@@ -14,6 +14,11 @@ TASK = "fly to the goal and avoid obstacles"
 IMAGE_KEY = "observation.images.front"
 STATE_KEY = "observation.state"
 SCENE_KEY = "scene_spec"  # the episode's toolkit-scene/1 JSON, on every frame
+# The expert's own command. `action` is what was sent to the env; the two differ only in
+# flights collected with `--action-noise` (DART-style noise injection: the executed action
+# is perturbed, the label stays the expert's correction), so transitions stay exact for RL
+# while BC learns to recover from states the clean expert never visits.
+EXPERT_ACTION_KEY = "action.expert"
 STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz", "goal_dx", "goal_dy", "goal_dz"]
 
 
@@ -26,6 +31,7 @@ def features(height: int = 72, width: int = 128) -> dict:
         },
         STATE_KEY: {"dtype": "float32", "shape": (9,), "names": STATE_NAMES},
         "action": {"dtype": "float32", "shape": (3,), "names": ["vx", "vy", "vz"]},
+        EXPERT_ACTION_KEY: {"dtype": "float32", "shape": (3,), "names": ["vx", "vy", "vz"]},
         "next.reward": {"dtype": "float32", "shape": (1,), "names": None},
         "next.done": {"dtype": "bool", "shape": (1,), "names": None},
         "next.success": {"dtype": "bool", "shape": (1,), "names": None},
@@ -34,7 +40,14 @@ def features(height: int = 72, width: int = 128) -> dict:
 
 
 def frame(
-    image: np.ndarray, state, action, reward: float, done: bool, success: bool, scene_json: str
+    image: np.ndarray,
+    state,
+    action,
+    reward: float,
+    done: bool,
+    success: bool,
+    scene_json: str,
+    expert_action=None,
 ) -> dict:
     from PIL import Image
 
@@ -42,6 +55,9 @@ def frame(
         IMAGE_KEY: Image.fromarray(np.ascontiguousarray(image), mode="L"),
         STATE_KEY: np.asarray(state, dtype=np.float32),
         "action": np.asarray(action, dtype=np.float32),
+        EXPERT_ACTION_KEY: np.asarray(
+            action if expert_action is None else expert_action, np.float32
+        ),
         "next.reward": np.array([reward], dtype=np.float32),
         "next.done": np.array([done]),
         "next.success": np.array([success]),

@@ -138,7 +138,8 @@ def merge(out: str | Path, roots: list[str | Path]) -> dict:
 
 # -- robomimic-layout HDF5 --------------------------------------------------------------------
 def export_robomimic(root: str | Path, path: str | Path) -> dict:
-    """`data/demo_i/{obs/{image,state}, next_obs/{image,state}, actions, rewards, dones}`.
+    """`data/demo_i/{obs/{image,state}, next_obs/{image,state}, actions, expert_actions,
+    rewards, dones, success}`.
 
     Frames are single (72, 128) uint8 images; stack them when reading. An episode's last
     next_obs repeats its last obs (the dataset has no frame after the end)."""
@@ -162,6 +163,7 @@ def export_robomimic(root: str | Path, path: str | Path) -> dict:
                 )
                 og.create_dataset("state", data=store.states[rows])
             g.create_dataset("actions", data=store.actions[sl])
+            g.create_dataset("expert_actions", data=store.expert_actions[sl])
             g.create_dataset("rewards", data=store.rewards[sl])
             g.create_dataset("dones", data=store.dones[sl].astype(np.uint8))
             g.create_dataset("success", data=store.successes[sl].astype(np.uint8))
@@ -213,6 +215,7 @@ def import_robomimic(path: str | Path, out: str | Path) -> dict:
                     raise DatasetError(f"{path}: data/{name}/{key} missing")
             images, states = g["obs"]["image"][()], g["obs"]["state"][()]
             actions, rewards, dones = g["actions"][()], g["rewards"][()], g["dones"][()]
+            expert = g["expert_actions"][()] if "expert_actions" in g else actions
             success = g["success"][()] if "success" in g else np.zeros(len(actions), np.uint8)
             scene = g.attrs.get("scene", "")
             for t in range(len(actions)):
@@ -225,6 +228,7 @@ def import_robomimic(path: str | Path, out: str | Path) -> dict:
                         bool(dones[t]),
                         bool(success[t]),
                         str(scene),
+                        expert[t],
                     )
                 )
             with SuppressProgressBars():
