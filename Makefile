@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench lint clean
+.PHONY: venv test demo bench results lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -26,9 +26,13 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/toolkit bench
 
+# The results study (hours on 2 cores; resumes where it stopped): docs/results.md.
+results: $(STAMP)
+	$(VENV)/bin/python experiments/study.py
+
 lint: $(STAMP)
-	$(VENV)/bin/ruff check toolkit tests benchmarks
-	$(VENV)/bin/ruff format --check toolkit tests benchmarks
+	$(VENV)/bin/ruff check toolkit tests benchmarks experiments
+	$(VENV)/bin/ruff format --check toolkit tests benchmarks experiments
 
 clean:
 	rm -rf out .pytest_cache .ruff_cache

@@ -37,3 +37,26 @@ def test_demo_writes_plots_and_gifs(tmp_path):
         assert (tmp_path / f"{family}-0000.json").exists()
     # The scripted pilot gets through the paper's training family.
     assert summary["columns"]["outcome"] == "success"
+
+
+def test_toolkit_demo_runs_the_whole_pipeline_at_tiny_scale(tmp_path, capsys):
+    from toolkit.cli import main
+
+    out = tmp_path / "demo"
+    argv = ["demo", "--out", str(out), "--expert-episodes", "2", "--bc-steps", "4"]
+    argv += ["--warmstart-steps", "8", "--finetune-steps", "20", "--eval-episodes", "1"]
+    argv += ["--max-episode-steps", "15", "--workers", "1"]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert f"report: {out}/report/report.md" in printed
+    report = (out / "report" / "report.md").read_text()
+    # Every policy on every suite: the train row, the five held-out families, moved-start.
+    for row in ("train/columns", "heldout/boxes", "heldout/walls", "moved-start"):
+        assert row in report
+    for policy in ("expert", "bc", "finetune"):
+        for suite in ("train", "heldout", "moved-start"):
+            results = json.loads((out / f"eval_{policy}_{suite}" / "results.json").read_text())
+            assert all(s["episodes"] == 1 for s in results["suites"].values())
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["expert_dataset"]["episodes"] == 2
+    assert 0 <= summary["pipeline"]["finetune_eval_success"] <= 1

@@ -179,6 +179,11 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--camera", choices=("raycast", "gl"), default="raycast")
     demo.add_argument("--expert-episodes", type=_nonneg_int, default=20)
     demo.add_argument("--bc-steps", type=_nonneg_int, default=300, help="0 skips training")
+    demo.add_argument("--warmstart-steps", type=_positive_int, default=200)
+    demo.add_argument("--finetune-steps", type=_positive_int, default=300)
+    demo.add_argument("--eval-episodes", type=_positive_int, default=2, help="per suite row")
+    demo.add_argument("--max-episode-steps", type=_positive_int, default=300)
+    demo.add_argument("--workers", type=_positive_int, default=2)
     return p
 
 
@@ -383,7 +388,15 @@ def _bench(args) -> None:
 def _demo(args) -> None:
     from toolkit.demo import DemoSizes, run_demo
 
-    sizes = DemoSizes(expert_episodes=args.expert_episodes, bc_steps=args.bc_steps)
+    sizes = DemoSizes(
+        expert_episodes=args.expert_episodes,
+        bc_steps=args.bc_steps,
+        warmstart_steps=args.warmstart_steps,
+        finetune_steps=args.finetune_steps,
+        eval_episodes=args.eval_episodes,
+        eval_workers=args.workers,
+        max_episode_steps=args.max_episode_steps,
+    )
     summary = run_demo(args.out, seed=args.seed, camera=args.camera, sizes=sizes)
     expert = summary.pop("expert_dataset", None)
     pipeline = summary.pop("pipeline", None)

@@ -5,8 +5,8 @@
 2. Collect expert flights (OMPL + tracking) on `columns` into a LeRobot v3 dataset, check
    it, and plot the recorded flights.
 3. Pretrain the CNN-GRU actor on them (BC), warm-start the critic, fine-tune with DDPG,
-   evaluate the expert, BC and the fine-tuned policy on the held-out and moved-start
-   suites, and write a report. Sizes are small so that it runs in minutes on a CPU.
+   evaluate the expert, BC and the fine-tuned policy on the train, held-out and
+   moved-start suites, and write a report. Sizes are small so that it runs in minutes on a CPU.
 """
 
 from __future__ import annotations
@@ -61,7 +61,10 @@ def collect_demo_dataset(out: Path, episodes: int, seed: int, camera: str) -> di
 
     root = out / "expert_columns"
     result = collect(
-        CollectConfig(episodes=episodes, family="columns", seed=seed, camera=camera), root
+        CollectConfig(
+            episodes=episodes, family="columns", seed=seed, camera=camera, action_noise=0.15
+        ),
+        root,
     )
     validate(root)
     store = FrameStore.load(root)
@@ -116,6 +119,7 @@ def train_and_evaluate(out: Path, dataset: Path, sizes: DemoSizes, seed: int) ->
         eval_every=max(sizes.finetune_steps // 2, 1),
         eval_episodes=sizes.eval_episodes,
         actor_warmup=sizes.finetune_steps // 3,
+        bc_weight=0.4,
         seed=seed,
         ddpg=DDPGConfig(batch_size=64),
         max_episode_steps=sizes.max_episode_steps,
@@ -123,7 +127,7 @@ def train_and_evaluate(out: Path, dataset: Path, sizes: DemoSizes, seed: int) ->
     tuned = finetune(ws, dataset, ft, online)
     evals = []
     for name, policy in (("expert", "expert"), ("bc", str(bc)), ("finetune", str(ft))):
-        for suite in ("heldout", "moved-start"):
+        for suite in ("train", "heldout", "moved-start"):
             d = out / f"eval_{name}_{suite}"
             cfg = EvalConfig(
                 policy=policy,

@@ -18,6 +18,7 @@ from safetensors.torch import save_file
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.networks import Actor
+from toolkit.agents.numerics import flush_denormals
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
 from toolkit.plotting import line_plot
 
@@ -69,6 +70,7 @@ def evaluate(
     return total / len(idx)
 
 
+@flush_denormals()
 def pretrain(
     dataset: str | Path, out: str | Path, cfg: BCConfig, net: NetworkConfig, progress: bool = True
 ) -> dict:

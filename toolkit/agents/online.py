@@ -27,6 +27,7 @@ from toolkit.agents.ddpg import (
     demo_replay,
 )
 from toolkit.agents.networks import Actor, Critic
+from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.policy import Policy, load_actor
 from toolkit.agents.replay import FeatureBatch, FeatureReplay
 from toolkit.agents.warmstart import build_critic, save_run
@@ -143,6 +144,7 @@ def evaluate(
     }
 
 
+@flush_denormals()
 def train_online(
     learner: Learner,
     demos: FeatureReplay | None,

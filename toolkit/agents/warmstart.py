@@ -18,6 +18,7 @@ from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.ddpg import DDPGConfig, Learner, calibration, demo_replay
 from toolkit.agents.networks import Critic
+from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.policy import load_actor
 from toolkit.datasets.memory import FrameStore
 from toolkit.plotting import line_plot
@@ -63,6 +64,7 @@ def save_run(out: Path, learner: Learner) -> None:
     )
 
 
+@flush_denormals()
 def warmstart(
     dataset: str | Path,
     init: str | Path,
