@@ -15,8 +15,8 @@ import numpy as np
 
 from experiments.study import ARMS, SUITES, StudyConfig
 from toolkit.agents.checkpoint import read_metrics
-from toolkit.eval.metrics import iqm_with_ci, wilson_interval
-from toolkit.eval.report import bar_chart
+from toolkit.eval.metrics import iqm_with_ci
+from toolkit.eval.report import bar_chart, pool_rows
 from toolkit.plotting import pyplot
 
 LABELS = {
@@ -38,22 +38,6 @@ def _eval(c: StudyConfig, run: str) -> dict[str, dict]:
         if path.exists():
             rows.update(json.loads(path.read_text())["suites"])
     return rows
-
-
-def _pool(per_seed: list[dict[str, dict]]) -> dict[str, dict]:
-    pooled = {}
-    for row in sorted(set().union(*per_seed)) if per_seed else []:
-        have = [r[row] for r in per_seed if row in r]
-        n = sum(s["episodes"] for s in have)
-        k = round(sum(s["success_rate"] * s["episodes"] for s in have))
-        pooled[row] = {
-            "episodes": n,
-            "success_rate": k / n,
-            "success_ci": list(wilson_interval(k, n)),
-            "collision_rate": sum(s["collision_rate"] * s["episodes"] for s in have) / n,
-            "spl": sum(s["spl"] * s["episodes"] for s in have) / n,
-        }
-    return pooled
 
 
 def _curve(c: StudyConfig, run: str) -> list[tuple[int, float]]:
@@ -110,8 +94,8 @@ def write_results(c: StudyConfig) -> Path:
     figs.mkdir(parents=True, exist_ok=True)
     per_seed = {arm: {s: _eval(c, f"{arm}_s{s}") for s in c.seeds} for arm in ARMS}
     expert = _eval(c, "expert")
-    pooled = {arm: _pool([r for r in per_seed[arm].values() if r]) for arm in ARMS}
-    pooled = {"expert": _pool([expert]) if expert else {}, **pooled}
+    pooled = {arm: pool_rows([r for r in per_seed[arm].values() if r]) for arm in ARMS}
+    pooled = {"expert": pool_rows([expert]) if expert else {}, **pooled}
     rows = sorted({row for p in pooled.values() for row in p}, key=_row_order)
     heldout = [r for r in rows if r.startswith("heldout/")]
 

@@ -86,6 +86,24 @@ def method_key(results: dict) -> str:
     return json.dumps(_strip_seeds(config), sort_keys=True)
 
 
+def pool_rows(runs: list[dict[str, dict]]) -> dict[str, dict]:
+    """Per-row summaries of several runs (row -> summary each) pooled over their episodes,
+    with the Wilson 95% interval of the pooled success."""
+    pooled = {}
+    for row in sorted(set().union(*runs)) if runs else []:
+        have = [run[row] for run in runs if row in run]
+        n = sum(s["episodes"] for s in have)
+        k = round(sum(s["success_rate"] * s["episodes"] for s in have))
+        pooled[row] = {
+            "episodes": n,
+            "success_rate": k / n,
+            "success_ci": list(wilson_interval(k, n)),
+            "collision_rate": sum(s["collision_rate"] * s["episodes"] for s in have) / n,
+            "spl": sum(s["spl"] * s["episodes"] for s in have) / n,
+        }
+    return pooled
+
+
 def group_methods(evals: list[tuple[Path, dict]]) -> list[dict]:
     """Eval dirs -> methods. A method's runs are its distinct policies; each run may be
     spread over several eval dirs (one per suite). Returns, per method, a label, the
@@ -98,18 +116,7 @@ def group_methods(evals: list[tuple[Path, dict]]) -> list[dict]:
     for g in groups.values():
         runs = list(g["runs"].values())
         rows = sorted(set().union(*runs))
-        pooled = {}
-        for row in rows:
-            have = [run[row] for run in runs if row in run]
-            n = sum(s["episodes"] for s in have)
-            k = round(sum(s["success_rate"] * s["episodes"] for s in have))
-            pooled[row] = {
-                "episodes": n,
-                "success_rate": k / n,
-                "success_ci": list(wilson_interval(k, n)),
-                "collision_rate": sum(s["collision_rate"] * s["episodes"] for s in have) / n,
-                "spl": sum(s["spl"] * s["episodes"] for s in have) / n,
-            }
+        pooled = pool_rows(runs)
         common = [row for row in rows if all(row in run for run in runs)]
         scores = np.array([[run[row]["success_rate"] for row in common] for run in runs])
         label = g["label"] + (f" ({len(runs)} runs)" if len(runs) > 1 else "")
