@@ -235,9 +235,8 @@ def train_online(
         while not done:
             with torch.no_grad():
                 stack = torch.stack([feats[max(0, len(feats) - 4 + i)] for i in range(4)])[None]
-                a = act_from_rows(actor, stack, normalizer(torch.from_numpy(obs["state"]))[None])[
-                    0
-                ].numpy()
+                state_n = normalizer(torch.from_numpy(obs["state"]))[None]
+                a = act_from_rows(actor, stack, state_n)[0].numpy()
             action = np.clip(a + noise(), -1.0, 1.0).astype(np.float32)
             obs, reward, terminated, truncated, info = env.step(action)
             done = terminated or truncated
