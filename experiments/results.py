@@ -181,6 +181,31 @@ def write_results(c: StudyConfig) -> Path:
                 f"{100 * st['dip']:+.0f} | {reached} |"
             )
 
+    # -- what the numbers say, computed ----------------------------------------------------
+    lines += ["", "## Reading these numbers", ""]
+    for arm in ("bc", "ours"):
+        means = {
+            s: np.mean([r[h]["success_rate"] for h in heldout])
+            for s, r in per_seed[arm].items()
+            if r and all(h in r for h in heldout)
+        }
+        if means:
+            lines.append(
+                f"- {LABELS[arm]}: mean held-out success per seed: "
+                + ", ".join(f"seed {s} {_pct(v)}" for s, v in means.items())
+                + "."
+            )
+    floor = [st["start"] for arm in ONLINE for st in stats[arm].values()]
+    if floor and max(floor) == 0:
+        lines.append(
+            "- Every online run starts at 0% on the online evaluation's held-out scenes, so a "
+            "dip below the BC level cannot show here: the dip column is no evidence either way."
+        )
+    lines.append(
+        f"- {c.suite_episodes} episodes per row and seed give wide intervals; differences "
+        "inside overlapping intervals are not findings."
+    )
+
     # -- the targets, checked -------------------------------------------------------
     lines += ["", "## Targets", ""]
     ours = pooled.get("ours", {})
@@ -193,9 +218,13 @@ def write_results(c: StudyConfig) -> Path:
     if stats["ours"]:
         dips = [st["dip"] for st in stats["ours"].values()]
         worst_dip = min(dips)
+        floor_only = all(st["start"] == 0 for st in stats["ours"].values())
+        verdict = "met" if worst_dip >= -0.05 else "not met"
+        if floor_only:
+            verdict = "not testable here, since the BC level is 0%"
         lines.append(
             f"- Arm b dip of no more than 5 points: worst seed {100 * worst_dip:+.0f} points, "
-            f"{'met' if worst_dip >= -0.05 else 'not met'}."
+            f"{verdict}."
         )
     if stats["ours"] and stats["scratch"]:
         ours_reach = [st["steps_to_80"] for st in stats["ours"].values()]
