@@ -1,4 +1,5 @@
-"""Expert collection throughput, against the env's own step rate, with 1 and 2 workers.
+"""Expert collection throughput, against the env's own step rate, with 1 and 2 workers,
+and as Ray tasks on a local 2-CPU Ray instance against the 2-worker process pool.
 
 Blocks are flown exactly as `toolkit collect` flies them (plan, fly, record through
 lerobot's writer). The pool is started and warmed before timing, so process start-up,
@@ -34,6 +35,42 @@ def _env_rate(seconds: float) -> float:
     return rate
 
 
+def _ray_rows(cfg, blocks: int, shards: Path, pool_rate: float, pool_seconds: float) -> list:
+    """The same blocks as Ray tasks on a local 2-CPU Ray instance, warmed like the pool."""
+    try:
+        import ray
+    except ImportError:
+        return []
+    from concurrent.futures import wait
+
+    from toolkit.backends import RayExecutor
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        ex = RayExecutor()
+        wait([ex.submit(warm_worker, "raycast") for _ in range(2)])
+        t0 = time.perf_counter()
+        futures = [ex.submit(run_block, cfg, b, shards, None) for b in range(blocks)]
+        frames = sum(f.result()["frames"] for f in futures)
+        seconds = time.perf_counter() - t0
+    finally:
+        ray.shutdown()
+    return [
+        {"name": "collect/frames_ray_2_cpus", "value": frames / seconds, "unit": "frames/s"},
+        {
+            "name": "collect/ray_vs_process_pool",
+            "value": frames / seconds / pool_rate,
+            "unit": "ratio",
+            "target": 0.9,
+        },
+        {
+            "name": "collect/ray_overhead_per_task",
+            "value": 1e3 * (seconds - pool_seconds) / blocks,
+            "unit": "ms",
+        },
+    ]
+
+
 def run(quick: bool = False) -> list[dict]:
     blocks = 2 if quick else 6
     cfg = CollectConfig(episodes=blocks * 5, family="columns", block_size=5)
@@ -56,7 +93,9 @@ def run(quick: bool = False) -> list[dict]:
                     [None] * blocks,
                 )
             )
-            two_rate = sum(s["frames"] for s in two) / (time.perf_counter() - t0)
+            two_seconds = time.perf_counter() - t0
+            two_rate = sum(s["frames"] for s in two) / two_seconds
+        ray_rows = _ray_rows(cfg, blocks, tmp / "ray", two_rate, two_seconds)
         rows = [r for s in one for r in s["episodes"]]
         plan_ms = float(np.median([r["plan_seconds"] for r in rows]) * 1e3)
         plan_share = sum(r["plan_seconds"] for r in rows) / sum(s["seconds"] for s in one)
@@ -82,6 +121,7 @@ def run(quick: bool = False) -> list[dict]:
             "target": 1.7,
         },
         {"name": "collect/expert_success", "value": float(success), "unit": "ratio"},
+        *ray_rows,
     ]
 
 

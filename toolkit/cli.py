@@ -54,6 +54,17 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("spec", type=Path)
     show.add_argument("--out", required=True, type=Path)
 
+    def backend_args(p) -> None:
+        p.add_argument(
+            "--backend",
+            default="local",
+            choices=("local", "ray"),
+            help="local processes (default) or Ray tasks: pip install 'uav-toolkit[ray]'",
+        )
+        p.add_argument(
+            "--ray-address", help="an existing cluster (ray start --head); default: start one"
+        )
+
     collect = sub.add_parser("collect", help="record expert flights as a LeRobot v3 dataset")
     collect.add_argument("--family", default="columns", choices=FAMILIES)
     collect.add_argument("--episodes", required=True, type=int)
@@ -69,6 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--keep-failures", action="store_true", help="keep crashed flights, flagged"
     )
     collect.add_argument("--block-size", type=int, default=10, help="attempts per crash-safe shard")
+    backend_args(collect)
     collect.add_argument(
         "--action-noise",
         type=float,
@@ -163,6 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--workers", type=_positive_int, default=1)
     ev.add_argument("--camera", default="raycast", choices=("gl", "raycast"))
     ev.add_argument("--no-videos", action="store_true")
+    backend_args(ev)
 
     rep = sub.add_parser("report", help="markdown + PNG figures from eval and run directories")
     rep.add_argument("dirs", type=Path, nargs="+")
@@ -220,6 +233,8 @@ def _collect(args) -> None:
         block_size=args.block_size,
         workers=args.workers,
         action_noise=args.action_noise,
+        backend=args.backend,
+        ray_address=args.ray_address,
     )
     result = collect(cfg, args.out)
     o = result["outcomes"]
@@ -359,6 +374,8 @@ def _eval(args) -> None:
         workers=args.workers,
         camera=args.camera,
         videos=not args.no_videos,
+        backend=args.backend,
+        ray_address=args.ray_address,
     )
     result = evaluate(cfg, args.out)
     for row, s in result["suites"].items():

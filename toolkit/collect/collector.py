@@ -18,13 +18,13 @@ import json
 import os
 import shutil
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import asdict, dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
+from toolkit.backends import check_backend, make_executor
 from toolkit.collect.expert import ExpertConfig
 from toolkit.collect.planner import PLANNERS, PlannerConfig
 from toolkit.collect.rollout import fly_expert
@@ -51,6 +51,8 @@ class CollectConfig:
     max_attempt_factor: float = 3.0  # give up after this many attempts per wanted episode
     plan_time: float = 3.0  # s per OMPL attempt
     action_noise: float = 0.0  # DART: std of the noise on the executed command
+    backend: str = "local"  # or "ray": blocks become Ray tasks (same seeds, same content)
+    ray_address: str | None = None  # join this cluster; None starts a local Ray
     scene_digest: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -76,6 +78,7 @@ class CollectConfig:
             raise ValueError(f"--workers must be a positive integer, got {self.workers!r}")
         if not isinstance(self.block_size, int) or self.block_size < 1:
             raise ValueError(f"block_size must be a positive integer, got {self.block_size!r}")
+        check_backend(self.backend, self.ray_address)
         if not (isinstance(self.action_noise, int | float) and 0 <= self.action_noise <= 1):
             raise ValueError(f"--action-noise must be in [0, 1], got {self.action_noise!r}")
 
@@ -275,6 +278,7 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
 
     done = _load_blocks(shards)
     max_blocks = int(np.ceil(cfg.max_attempt_factor * cfg.episodes / cfg.block_size)) + 1
+    pool, slots = make_executor(cfg.backend, cfg.workers, cfg.ray_address)  # fails first
     bar = tqdm(total=cfg.episodes, unit="ep", desc="collect", disable=not progress)
     t0, frames_new = time.perf_counter(), 0
 
@@ -288,13 +292,9 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
         bar.refresh()
 
     report()
-    pool = None
-    if cfg.workers > 1:
-        pool = ProcessPoolExecutor(cfg.workers, mp_context=get_context("spawn"))
     try:
         in_flight: dict = {}
         next_block = 0
-        slots = 2 * cfg.workers if pool else 1
 
         def scheduled_yield() -> int:
             """Episodes expected from blocks below next_block (in flight counted as full)."""

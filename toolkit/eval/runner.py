@@ -8,13 +8,13 @@ figures like the paper's Figs. 6-8, and a GIF per row with the camera beside a c
 from __future__ import annotations
 
 import json
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import as_completed
 from dataclasses import asdict, dataclass
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
+from toolkit.backends import check_backend, make_executor
 from toolkit.eval.metrics import summarize
 from toolkit.eval.suites import scene_dir_rows, suite_rows
 from toolkit.sim.scene import Scene
@@ -30,8 +30,11 @@ class EvalConfig:
     camera: str = "raycast"
     max_episode_steps: int = 300
     videos: bool = True
+    backend: str = "local"  # or "ray": each episode is a Ray task
+    ray_address: str | None = None  # join this cluster; None starts a local Ray
 
     def __post_init__(self) -> None:
+        check_backend(self.backend, self.ray_address)
         if (self.suite is None) == (self.scenes is None):
             raise ValueError("give exactly one of --suite or --scenes")
         if not isinstance(self.episodes, int) or self.episodes <= 0:
@@ -166,18 +169,22 @@ def evaluate(cfg: EvalConfig, out: str | Path, progress: bool = True) -> dict:
         for i, scene in enumerate(scenes)
     ]
     results = []
+    pool, _ = make_executor(cfg.backend, cfg.workers, cfg.ray_address)  # fails first
     bar = tqdm(
         total=len(tasks), desc=f"eval {Path(cfg.policy).name}", unit="ep", disable=not progress
     )
-    if cfg.workers == 1:
+    if pool is None:
         for t in tasks:
             results.append(_task(t))
             bar.update(1)
     else:
-        with ProcessPoolExecutor(cfg.workers, mp_context=get_context("spawn")) as pool:
-            for r in pool.map(_task, tasks, chunksize=1):
-                results.append(r)
+        try:
+            futures = [pool.submit(_task, t) for t in tasks]
+            for _ in as_completed(futures):
                 bar.update(1)
+            results = [f.result() for f in futures]  # task order, whatever finished first
+        finally:
+            pool.shutdown()
     bar.close()
     for r in results:
         frames = r.pop("frames")
@@ -186,7 +193,10 @@ def evaluate(cfg: EvalConfig, out: str | Path, progress: bool = True) -> dict:
     suites = {row: summarize([r for r in results if r["row"] == row]) for row in rows}
     report = {
         "policy": cfg.policy,
-        "config": asdict(cfg),
+        # What decides the numbers; where they ran (workers, backend) does not.
+        "config": {
+            k: v for k, v in asdict(cfg).items() if k not in ("workers", "backend", "ray_address")
+        },
         "suites": suites,
         "episodes": [{k: v for k, v in r.items() if k != "trajectory"} for r in results],
     }
