@@ -151,7 +151,7 @@ def run_stages(c: StudyConfig, todo: list[Stage]) -> None:
     if c.jobs > 1:  # one core per job; torch's default would oversubscribe
         env.update(OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     toolkit = [sys.executable, "-m", "toolkit.cli"]
-    running: dict[str, tuple[subprocess.Popen, float]] = {}
+    running: dict[str, tuple[subprocess.Popen, float, object]] = {}
     total = len(todo)
     while pending or running:
         for s in list(pending):
@@ -162,16 +162,17 @@ def run_stages(c: StudyConfig, todo: list[Stage]) -> None:
                 proc = subprocess.Popen(
                     toolkit + s.argv, stdout=log, stderr=subprocess.STDOUT, env=env
                 )
-                running[s.name] = (proc, time.time())
+                running[s.name] = (proc, time.time(), log)
                 pending.remove(s)
                 print(f"[{len(done)}/{total}] start {s.name}", flush=True)
         time.sleep(1.0)
-        for name, (proc, t0) in list(running.items()):
+        for name, (proc, t0, log) in list(running.items()):
             if proc.poll() is None:
                 continue
             del running[name]
+            log.close()
             if proc.returncode != 0:
-                for p, _ in running.values():
+                for p, _, _ in running.values():
                     p.wait()
                 raise SystemExit(
                     f"stage {name} failed (exit {proc.returncode}); see {logs / name}.log"

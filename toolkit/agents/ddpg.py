@@ -146,10 +146,6 @@ class Learner:
 
     def store_rows(self, store: FrameStore, batch: int = 512) -> torch.Tensor:
         """`rows` for every frame of a dataset, its stacks clamped at episode starts."""
-        if self.end_to_end:
-            return torch.from_numpy(store.frames)
-        if self.actor.trunk.gru is not None:
-            return encode_frames(self.actor, store.frames)
         out = []
         for i in range(0, len(store), batch):
             idx = store.stack_indices(np.arange(i, min(i + batch, len(store))))
