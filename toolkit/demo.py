@@ -22,26 +22,18 @@ from toolkit.scripted import LookaheadPilot
 from toolkit.sim.draw import plot_scene
 from toolkit.sim.env import UavAvoidEnv
 from toolkit.sim.families import FAMILIES, sample_scene
+from toolkit.sim.rollout import run_episode
 
 
 def fly(env: UavAvoidEnv, scene, pilot) -> dict:
     """One episode; returns the trajectory, the camera stream and the outcome."""
-    obs, info = env.reset(options={"scene": scene})
-    pilot.reset()
-    positions, frames, ret = [info["position"]], [obs["image"][-1]], 0.0
-    terminated = truncated = False
-    while not (terminated or truncated):
-        obs, reward, terminated, truncated, info = env.step(pilot.act(obs))
-        positions.append(info["position"])
-        frames.append(obs["image"][-1])
-        ret += reward
-    outcome = "success" if info["success"] else ("crash" if terminated else "timeout")
+    ep = run_episode(env, pilot, scene, video=lambda obs, _: obs["image"][-1])
     return {
-        "positions": np.array(positions),
-        "frames": np.array(frames),
-        "outcome": outcome,
-        "return": ret,
-        "steps": len(positions) - 1,
+        "positions": ep.positions,
+        "frames": np.array(ep.frames),
+        "outcome": ep.outcome,
+        "return": ep.ret,
+        "steps": ep.steps,
     }
 
 

@@ -24,7 +24,7 @@ class LookaheadPilot:
         self._offsets = np.stack([yy.ravel(), pp.ravel()], axis=1)
         self._steps = np.linspace(0.3, horizon, 8)
 
-    def reset(self) -> None:
+    def reset(self, scene: Scene | None = None) -> None:
         pass
 
     def act(self, obs: dict) -> np.ndarray:

@@ -115,7 +115,7 @@ def test_scene_dir_and_unsolvable_scenes(tmp_path):
     make_scene(cage, name="mine-caged").save(scenes / "b.json")
     out = tmp_path / "out"
     result = collect(
-        CollectConfig(episodes=2, scenes=str(scenes), block_size=2, plan_time=0.2),
+        CollectConfig(episodes=2, scenes=str(scenes), block_size=2, plan_checks=20_000),
         out,
         progress=False,
     )

@@ -47,17 +47,79 @@ def test_expert_reaches_the_goal_within_its_margin(env, family):
         assert frames[0][IMAGE_KEY].mode == "L" and frames[0][STATE_KEY].shape == (9,)
 
 
-def test_tracking_error_stays_inside_the_planning_margin(env):
+def test_flight_keeps_clear_of_obstacles(env):
+    """Cutting towards the farthest visible plan point keeps the airframe clear (families
+    with exact distances: ellipsoid clearances are only lower bounds)."""
+    from toolkit.collect.expert import make_expert
+    from toolkit.sim.geometry import clearance
+
+    for family, seed in (("walls", 4), ("columns", 8), ("boxes", 6)):
+        scene = sample_scene(family, seed)
+        expert = make_expert(scene)
+        obs, info = env.reset(options={"scene": scene})
+        positions, done = [info["position"]], False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(expert.act(obs))
+            positions.append(info["position"])
+            done = terminated or truncated
+        assert info["success"], scene.name
+        worst = clearance(scene.obstacles, np.array(positions), ground=False).min()
+        assert worst > env.drone.radius + 0.05, (scene.name, worst)
+
+
+def test_label_is_a_function_of_the_state():
+    """No path clock: the same state gets the same label, in any order, from a new expert."""
     from toolkit.collect.expert import make_expert
 
-    scene = sample_scene("walls", 4)
-    expert = make_expert(scene, 4)
-    dense = densify(expert.path.position, 0.02)
-    obs, _ = env.reset(options={"scene": scene})
-    worst, done = 0.0, False
-    while not done:
-        obs, _, terminated, truncated, info = env.step(expert.act(obs))
-        worst = max(worst, np.linalg.norm(dense - info["position"], axis=1).min())
-        done = terminated or truncated
-    assert info["success"]
-    assert worst < PlannerConfig().margin
+    scene = sample_scene("columns", 3)
+    a, b = make_expert(scene), make_expert(scene)
+    np.testing.assert_array_equal(a.plan, b.plan)  # the seed derives from the scene
+    rng = np.random.default_rng(0)
+    states = np.concatenate(
+        [
+            a.plan[rng.integers(0, len(a.plan), 20)] + rng.normal(0, 0.3, (20, 3)),
+            rng.normal(0, 1, (20, 3)),
+        ],
+        axis=1,
+    )
+    first = [a.label(s[:3], s[3:]) for s in states]
+    for s, want in zip(states[::-1], first[::-1], strict=True):
+        np.testing.assert_array_equal(b.label(s[:3], s[3:]), want)
+    assert all(np.linalg.norm(x) <= 1 + 1e-6 for x in first)
+
+
+def test_label_aims_along_the_plan_and_rejoins_it():
+    from toolkit.collect.expert import make_expert
+
+    scene = sample_scene("columns", 5)
+    expert = make_expert(scene)
+    # On the plan at rest, the label points along it.
+    p = expert.plan[len(expert.plan) // 3]
+    tangent = expert.plan[len(expert.plan) // 3 + 5] - p
+    a = expert.label(p, np.zeros(3))
+    assert a @ tangent / (np.linalg.norm(a) * np.linalg.norm(tangent)) > 0.7
+    # Far off the plan with an obstacle in the line of sight, a replan rejoins it.
+    ob = scene.obstacles[0]
+    behind = np.array([ob.pos[0], ob.pos[1] + ob.size[0] + 0.6, 1.5])
+    expert.label(behind, np.zeros(3))
+    assert np.isfinite(expert.label(behind, np.zeros(3))).all()
+
+
+def test_planning_ignores_the_wall_clock(monkeypatch):
+    """Budgets are validity checks: a clock that jumps an hour per call changes nothing."""
+    import time as time_module
+
+    from toolkit.collect.expert import global_plan
+
+    scene = sample_scene("mixed", 2)
+    want = global_plan(scene)
+    clock = [time_module.time()]
+
+    def jumping():
+        clock[0] += 3600.0
+        return clock[0]
+
+    monkeypatch.setattr(time_module, "time", jumping)
+    monkeypatch.setattr(time_module, "perf_counter", jumping)
+    monkeypatch.setattr(time_module, "monotonic", jumping)
+    np.testing.assert_array_equal(global_plan(scene), want)

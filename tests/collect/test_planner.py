@@ -22,7 +22,7 @@ def test_probe_matches_geometry(column_scene):
 
 @pytest.mark.parametrize("planner", ["rrtconnect", "bitstar", "rrtstar"])
 def test_planned_path_is_clear_and_reaches_the_goal(column_scene, planner):
-    path = plan_path(column_scene, PlannerConfig(planner=planner, time_limit=2.0), seed=1)
+    path = plan_path(column_scene, PlannerConfig(planner=planner), seed=1)
     assert path is not None
     np.testing.assert_allclose(path[0], column_scene.start_position)
     np.testing.assert_allclose(path[-1], column_scene.goal_position)
@@ -41,7 +41,7 @@ def test_same_seed_same_path(column_scene, empty_scene):
 
 
 def test_blocked_scene_is_unsolvable(wall_scene):
-    assert plan_path(wall_scene, PlannerConfig(time_limit=0.3, attempts=1), seed=0) is None
+    assert plan_path(wall_scene, PlannerConfig(max_checks=20_000, attempts=1), seed=0) is None
 
 
 def test_narrow_gap_respects_the_margin():
@@ -53,7 +53,7 @@ def test_narrow_gap_respects_the_margin():
             Obstacle("box", (-5.0, -gap - 3.0, 2.5), (0.2, 3.0, 3.0)),
         ]
     )
-    assert plan_path(scene, PlannerConfig(time_limit=0.3, attempts=1), seed=0) is None
+    assert plan_path(scene, PlannerConfig(max_checks=20_000, attempts=1), seed=0) is None
 
 
 def test_bad_planner_config():

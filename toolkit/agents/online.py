@@ -32,7 +32,8 @@ from toolkit.agents.policy import Policy, load_actor
 from toolkit.agents.replay import FeatureBatch, FeatureReplay
 from toolkit.agents.warmstart import build_critic, save_run
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer
-from toolkit.sim.families import FAMILIES
+from toolkit.sim.families import FAMILIES, sample_scene
+from toolkit.sim.rollout import run_episode
 
 NOISES = ("gaussian", "ou")
 
@@ -124,15 +125,11 @@ def evaluate(
     env = UavAvoidEnv(family=family, max_episode_steps=max_episode_steps)
     successes, returns = [], []
     for k in range(episodes):
-        obs, _ = env.reset(seed=episode_seed(seed + 10_007, k))
-        policy.reset()
-        done, ret = False, 0.0
-        while not done:
-            obs, r, terminated, truncated, info = env.step(policy.act(obs))
-            ret += r
-            done = terminated or truncated
-        successes.append(bool(info["success"]))
-        returns.append(ret)
+        # The scene env.reset(seed=...) would draw, chosen here so the shared loop flies it.
+        draw = int(np.random.default_rng(episode_seed(seed + 10_007, k)).integers(2**31 - 1))
+        ep = run_episode(env, policy, sample_scene(family, draw))
+        successes.append(ep.success)
+        returns.append(ep.ret)
     env.close()
     actor.train(was_training)
     actor.trunk.encoder.eval()

@@ -24,7 +24,7 @@ class Policy:
         self.normalizer = normalizer
         self.reset()
 
-    def reset(self) -> None:
+    def reset(self, scene=None) -> None:  # the scene is for privileged policies; unused
         self._frames: np.ndarray | None = None
         self._features: torch.Tensor | None = None
 

@@ -49,7 +49,7 @@ class CollectConfig:
     block_size: int = 10
     workers: int = 1
     max_attempt_factor: float = 3.0  # give up after this many attempts per wanted episode
-    plan_time: float = 3.0  # s per OMPL attempt
+    plan_checks: int = 200_000  # validity checks per OMPL attempt (a work bound, not seconds)
     action_noise: float = 0.0  # DART: std of the noise on the executed command
     backend: str = "local"  # or "ray": blocks become Ray tasks (same seeds, same content)
     ray_address: str | None = None  # join this cluster; None starts a local Ray
@@ -84,7 +84,7 @@ class CollectConfig:
 
     def content_key(self) -> dict:
         """What decides the recorded content; a rerun must match it to reuse OUT."""
-        keys = ("family", "seed", "planner", "camera", "keep_failures", "block_size", "plan_time")
+        keys = ("family", "seed", "planner", "camera", "keep_failures", "block_size", "plan_checks")
         key = {k: getattr(self, k) for k in keys}
         if self.action_noise:  # absent when 0, so older datasets still resume
             key["action_noise"] = self.action_noise
@@ -142,7 +142,7 @@ def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] 
     final = shards / f"block-{block:05d}"
     tmp = shards / f"block-{block:05d}.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
-    planner, expert = PlannerConfig(planner=cfg.planner, time_limit=cfg.plan_time), ExpertConfig()
+    planner, expert = PlannerConfig(planner=cfg.planner, max_checks=cfg.plan_checks), ExpertConfig()
     ds = None
     rows = []
     start = time.perf_counter()
@@ -158,11 +158,11 @@ def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] 
                 image_writer_threads=2,
                 video_backend="pyav",
             )
-        _, planner_seed, noise_seed = episode_seeds(cfg.seed, index)
+        _, _, noise_seed = episode_seeds(cfg.seed, index)
         result = fly_expert(
             env,
             scene,
-            planner_seed,
+            0,  # the expert's seed derives from the scene: one expert per scene
             planner,
             expert,
             add_frame=ds.add_frame,

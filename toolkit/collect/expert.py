@@ -1,60 +1,193 @@
-"""The tracking expert: flies a timed path through the env's own action interface.
+"""The expert of record: a consistent OMPL plan follower whose label is a function of state.
 
-Velocity command = feed-forward (the path velocity a little ahead, to cover the
-controller's lag) + proportional position feedback, divided by `max_speed` and clipped to
-the action box. The reference clock pauses while the drone lags far behind, so a slow
-start or a disturbance never turns into a corner-cutting chase.
+One global plan per scene: the shortest of `candidates` OMPL solutions, each shortened
+by string pulling, with seeds derived from the scene itself. Planning stops on a budget
+of validity checks, so the plan (and every label) is the same in any process and on a
+loaded machine.
+
+The command at a state (position p, velocity v) is a pure function of that state and
+the scene: aim at the farthest point of the plan, up to `lookahead` metres ahead of the
+point nearest p, that p can see with `sight_margin` to spare; fly there at `speed`, with
+a velocity-error term that covers the inner loop's lag. A state that sees no point of the
+plan (DAgger visits such states) gets a short OMPL replan that rejoins it; one inside the
+planning margin is pushed straight away from the nearest surface. There is no path clock,
+so two visits to the same state get the same label, which is what makes the labels
+learnable by regression and usable for DAgger relabelling.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+import zlib
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from toolkit.collect.planner import PlannerConfig, plan_path
-from toolkit.collect.timing import TimedPath, time_parameterize
+from toolkit.collect.planner import PlannerConfig, densify, plan_path
 from toolkit.sim.drone import DroneConfig
-from toolkit.sim.scene import Scene
+from toolkit.sim.geometry import clearance
+from toolkit.sim.scene import Scene, SceneError
+
+SPACING = 0.1  # m between the plan's dense points
 
 
 @dataclass(frozen=True)
 class ExpertConfig:
-    path_speed: float = 2.4  # m/s, below max_speed to leave room for feedback
-    max_accel: float = 2.0  # m/s^2 along the path
-    max_lateral_accel: float = 2.5  # m/s^2 in turns
-    position_gain: float = 1.5  # 1/s
-    lead: float = 0.45  # s of feed-forward lead, about the velocity loop's time constant
-    pause_error: float = 0.25  # m; the reference waits while the drone is this far behind
+    speed: float = 2.4  # m/s cruise, below max_speed to leave room for the lag term
+    lookahead: float = 2.0  # m along the plan
+    sight_margin: float = 0.12  # m beyond the drone's radius that a line of sight keeps
+    velocity_gain: float = 0.5  # extra command per unit of velocity error
+    candidates: int = 16  # OMPL plans per scene, the global plan is chosen among them
+    tie: float = 0.01  # plans within this fraction of the shortest count as equally short
+    rejoin_checks: int = 20_000  # validity-check budget of a rejoining replan
 
     def __post_init__(self) -> None:
-        for name, value in vars(self).items():
-            if not value > 0:
+        for name in ("speed", "lookahead", "sight_margin"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"ExpertConfig.{name} must be positive, got {value!r}")
+        if not (math.isfinite(self.velocity_gain) and self.velocity_gain >= 0):
+            raise ValueError(f"ExpertConfig.velocity_gain must be >= 0, got {self.velocity_gain!r}")
+        for name in ("candidates", "rejoin_checks"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"ExpertConfig.{name} must be a positive integer, got {value!r}")
 
 
-class PathExpert:
-    """`reset()` then `act(obs) -> action`, like every policy in the toolkit."""
+def scene_seed(scene: Scene, seed: int = 0) -> int:
+    """A planner seed derived from the scene's content (and a user seed)."""
+    crc = zlib.crc32(scene.dumps().encode())
+    return int(np.random.SeedSequence([crc, int(seed)]).generate_state(1)[0] % 200_003)
 
-    def __init__(self, path: TimedPath, max_speed: float, fps: int, cfg: ExpertConfig) -> None:
-        self.path, self.max_speed, self.dt, self.cfg = path, max_speed, 1.0 / fps, cfg
-        self.reset()
+
+def global_plan(
+    scene: Scene,
+    seed: int = 0,
+    planner: PlannerConfig | None = None,
+    expert: ExpertConfig | None = None,
+    drone: DroneConfig | None = None,
+) -> np.ndarray | None:
+    """One of `expert.candidates` string-pulled OMPL paths, or None.
+
+    Near-shortest paths around an obstacle often differ only in the side they take, and
+    which of them a seed finds first is chance. So among the paths within `tie` of the
+    shortest, a fixed rule picks: the one that passes furthest to the left of the
+    start-goal line, then the lowest. Two seeds that find the same sides pick the same.
+    """
+    planner, expert = planner or PlannerConfig(), expert or ExpertConfig()
+    base = scene_seed(scene, seed)
+    paths = [
+        plan_path(scene, planner, base * expert.candidates + k, drone)
+        for k in range(expert.candidates)
+    ]
+    paths = [p for p in paths if p is not None]
+    if not paths:
+        return None
+    lengths = np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in paths])
+    near = [p for p, n in zip(paths, lengths, strict=True) if n <= lengths.min() * (1 + expert.tie)]
+    return max(near, key=lambda p: _side_key(p, scene))
+
+
+def _side_key(path: np.ndarray, scene: Scene) -> tuple[float, float]:
+    """(mean leftward offset, minus mean height) of a path's dense points."""
+    a, b = np.asarray(scene.start_position), np.asarray(scene.goal_position)
+    heading = (b - a)[:2] / max(np.linalg.norm((b - a)[:2]), 1e-9)
+    left = np.array([-heading[1], heading[0]])
+    dense = densify(path, SPACING)
+    offset = (dense[:, :2] - a[:2]) @ left
+    return round(float(offset.mean()), 1), -round(float(dense[:, 2].mean()), 1)
+
+
+class PlanExpert:
+    """`reset()` then `act(obs) -> action`, like every policy in the toolkit; `act` keeps
+    no state between calls."""
+
+    def __init__(
+        self,
+        scene: Scene,
+        plan: np.ndarray,
+        max_speed: float,
+        cfg: ExpertConfig | None = None,
+        planner: PlannerConfig | None = None,
+        drone: DroneConfig | None = None,
+        seed: int = 0,
+    ) -> None:
+        self.scene, self.max_speed = scene, max_speed
+        self.cfg, self.planner = cfg or ExpertConfig(), planner or PlannerConfig()
+        self.drone, self.seed = drone or DroneConfig(), seed
+        self.plan = densify(plan, SPACING)
+        self.arc = np.concatenate(
+            [[0.0], np.cumsum(np.linalg.norm(np.diff(self.plan, axis=0), axis=1))]
+        )
+        self.sight = self.drone.radius + self.cfg.sight_margin
+        self.rejoins = 0  # how often a label needed a replan (a figure for DAgger)
+
+    @property
+    def length(self) -> float:
+        return float(self.arc[-1])
 
     def reset(self) -> None:
-        self.t = 0.0
+        pass
 
     def act(self, obs: dict) -> np.ndarray:
-        position = obs["state"][:3].astype(np.float64)
-        ref, v_ref = self.path.at(self.t)
-        _, v_ff = self.path.at(self.t + self.cfg.lead)
-        error = ref - position
-        cmd = v_ff + self.cfg.position_gain * error
-        # Along-track lag: how far the reference is ahead of the drone.
-        speed = np.linalg.norm(v_ref)
-        lag = float(error @ v_ref / speed) if speed > 1e-6 else 0.0
-        if lag < self.cfg.pause_error:
-            self.t += self.dt
-        a = np.clip(cmd / self.max_speed, -1.0, 1.0)
+        state = np.asarray(obs["state"], dtype=np.float64)
+        return self.label(state[:3], state[3:6])
+
+    # -- the label ---------------------------------------------------------------------------
+    def _visible(self, p: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """Which of `targets` (K, 3) p sees with the sight margin (segments sampled finely)."""
+        t = np.linspace(0.0, 1.0, 12)[None, :, None]
+        pts = p[None, None, :] + t * (targets[:, None, :] - p[None, None, :])
+        clear = clearance(self.scene.obstacles, pts.reshape(-1, 3)).reshape(len(targets), -1)
+        return clear.min(axis=1) >= self.sight
+
+    def aim(self, p: np.ndarray) -> np.ndarray:
+        """The point the expert flies towards from position p."""
+        i = int(np.argmin(np.linalg.norm(self.plan - p, axis=1)))
+        ahead = np.flatnonzero(
+            (self.arc >= self.arc[i]) & (self.arc <= self.arc[i] + self.cfg.lookahead)
+        )
+        seen = ahead[self._visible(p, self.plan[ahead])]
+        if len(seen):
+            return self.plan[seen.max()]
+        return self._rejoin(p, self.plan[ahead.max()])
+
+    def _rejoin(self, p: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """First corner of a short OMPL plan from p to `target`, or an escape point."""
+        self.rejoins += 1
+        # Plan with a slimmer probe: p may sit inside the full planning margin.
+        slim = replace(self.planner, margin=0.05, attempts=1, max_checks=self.cfg.rejoin_checks)
+        key = np.round(p, 2).tobytes()
+        seed = (scene_seed(self.scene, self.seed) * 7 + zlib.crc32(key)) % 200_003
+        try:
+            local = replace(
+                self.scene,
+                start_position=tuple(float(x) for x in p),
+                goal_position=tuple(float(x) for x in target),
+            )
+        except SceneError:  # p is outside the bounds or touching an obstacle
+            return p + self._escape(p)
+        path = plan_path(local, slim, seed, self.drone)
+        if path is not None and len(path) > 1:
+            return path[1]
+        return p + self._escape(p)
+
+    def _escape(self, p: np.ndarray, h: float = 0.05) -> np.ndarray:
+        """A unit step up the clearance field's gradient."""
+        offsets = np.vstack([np.eye(3) * h, -np.eye(3) * h])
+        c = clearance(self.scene.obstacles, p + offsets)
+        g = c[:3] - c[3:]
+        n = np.linalg.norm(g)
+        return g / n if n > 1e-9 else np.array([0.0, 0.0, 1.0])
+
+    def label(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        to = self.aim(p) - p
+        dist = np.linalg.norm(to)
+        direction = to / dist if dist > 1e-6 else self.plan[-1] - self.plan[-2]
+        direction = direction / max(np.linalg.norm(direction), 1e-9)
+        v_des = self.cfg.speed * direction
+        cmd = v_des + self.cfg.velocity_gain * (v_des - v)
+        a = cmd / self.max_speed
         norm = np.linalg.norm(a)
         if norm > 1.0:
             a /= norm
@@ -63,23 +196,15 @@ class PathExpert:
 
 def make_expert(
     scene: Scene,
-    seed: int,
+    seed: int = 0,
     planner: PlannerConfig | None = None,
     expert: ExpertConfig | None = None,
     max_speed: float = 3.0,
-    fps: int = 10,
     drone: DroneConfig | None = None,
-) -> PathExpert | None:
-    """Plan, time and wrap a path for `scene`; None when the planner finds no path."""
-    planner, expert = planner or PlannerConfig(), expert or ExpertConfig()
-    path = plan_path(scene, planner, seed, drone)
-    if path is None:
+) -> PlanExpert | None:
+    """Plan `scene` once and wrap the plan; None when OMPL finds no path. The same scene
+    and seed give the same expert in any process."""
+    plan = global_plan(scene, seed, planner, expert, drone)
+    if plan is None:
         return None
-    timed = time_parameterize(
-        path,
-        min(expert.path_speed, max_speed),
-        expert.max_accel,
-        expert.max_lateral_accel,
-        start_speed=float(np.linalg.norm(scene.start_velocity)),
-    )
-    return PathExpert(timed, max_speed, fps, expert)
+    return PlanExpert(scene, plan, max_speed, expert, planner, drone, seed)

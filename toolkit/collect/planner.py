@@ -2,6 +2,11 @@
 
 The planned point is the centre of a probe sphere of radius drone radius + `margin`; the
 margin must exceed the expert's tracking error so that the airframe itself stays clear.
+
+Planning is deterministic: OMPL's RNG is seeded, every solve stops after a budget of
+validity checks (never after seconds, which would change the answer on a loaded machine),
+and the solution is shortened by a deterministic string-pulling pass instead of OMPL's
+time-limited `simplifySolution`.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ PLANNERS = ("rrtconnect", "bitstar", "rrtstar")
 class PlannerConfig:
     planner: str = "rrtconnect"
     margin: float = 0.2  # m beyond the drone's radius
-    time_limit: float = 3.0  # s per attempt
+    max_checks: int = 200_000  # validity checks per attempt: the work bound, not seconds
     attempts: int = 3  # fresh solves before a scene counts as unsolvable
     cost_factor: float = 1.15  # optimising planners stop at this times the straight distance
     check_resolution: float = 0.01  # m, the final re-check of the smoothed path
@@ -32,16 +37,16 @@ class PlannerConfig:
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
             raise ValueError(f"planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}")
-        for name in ("margin", "time_limit", "cost_factor", "check_resolution", "bounds_margin"):
+        for name in ("margin", "cost_factor", "check_resolution", "bounds_margin"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"PlannerConfig.{name} must be positive, got {value!r}")
         if self.cost_factor < 1:
             raise ValueError(f"PlannerConfig.cost_factor must be >= 1, got {self.cost_factor}")
-        if not isinstance(self.attempts, int) or self.attempts < 1:
-            raise ValueError(
-                f"PlannerConfig.attempts must be a positive integer, got {self.attempts!r}"
-            )
+        for name in ("attempts", "max_checks"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"PlannerConfig.{name} must be a positive integer, got {value!r}")
 
 
 class ProbeChecker:
@@ -62,6 +67,28 @@ class ProbeChecker:
 
     def path_is_clear(self, path: np.ndarray, resolution: float) -> bool:
         return all(self(*p) for p in densify(path, resolution).tolist())
+
+    def segment_is_clear(self, a: np.ndarray, b: np.ndarray, resolution: float) -> bool:
+        return self.path_is_clear(np.stack([a, b]), resolution)
+
+
+def string_pull(path: np.ndarray, clear, rounds: int = 3, spacing: float = 0.5) -> np.ndarray:
+    """Shorten a polyline deterministically: from each kept vertex jump to the farthest
+    vertex it sees (`clear(a, b)`), then densify and repeat, so the path tightens towards
+    the shortest one of its homotopy class."""
+    for _ in range(rounds):
+        out, i = [path[0]], 0
+        while i < len(path) - 1:
+            j = len(path) - 1
+            while j > i + 1 and not clear(path[i], path[j]):
+                j -= 1
+            out.append(path[j])
+            i = j
+        tight = np.array(out)
+        if len(tight) == len(path) and np.allclose(tight, path):
+            break
+        path = densify(tight, spacing) if _ < rounds - 1 else tight
+    return tight
 
 
 def densify(path: np.ndarray, resolution: float) -> np.ndarray:
@@ -128,14 +155,16 @@ def plan_path(scene: Scene, cfg: PlannerConfig, seed: int, drone: DroneConfig | 
             ss.setOptimizationObjective(objective)
             planner = og.BITstar(si) if cfg.planner == "bitstar" else og.RRTstar(si)
         ss.setPlanner(planner)
-        status = ss.solve(ob.timedPlannerTerminationCondition(cfg.time_limit))
+        budget = checker.checks + cfg.max_checks
+        ss.solve(ob.PlannerTerminationCondition(lambda budget=budget: checker.checks >= budget))
         if not ss.haveExactSolutionPath():
-            del status
             continue
-        ss.simplifySolution(0.5)
         geometric = ss.getSolutionPath()
         path = np.array(
             [[geometric.getState(i)[k] for k in range(3)] for i in range(geometric.getStateCount())]
+        )
+        path = string_pull(
+            path, lambda a, b: checker.segment_is_clear(a, b, cfg.check_resolution * 5)
         )
         if checker.path_is_clear(path, cfg.check_resolution):
             return path

@@ -17,12 +17,15 @@ import numpy as np
 from toolkit.backends import check_backend, make_executor
 from toolkit.eval.metrics import summarize
 from toolkit.eval.suites import scene_dir_rows, suite_rows
+from toolkit.sim.rollout import StraightPolicy, outcome, run_episode
 from toolkit.sim.scene import Scene
+
+BASELINES = ("expert", "straight")  # built-in policies `--policy` accepts besides a run
 
 
 @dataclass(frozen=True)
 class EvalConfig:
-    policy: str  # a run directory, or "expert"
+    policy: str  # a run directory, or one of BASELINES
     episodes: int
     suite: str | None = None
     scenes: str | None = None
@@ -41,7 +44,7 @@ class EvalConfig:
             raise ValueError(f"--episodes must be a positive integer, got {self.episodes!r}")
         if not isinstance(self.workers, int) or self.workers <= 0:
             raise ValueError(f"--workers must be a positive integer, got {self.workers!r}")
-        if self.policy != "expert":
+        if self.policy not in BASELINES:
             from toolkit.agents.checkpoint import read_config
 
             read_config(Path(self.policy))  # a missing or broken run fails here, in one line
@@ -50,36 +53,42 @@ class EvalConfig:
 class ExpertPolicy:
     """The OMPL expert behind the policy interface; it plans when told the scene."""
 
+    def __init__(self, max_speed: float) -> None:
+        self.max_speed = max_speed
+
     def reset(self, scene: Scene) -> None:
         from toolkit.collect.expert import make_expert
 
-        self.pilot = make_expert(scene, seed=0)
-        if self.pilot is not None:
-            self.pilot.reset()
+        self.pilot = make_expert(scene, seed=0, max_speed=self.max_speed)
 
     def act(self, obs: dict) -> np.ndarray:
         return np.zeros(3, np.float32) if self.pilot is None else self.pilot.act(obs)
 
 
-class RunPolicy:
-    def __init__(self, run: str) -> None:
-        from toolkit.agents import load_policy
+def make_policy(name: str, max_speed: float):
+    """A run directory, or one of the built-in `BASELINES`."""
+    if name == "expert":
+        return ExpertPolicy(max_speed)
+    if name == "straight":
+        return StraightPolicy()
+    from toolkit.agents import load_policy
 
-        self.policy = load_policy(run)
-
-    def reset(self, scene: Scene) -> None:
-        self.policy.reset()
-
-    def act(self, obs: dict) -> np.ndarray:
-        return self.policy.act(obs)
+    return load_policy(name)
 
 
-def expert_path_length(scene: Scene) -> float:
-    """The planned expert path's length, the reference for SPL (0 if unsolvable)."""
-    from toolkit.collect.planner import PlannerConfig, plan_path
+def shortest_length(scene: Scene) -> float:
+    """The SPL reference: the expert's global plan up to where it enters the goal region
+    (an episode ends there), 0 if unsolvable."""
+    from toolkit.collect.expert import global_plan
+    from toolkit.collect.planner import densify
 
-    path = plan_path(scene, PlannerConfig(), seed=0)
-    return 0.0 if path is None else float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    plan = global_plan(scene)
+    if plan is None:
+        return 0.0
+    dense = densify(plan, 0.02)
+    inside = np.linalg.norm(dense - np.asarray(scene.goal_position), axis=1) <= scene.goal_radius
+    stop = int(np.argmax(inside)) if inside.any() else len(dense) - 1
+    return float(np.linalg.norm(np.diff(dense[: stop + 1], axis=0), axis=1).sum())
 
 
 _WORKER: dict = {}
@@ -88,7 +97,7 @@ _WORKER: dict = {}
 def _worker(cfg: EvalConfig):
     # One env and policy per process, rebuilt when another evaluation asks for different ones.
     weights = Path(cfg.policy) / "actor.safetensors"
-    stamp = weights.stat().st_mtime_ns if cfg.policy != "expert" and weights.exists() else None
+    stamp = weights.stat().st_mtime_ns if weights.exists() else None
     key = (cfg.policy, stamp, cfg.camera, cfg.max_episode_steps)
     if _WORKER.get("key") != key:
         from toolkit.sim.env import UavAvoidEnv
@@ -99,43 +108,33 @@ def _worker(cfg: EvalConfig):
         _WORKER["env"] = UavAvoidEnv(
             camera=cfg.camera, max_episode_steps=cfg.max_episode_steps, render_mode="rgb_array"
         )
-        _WORKER["policy"] = ExpertPolicy() if cfg.policy == "expert" else RunPolicy(cfg.policy)
+        _WORKER["policy"] = make_policy(cfg.policy, _WORKER["env"].max_speed)
     return _WORKER["env"], _WORKER["policy"]
 
 
-def run_episode(cfg: EvalConfig, row: str, index: int, scene: Scene, video: bool) -> dict:
+def eval_episode(cfg: EvalConfig, row: str, index: int, scene: Scene, video: bool) -> dict:
     env, policy = _worker(cfg)
-    obs, info = env.reset(options={"scene": scene})
-    policy.reset(scene)
-    positions = [info["position"]]
-    min_clear, ret, steps = info["min_clearance"], 0.0, 0
-    frames = []
-    terminated = truncated = False
-    while not (terminated or truncated):
-        if video:
-            frames.append(_video_frame(obs["image"][-1], env.render()))
-        obs, reward, terminated, truncated, info = env.step(policy.act(obs))
-        positions.append(info["position"])
-        min_clear = min(min_clear, info["min_clearance"])
-        ret += reward
-        steps += 1
-    positions = np.array(positions)
-    success = bool(info["success"])
+    ep = run_episode(
+        env,
+        policy,
+        scene,
+        video=(lambda obs, e: _video_frame(obs["image"][-1], e.render())) if video else None,
+    )
     return {
         "row": row,
         "index": index,
         "scene": scene.name,
-        "success": success,
-        "collision": bool(info["collided"] or info["out_of_bounds"]),
-        "timeout": bool(truncated and not terminated),
-        "steps": steps,
-        "path_length": float(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum()),
-        "expert_path_length": expert_path_length(scene),
-        "time_to_goal": steps / env.fps if success else None,
-        "min_clearance": float(min_clear),
-        "return": float(ret),
-        "trajectory": positions.round(3).tolist(),
-        "frames": np.array(frames) if video else None,
+        "success": ep.success,
+        "collision": ep.collided,
+        "timeout": ep.truncated,
+        "steps": ep.steps,
+        "path_length": ep.path_length,
+        "expert_path_length": shortest_length(scene),
+        "time_to_goal": ep.steps / env.fps if ep.success else None,
+        "min_clearance": ep.min_clearance,
+        "return": ep.ret,
+        "trajectory": ep.positions.round(3).tolist(),
+        "frames": np.array(ep.frames) if video else None,
     }
 
 
@@ -150,7 +149,7 @@ def _video_frame(camera: np.ndarray, view: np.ndarray) -> np.ndarray:
 
 
 def _task(args):
-    return run_episode(*args)
+    return eval_episode(*args)
 
 
 def evaluate(cfg: EvalConfig, out: str | Path, progress: bool = True) -> dict:
@@ -214,8 +213,8 @@ def write_gif(frames: np.ndarray, path: Path, fps: int = 10) -> None:
     iio.imwrite(path, frames, duration=1000 / fps, loop=0)
 
 
-def outcome(r: dict) -> str:
-    return "success" if r["success"] else ("crash" if r["collision"] else "timeout")
+def row_outcome(r: dict) -> str:
+    return outcome(r["success"], r["collision"])
 
 
 def plot_trajectories(
@@ -235,7 +234,7 @@ def plot_trajectories(
                     scenes[0],
                     out / f"trajectories_{tag}.png",
                     [np.array(r["trajectory"]) for r in mine],
-                    [outcome(r) for r in mine],
+                    [row_outcome(r) for r in mine],
                     title=f"{row}: {sum(r['success'] for r in mine)}/{len(mine)} reached the goal",
                 )
             )
@@ -246,8 +245,8 @@ def plot_trajectories(
                         scenes[r["index"]],
                         out / f"trajectories_{tag}_{r['index']}.png",
                         [np.array(r["trajectory"])],
-                        [outcome(r)],
-                        title=f"{row} #{r['index']} ({r['scene']}): {outcome(r)}",
+                        [row_outcome(r)],
+                        title=f"{row} #{r['index']} ({r['scene']}): {row_outcome(r)}",
                     )
                 )
     return paths
