@@ -39,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     from toolkit.bench import WORKLOADS
     from toolkit.collect.planner import PLANNERS
     from toolkit.eval.suites import SUITES
-    from toolkit.sim.families import FAMILIES
+    from toolkit.sim.families import FAMILIES, TRAIN_FAMILIES
 
     p = _Parser(prog="toolkit", description="UAV obstacle-avoidance toolkit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -107,6 +107,17 @@ def build_parser() -> argparse.ArgumentParser:
     d_import.add_argument("input", type=Path)
     d_import.add_argument("out_dir", type=Path)
 
+    def bc_args(p) -> None:
+        from toolkit.agents.bc import PRECISIONS, BCConfig
+
+        d = BCConfig(steps=1)
+        p.add_argument("--lr", type=float, default=d.lr)
+        p.add_argument(
+            "--window", type=_nonneg_int, default=d.window, help="frames per window; 0: per sample"
+        )
+        p.add_argument("--precision", choices=PRECISIONS, default=d.precision)
+        p.add_argument("--augment", action="store_true", help="brightness/contrast/noise/shifts")
+
     pre = sub.add_parser("pretrain", help="behaviour-clone the expert into the CNN-GRU actor")
     pre.add_argument("--dataset", required=True, type=Path)
     pre.add_argument("--out", required=True, type=Path)
@@ -114,6 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--batch-size", type=_positive_int, default=64)
     pre.add_argument("--seed", type=_nonneg_int, default=0)
     pre.add_argument("--no-gru", action="store_true", help="frames as channels (the ablation)")
+    bc_args(pre)
 
     warm = sub.add_parser("warmstart", help="fit a critic to the BC actor on demo transitions")
     warm.add_argument("--dataset", required=True, type=Path)
@@ -165,8 +177,29 @@ def build_parser() -> argparse.ArgumentParser:
         "--critic-layernorm", action="store_true", help="LayerNorm in the critic's head"
     )
 
+    dag = sub.add_parser("dagger", help="the learner flies, the expert relabels, retrain")
+    from toolkit.agents.dagger import DaggerConfig
+
+    dd = DaggerConfig()
+    dag.add_argument("--init", required=True, type=Path, help="a `toolkit pretrain` run")
+    dag.add_argument("--dataset", required=True, type=Path, help="the demos it was trained on")
+    dag.add_argument("--out", required=True, type=Path)
+    dag.add_argument("--iterations", type=_positive_int, default=dd.iterations)
+    dag.add_argument("--episodes", type=_positive_int, default=dd.episodes, help="per iteration")
+    dag.add_argument("--steps", type=_positive_int, default=dd.bc.steps, help="retraining steps")
+    dag.add_argument("--batch-size", type=_positive_int, default=dd.bc.batch_size)
+    dag.add_argument("--fallback-step", type=float, default=dd.fallback_step)
+    dag.add_argument("--family", default=dd.family, choices=TRAIN_FAMILIES)
+    dag.add_argument("--eval-episodes", type=_nonneg_int, default=dd.eval_episodes)
+    dag.add_argument("--workers", type=_positive_int, default=dd.workers)
+    dag.add_argument("--seed", type=_nonneg_int, default=dd.seed)
+    bc_args(dag)
+    backend_args(dag)
+
     ev = sub.add_parser("eval", help="roll a policy out over a suite or a scene directory")
-    ev.add_argument("--policy", required=True, help="a run directory, or 'expert'")
+    ev.add_argument(
+        "--policy", required=True, help="a run directory, 'expert' or 'straight' (obstacle-blind)"
+    )
     where = ev.add_mutually_exclusive_group(required=True)
     where.add_argument("--suite", choices=SUITES)
     where.add_argument("--scenes", type=Path)
@@ -288,10 +321,10 @@ def _dataset(args) -> None:
 
 
 def _pretrain(args) -> None:
-    from toolkit.agents.bc import BCConfig, pretrain
+    from toolkit.agents.bc import pretrain
     from toolkit.agents.configuration import NetworkConfig
 
-    cfg = BCConfig(steps=args.steps, batch_size=args.batch_size, seed=args.seed)
+    cfg = _bc_config(args, args.steps)
     result = pretrain(args.dataset, args.out, cfg, NetworkConfig(use_gru=not args.no_gru))
     how = "stopped early" if result["stopped_early"] else "done"
     print(
@@ -361,6 +394,44 @@ def _scratch(args) -> None:
 
     net = NetworkConfig(use_gru=not args.no_gru, critic_layernorm=args.critic_layernorm)
     _report_online(args.out, scratch(args.out, _online_config(args, False), net))
+
+
+def _bc_config(args, steps: int):
+    from toolkit.agents.bc import BCConfig
+
+    return BCConfig(
+        steps=steps,
+        batch_size=args.batch_size,
+        seed=args.seed,
+        lr=args.lr,
+        window=args.window,
+        precision=args.precision,
+        augment=args.augment,
+    )
+
+
+def _dagger(args) -> None:
+    from toolkit.agents.dagger import DaggerConfig, dagger
+
+    cfg = DaggerConfig(
+        iterations=args.iterations,
+        episodes=args.episodes,
+        fallback_step=args.fallback_step,
+        family=args.family,
+        workers=args.workers,
+        seed=args.seed,
+        eval_episodes=args.eval_episodes,
+        bc=_bc_config(args, args.steps),
+        backend=args.backend,
+        ray_address=args.ray_address,
+    )
+    r = dagger(args.init, args.dataset, args.out, cfg)
+    last = r["last"]
+    held = last.get("heldout_success")
+    print(
+        f"{args.out}: {r['iterations']} iterations; {last['aggregate_frames']} frames aggregated; "
+        + (f"held-out success {100 * held:.0f}%" if held is not None else "no evaluation")
+    )
 
 
 def _eval(args) -> None:
@@ -454,6 +525,7 @@ def main(argv: list[str] | None = None) -> int:
         "warmstart": _warmstart,
         "finetune": _finetune,
         "scratch": _scratch,
+        "dagger": _dagger,
         "eval": _eval,
         "report": _report,
         "bench": _bench,

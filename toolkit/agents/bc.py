@@ -34,6 +34,9 @@ class BCConfig:
     checkpoint_every: int = 100
     max_val_samples: int = 2048
     seed: int = 0
+    window: int = 16  # consecutive frames per sampled window; 0: independent samples
+    precision: str = "auto"  # "bf16" autocast, "fp32", or "auto": bf16 where the CPU has it
+    augment: bool = False  # camera-like brightness, contrast, noise and shifts
 
     def __post_init__(self) -> None:
         for name in (
@@ -49,12 +52,72 @@ class BCConfig:
                 raise ValueError(f"BCConfig.{name} must be a positive integer, got {value!r}")
         if not (math.isfinite(self.lr) and self.lr > 0):
             raise ValueError(f"BCConfig.lr must be positive, got {self.lr!r}")
+        if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 0:
+            raise ValueError(f"BCConfig.window must be a non-negative integer, got {self.window!r}")
+        if self.precision not in PRECISIONS:
+            raise ValueError(
+                f"BCConfig.precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}"
+            )
         if not 0 <= self.val_fraction < 1:
             raise ValueError(f"BCConfig.val_fraction must be in [0, 1), got {self.val_fraction!r}")
 
 
+PRECISIONS = ("auto", "bf16", "fp32")
+
+
+def resolve_precision(precision: str) -> str:
+    """bf16 where the CPU runs it natively (AVX512-BF16 / AMX), else fp32."""
+    if precision != "auto":
+        return precision
+    return "bf16" if "AVX512" in torch.backends.cpu.get_cpu_capability() else "fp32"
+
+
 def bc_loss(actor: Actor, batch, normalizer: MinMaxNormalizer) -> torch.Tensor:
     return torch.mean((actor(batch.image, normalizer(batch.state)) - batch.expert_action) ** 2)
+
+
+def augment_frames(x: torch.Tensor) -> torch.Tensor:
+    """Camera-like perturbations of float frames (N, 1, H, W) in [0, 1]: brightness and
+    contrast (+-15%), sensor noise (std 0.02) and shifts of up to 4 pixels."""
+    n = len(x)
+    gain = 1 + 0.15 * (2 * torch.rand(n, 1, 1, 1) - 1)
+    mean = x.mean(dim=(2, 3), keepdim=True)
+    contrast = 1 + 0.15 * (2 * torch.rand(n, 1, 1, 1) - 1)
+    x = (x - mean) * contrast + mean * gain
+    x = x + 0.02 * torch.randn_like(x)
+    dy, dx = (int(v) for v in torch.randint(-4, 5, (2,)))
+    x = torch.roll(x, shifts=(dy, dx), dims=(2, 3))
+    return x.clamp(0, 1)
+
+
+def window_targets(store: FrameStore, starts: np.ndarray, length: int) -> np.ndarray:
+    """Frame indices of windows [i, i + length) cut at each episode's end."""
+    idx = starts[:, None] + np.arange(length)[None, :]
+    keep = idx <= store.ends[store.episode_index[starts]][:, None] - 1
+    return idx[keep]
+
+
+def windowed_bc_loss(
+    actor: Actor,
+    sampler: TransitionSampler,
+    targets: np.ndarray,
+    normalizer: MinMaxNormalizer,
+    augment: bool = False,
+) -> torch.Tensor:
+    """The BC loss over `targets`, encoding each distinct frame of their 4-stacks once (a
+    batch of windows shares 3 of every 4 frames), then running the GRU over index windows.
+    With BatchNorm in eval mode it equals `bc_loss` on the same targets exactly."""
+    trunk = actor.trunk
+    stacks = sampler.store.stack_indices(targets)
+    unique, inverse = np.unique(stacks, return_inverse=True)
+    x = trunk.to_float(sampler.frames[torch.from_numpy(unique)]).unsqueeze(1)
+    if augment:
+        x = augment_frames(x)
+    feats = trunk.encoder(x)[torch.from_numpy(inverse.reshape(stacks.shape))]
+    t = torch.from_numpy(targets)
+    state = normalizer(sampler.states[t])
+    pred = actor.from_trunk(trunk.from_features(feats), state)
+    return torch.mean((pred.float() - sampler.expert_actions[t]) ** 2)
 
 
 @torch.no_grad()
@@ -72,25 +135,40 @@ def evaluate(
 
 @flush_denormals()
 def pretrain(
-    dataset: str | Path, out: str | Path, cfg: BCConfig, net: NetworkConfig, progress: bool = True
+    dataset: str | Path,
+    out: str | Path,
+    cfg: BCConfig,
+    net: NetworkConfig | None,
+    progress: bool = True,
+    init: str | Path | None = None,
 ) -> dict:
+    """Train `net` from scratch, or `init`'s network from its weights and normaliser
+    (DAgger's retraining; `net` is then ignored)."""
     from tqdm import tqdm
 
     out = Path(out)
+    if init is not None:
+        from toolkit.agents.policy import load_actor
+
+        init_actor, init_normalizer, _ = load_actor(init)
+        net = init_actor.cfg
     config = {
         "kind": "bc",
         "dataset": str(Path(dataset).resolve()),
         "bc": asdict(cfg),
         "network": net.to_dict(),
     }
+    if init is not None:
+        config["init"] = str(Path(init).resolve())
     ck.check_same_config(out, config)
+    precision = resolve_precision(cfg.precision)
     store = FrameStore.load(dataset)
     train_idx, val_idx = (
         store.split_episodes(cfg.val_fraction, cfg.seed)
         if cfg.val_fraction
         else (np.arange(len(store)), np.arange(0))
     )
-    normalizer = MinMaxNormalizer.fit(store.states)
+    normalizer = init_normalizer if init is not None else MinMaxNormalizer.fit(store.states)
     save_file(
         {k: torch.from_numpy(v) for k, v in normalizer.state_dict().items()},
         str(out / ck.NORMALIZER),
@@ -98,6 +176,8 @@ def pretrain(
 
     torch.manual_seed(cfg.seed)
     actor = Actor(net)
+    if init is not None:
+        actor.load_state_dict(init_actor.state_dict())
     opt = torch.optim.Adam(actor.parameters(), lr=cfg.lr)
     sampler = TransitionSampler(store, train_idx, seed=cfg.seed)
     val_rng = np.random.default_rng(cfg.seed + 1)
@@ -139,9 +219,20 @@ def pretrain(
     bar = tqdm(total=cfg.steps, initial=step, desc="pretrain", unit="step", disable=not progress)
     t0, window = time.perf_counter(), []
     stopped_early = False
+    windowed = cfg.window > 0 and net.use_gru
+    autocast = torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16")
     while step < cfg.steps:
-        batch = sampler.sample(cfg.batch_size)
-        loss = bc_loss(actor, batch, normalizer)
+        with autocast:
+            if windowed:
+                starts = sampler.indices[
+                    sampler.rng.integers(
+                        0, len(sampler.indices), max(1, cfg.batch_size // cfg.window)
+                    )
+                ]
+                targets = window_targets(store, starts, cfg.window)
+                loss = windowed_bc_loss(actor, sampler, targets, normalizer, cfg.augment)
+            else:
+                loss = bc_loss(actor, sampler.sample(cfg.batch_size), normalizer)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()

@@ -53,6 +53,8 @@ class CollectConfig:
     action_noise: float = 0.0  # DART: std of the noise on the executed command
     backend: str = "local"  # or "ray": blocks become Ray tasks (same seeds, same content)
     ray_address: str | None = None  # join this cluster; None starts a local Ray
+    learner: str | None = None  # DAgger: this run flies, the expert labels every state
+    fallback_radius: float = 0.0  # m off the expert's plan beyond which the expert flies
     scene_digest: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -79,6 +81,8 @@ class CollectConfig:
         if not isinstance(self.block_size, int) or self.block_size < 1:
             raise ValueError(f"block_size must be a positive integer, got {self.block_size!r}")
         check_backend(self.backend, self.ray_address)
+        if not (isinstance(self.fallback_radius, int | float) and self.fallback_radius >= 0):
+            raise ValueError(f"fallback_radius must be >= 0, got {self.fallback_radius!r}")
         if not (isinstance(self.action_noise, int | float) and 0 <= self.action_noise <= 1):
             raise ValueError(f"--action-noise must be in [0, 1], got {self.action_noise!r}")
 
@@ -88,6 +92,9 @@ class CollectConfig:
         key = {k: getattr(self, k) for k in keys}
         if self.action_noise:  # absent when 0, so older datasets still resume
             key["action_noise"] = self.action_noise
+        if self.learner is not None:
+            key["learner"] = self.learner
+            key["fallback_radius"] = self.fallback_radius
         if self.scenes is not None:
             key["family"] = None
             key["scene_digest"] = self.scene_digest
@@ -124,6 +131,20 @@ def _worker_env(camera: str):
 
         _ENV = UavAvoidEnv(camera=camera)
     return _ENV
+
+
+_LEARNER: dict = {}
+
+
+def _worker_learner(run: str | None):
+    """The learner policy of a DAgger collection, loaded once per worker process."""
+    if run is None:
+        return None
+    if _LEARNER.get("run") != run:
+        from toolkit.agents.policy import load_policy
+
+        _LEARNER.update(run=run, policy=load_policy(run))
+    return _LEARNER["policy"]
 
 
 def warm_worker(camera: str) -> None:
@@ -168,6 +189,8 @@ def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] 
             add_frame=ds.add_frame,
             action_noise=cfg.action_noise,
             noise_seed=noise_seed,
+            learner=_worker_learner(cfg.learner),
+            fallback_radius=cfg.fallback_radius,
         )
         keep = result.outcome == "success" or (cfg.keep_failures and result.outcome != "unsolvable")
         if keep:

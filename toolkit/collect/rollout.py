@@ -41,6 +41,28 @@ class NoisyExpert:
         return a
 
 
+class Takeover:
+    """DAgger's pilot: the learner flies while it stays within `radius` of the expert's
+    plan, the expert beyond it; `label` is always the expert's command for the state."""
+
+    def __init__(self, learner, expert: PlanExpert, radius: float) -> None:
+        self.learner, self.expert, self.radius = learner, expert, radius
+        self.expert_steps = 0
+
+    def reset(self, scene: Scene) -> None:
+        self.learner.reset(scene)
+        self.expert.reset()
+
+    def act(self, obs: dict) -> np.ndarray:
+        self.label = self.expert.act(obs)
+        own = self.learner.act(obs)  # every step, so a GRU policy's frame cache stays whole
+        off = np.linalg.norm(self.expert.plan - obs["state"][:3], axis=1).min()
+        if off > self.radius:
+            self.expert_steps += 1
+            return self.label
+        return own
+
+
 def recorder(add_frame, scene: Scene, label):
     """An `on_step` that streams each transition as a LeRobot frame; `label(obs)` is the
     expert's own command for the state, stored as `action.expert`."""
@@ -72,16 +94,23 @@ def fly_expert(
     add_frame=None,
     action_noise: float = 0.0,
     noise_seed: int = 0,
+    learner=None,
+    fallback_radius: float = 0.0,
 ) -> FlightResult:
     """Plan and fly `scene`. Each step's observation, the exact action sent, the expert's
     own command and what it led to go to `add_frame(dict)` (a LeRobot frame) when given.
-    With `action_noise` > 0 the sent action is the expert's plus clipped Gaussian noise."""
+    With `action_noise` > 0 the sent action is the expert's plus clipped Gaussian noise.
+    With a `learner` (DAgger) the learner flies within `fallback_radius` of the plan."""
     t0 = time.perf_counter()
     pilot = make_expert(scene, expert_seed, planner, expert, env.max_speed, env.drone)
     plan_seconds = time.perf_counter() - t0
     if pilot is None:
         return FlightResult("unsolvable", 0, 0.0, 0.0, 0.0, plan_seconds)
-    policy = NoisyExpert(pilot, action_noise, noise_seed)
+    policy = (
+        NoisyExpert(pilot, action_noise, noise_seed)
+        if learner is None
+        else Takeover(learner, pilot, fallback_radius)
+    )
     on_step = None if add_frame is None else recorder(add_frame, scene, lambda _: policy.label)
     ep = run_episode(env, policy, scene, on_step)
     return FlightResult(ep.outcome, ep.steps, ep.path_length, pilot.length, ep.ret, plan_seconds)

@@ -240,10 +240,10 @@ class TransitionSampler:
         if len(self.indices) == 0:
             raise DatasetError("no transitions to sample from")
         self.rng = np.random.default_rng(seed)
-        self._frames = torch.from_numpy(store.frames)
-        self._states = torch.from_numpy(store.states)
+        self.frames = self._frames = torch.from_numpy(store.frames)
+        self.states = self._states = torch.from_numpy(store.states)
         self._actions = torch.from_numpy(store.actions)
-        self._expert_actions = torch.from_numpy(store.expert_actions)
+        self.expert_actions = self._expert_actions = torch.from_numpy(store.expert_actions)
         self._rewards = torch.from_numpy(store.rewards)
         self._dones = torch.from_numpy(store.dones.astype(np.float32))
 

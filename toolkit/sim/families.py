@@ -19,8 +19,10 @@ from scipy import ndimage
 from toolkit.sim.geometry import clearance, yaw_quat
 from toolkit.sim.scene import Obstacle, Scene
 
-FAMILIES = ("columns", "boxes", "spheres", "capsules", "walls", "mixed")
-TRAIN_FAMILIES = ("columns",)
+FAMILIES = ("columns", "boxes", "spheres", "capsules", "walls", "mixed", "cylinders")
+# `cylinders` widens `columns` (still only cylinders) for generalisation: radii, lengths,
+# tilt up to lying flat, and cylinders floating clear of the ground.
+TRAIN_FAMILIES = ("columns", "cylinders")
 HELDOUT_FAMILIES = ("boxes", "spheres", "capsules", "walls", "mixed")
 
 # Obstacles per 100 m^2 of the obstacle zone at density 1 (walls: walls per 10 m of length).
@@ -31,6 +33,7 @@ _BASE_DENSITY = {
     "capsules": 6.0,
     "walls": 1.2,
     "mixed": 6.0,
+    "cylinders": 7.0,
 }
 
 
@@ -104,6 +107,24 @@ def _column(rng, cfg, s) -> Obstacle:
     return Obstacle("cylinder", (x, y, half), (float(rng.uniform(0.25, 0.6) * s), half))
 
 
+def _cylinder(rng, cfg, s) -> Obstacle:
+    """A cylinder of any radius and length, upright to lying flat, grounded or floating."""
+    x, y = _xy(rng, cfg)
+    r = float(rng.uniform(0.15, 0.8) * s)
+    tilt, yaw = (
+        float(rng.uniform(0, np.pi / 2) ** 1.5 / (np.pi / 2) ** 0.5),
+        rng.uniform(0, 2 * np.pi),
+    )
+    axis = np.array([np.sin(tilt) * np.cos(yaw), np.sin(tilt) * np.sin(yaw), np.cos(tilt)])
+    if rng.random() < 0.5:  # grounded and reaching past the ceiling, like a column or a log
+        half = float(rng.uniform(0.5, 1.0) * cfg.height / max(np.cos(tilt), 0.35))
+        z = float(rng.uniform(0, cfg.height / 2))
+    else:  # floating clear of the ground
+        half = float(rng.uniform(0.4, 2.0) * s)
+        z = float(rng.uniform(0.8, cfg.height - 0.8))
+    return Obstacle("cylinder", (x, y, z), (r, half), _axis_quat(axis))
+
+
 def _box(rng, cfg, s) -> Obstacle:
     x, y = _xy(rng, cfg)
     hz = float(rng.uniform(0.6, cfg.height / 2))
@@ -175,6 +196,7 @@ def _walls(rng: np.random.Generator, cfg: FamilyConfig, n: int) -> list[Obstacle
 
 _MAKERS = {
     "columns": (_column,),
+    "cylinders": (_cylinder,),
     "boxes": (_box,),
     "spheres": (_sphere,),
     "capsules": (_capsule,),
