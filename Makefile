@@ -26,9 +26,9 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/toolkit bench
 
-# The results study (hours on 2 cores; resumes where it stopped): docs/results.md.
+# The results study v2 (about 35 minutes on 2 cores; resumes where it stopped): docs/results.md.
 results: $(STAMP)
-	$(VENV)/bin/python experiments/study.py
+	$(VENV)/bin/python -m experiments.study_v2
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests benchmarks experiments

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from toolkit.agents.bc import bc_loss
+from toolkit.agents.bc import bc_loss, window_targets, windowed_bc_loss
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.ddpg import DDPGConfig, Learner, demo_replay, encode_frames
@@ -35,6 +35,15 @@ def _rate(fn, batch: int, seconds: float, repeats: int) -> float:
             n += batch
         rates.append(n / (time.perf_counter() - t0))
     return statistics.median(rates)
+
+
+def _counted_rate(fn, seconds: float) -> float:
+    """Samples/s of `fn`, which returns how many samples it processed."""
+    fn()
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        n += fn()
+    return n / (time.perf_counter() - t0)
 
 
 def run(quick: bool = False) -> list[dict]:
@@ -71,6 +80,26 @@ def run(quick: bool = False) -> list[dict]:
 
         bc_bare = _rate(bare_bc, bc_batch, seconds, repeats)
         bc_ours = _rate(our_bc, bc_batch, seconds, repeats)
+
+        # -- BC as `toolkit pretrain` trains: 4 windows of 16 frames, each distinct frame
+        # encoded once, bf16 autocast; against the per-sample fp32 step, interleaved.
+        def fast_bc():
+            starts = sampler.indices[sampler.rng.integers(0, len(sampler.indices), 4)]
+            targets = window_targets(store, starts, 16)
+            with torch.autocast("cpu", dtype=torch.bfloat16):
+                loss = windowed_bc_loss(actor, sampler, targets, norm)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            return len(targets)
+
+        fast_rates, slow_rates = [], []
+        for _ in range(repeats):  # interleaved, so machine noise hits both alike
+            fast_rates.append(_counted_rate(fast_bc, seconds))
+            slow_rates.append(_counted_rate(lambda: (our_bc(), bc_batch)[1], seconds))
+        fast_over_slow = statistics.median(
+            f / s for f, s in zip(fast_rates, slow_rates, strict=True)
+        )
 
         # -- DDPG on cached features at B=256.
         cfg = DDPGConfig()
@@ -113,6 +142,13 @@ def run(quick: bool = False) -> list[dict]:
         {"name": "agents/bc_bare_b64", "value": bc_bare, "unit": "samples/s"},
         {"name": "agents/bc_b64", "value": bc_ours, "unit": "samples/s"},
         {"name": "agents/bc_vs_bare", "value": bc_ours / bc_bare, "unit": "ratio", "target": 0.85},
+        {"name": "agents/bc_fast_b64", "value": statistics.median(fast_rates), "unit": "samples/s"},
+        {
+            "name": "agents/bc_fast_vs_per_sample",
+            "value": fast_over_slow,
+            "unit": "ratio",
+            "target": 4.0,
+        },
         {"name": "agents/ddpg_bare_b256", "value": ddpg_bare, "unit": "samples/s"},
         {"name": "agents/ddpg_b256", "value": ddpg_ours, "unit": "samples/s"},
         {

@@ -71,6 +71,44 @@ def _ray_rows(cfg, blocks: int, shards: Path, pool_rate: float, pool_seconds: fl
     ]
 
 
+def _label_consistency(scenes: int) -> list[dict]:
+    """Label disagreement between two expert seeds on off-plan states: those of a noisy
+    flight (std 0.3 on the command, a stand-in for a learner's drift)."""
+    from toolkit.collect.consistency import label_disagreement
+    from toolkit.collect.expert import make_expert
+    from toolkit.sim.env import UavAvoidEnv
+    from toolkit.sim.families import sample_scene
+
+    env, rng, gaps = UavAvoidEnv(), np.random.default_rng(0), []
+    for k in range(scenes):
+        scene = sample_scene("columns", 500 + k)
+        expert = make_expert(scene)
+        obs, _ = env.reset(options={"scene": scene})
+        states, done = [], False
+        while not done:
+            states.append(obs["state"])
+            a = np.clip(expert.act(obs) + rng.normal(0, 0.3, 3), -1, 1)
+            obs, _, terminated, truncated, _ = env.step(a)
+            done = terminated or truncated
+        gaps.append(label_disagreement(scene, np.array(states)))
+    env.close()
+    gaps = np.concatenate(gaps)
+    return [
+        {
+            "name": "collect/label_disagreement_median",
+            "value": float(np.median(gaps)),
+            "unit": "action",
+            "max": 0.05,
+        },
+        {
+            "name": "collect/label_disagreement_p95",
+            "value": float(np.percentile(gaps, 95)),
+            "unit": "action",
+            "max": 0.2,
+        },
+    ]
+
+
 def run(quick: bool = False) -> list[dict]:
     blocks = 2 if quick else 6
     cfg = CollectConfig(episodes=blocks * 5, family="columns", block_size=5)
@@ -100,6 +138,7 @@ def run(quick: bool = False) -> list[dict]:
         plan_ms = float(np.median([r["plan_seconds"] for r in rows]) * 1e3)
         plan_share = sum(r["plan_seconds"] for r in rows) / sum(s["seconds"] for s in one)
         success = np.mean([r["outcome"] == "success" for r in rows])
+        consistency = _label_consistency(4 if quick else 20)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return [
@@ -121,6 +160,7 @@ def run(quick: bool = False) -> list[dict]:
             "target": 1.7,
         },
         {"name": "collect/expert_success", "value": float(success), "unit": "ratio"},
+        *consistency,
         *ray_rows,
     ]
 

@@ -112,3 +112,58 @@ def test_bad_runs_and_checkpoints(tiny_dataset, tmp_path, capsys):
             main(["pretrain", "--dataset", str(tmp_path / "missing"), "--out", str(tmp_path / "x")])
         )
     assert exc.value.code == 2 and "not a LeRobot v3 dataset" in capsys.readouterr().err
+
+
+def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset):
+    """Encoding each distinct frame once is only a speed-up: in fp32 with BatchNorm in eval
+    mode the loss is the per-sample one, windows crossing episode starts included."""
+    from toolkit.agents.bc import bc_loss, window_targets, windowed_bc_loss
+    from toolkit.agents.networks import Actor
+    from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
+
+    store = FrameStore.load(tiny_dataset)
+    sampler = TransitionSampler(store, seed=0)
+    normalizer = MinMaxNormalizer.fit(store.states)
+    torch.manual_seed(0)
+    actor = Actor(SMALL).eval()
+    starts = np.array([0, int(store.ends[0]) - 5, int(store.starts[1])])
+    targets = window_targets(store, starts, 8)
+    # Windows stop at their episode's last frame.
+    assert len(targets) == 8 + 5 + 8
+    assert np.all(store.episode_index[targets[8:13]] == 0)
+    with torch.no_grad():
+        fast = windowed_bc_loss(actor, sampler, targets, normalizer)
+        slow = bc_loss(actor, sampler.batch(targets), normalizer)
+    torch.testing.assert_close(fast, slow, rtol=1e-6, atol=1e-7)
+
+
+def test_bc_trains_on_the_expert_label_not_the_sent_action(tiny_dataset, tmp_path):
+    """With noisy executed actions, the target is `action.expert`."""
+    from toolkit.agents.bc import windowed_bc_loss
+    from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
+
+    store = FrameStore.load(tiny_dataset)
+    store.actions = store.actions + 0.5  # what was sent differs from the label
+    sampler = TransitionSampler(store, seed=0)
+    normalizer = MinMaxNormalizer.fit(store.states)
+    torch.manual_seed(0)
+    actor = load_actor(_trained(tiny_dataset, tmp_path))[0].eval()
+    idx = np.arange(len(store))
+    with torch.no_grad():
+        to_label = float(windowed_bc_loss(actor, sampler, idx, normalizer))
+        pred = actor(sampler.batch(idx).image, normalizer(sampler.batch(idx).state))
+        to_sent = float(torch.mean((pred - sampler.batch(idx).action) ** 2))
+    assert to_label < to_sent
+
+
+def _trained(dataset, tmp_path):
+    cfg = BCConfig(steps=120, batch_size=32, lr=1e-3, val_fraction=0.0, eval_every=40)
+    pretrain(dataset, tmp_path / "run", cfg, SMALL, progress=False)
+    return tmp_path / "run"
+
+
+def test_bad_bc_config_names_the_field():
+    with pytest.raises(ValueError, match="BCConfig.precision"):
+        BCConfig(precision="fp8")
+    with pytest.raises(ValueError, match="BCConfig.window"):
+        BCConfig(window=-1)

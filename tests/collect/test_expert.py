@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from toolkit.collect.expert import ExpertConfig
-from toolkit.collect.planner import PlannerConfig, densify
+from toolkit.collect.planner import PlannerConfig
 from toolkit.collect.rollout import fly_expert
 from toolkit.datasets.schema import IMAGE_KEY, STATE_KEY
 from toolkit.sim.env import UavAvoidEnv
@@ -123,3 +123,42 @@ def test_planning_ignores_the_wall_clock(monkeypatch):
     monkeypatch.setattr(time_module, "perf_counter", jumping)
     monkeypatch.setattr(time_module, "monotonic", jumping)
     np.testing.assert_array_equal(global_plan(scene), want)
+
+
+def test_consistency_metric():
+    from toolkit.collect.consistency import label_disagreement
+    from toolkit.collect.expert import make_expert
+
+    scene = sample_scene("columns", 7)
+    plan = make_expert(scene).plan
+    states = np.concatenate([plan[::10], np.zeros((len(plan[::10]), 3))], axis=1)
+    same = label_disagreement(scene, states, seeds=(0, 0))
+    np.testing.assert_array_equal(same, np.zeros(len(states)))
+    other = label_disagreement(scene, states, seeds=(0, 1))
+    assert other.shape == (len(states),) and np.all(other >= 0) and np.all(other <= 2)
+
+
+def test_expert_is_deterministic_under_load():
+    """Two busy processes hog the CPU; plans and labels come out identical anyway."""
+    import multiprocessing as mp
+
+    from toolkit.collect.expert import make_expert
+
+    scene = sample_scene("walls", 9)
+    want = make_expert(scene)
+    hogs = [mp.Process(target=_spin, daemon=True) for _ in range(3)]
+    for h in hogs:
+        h.start()
+    try:
+        got = make_expert(scene)
+    finally:
+        for h in hogs:
+            h.terminate()
+    np.testing.assert_array_equal(got.plan, want.plan)
+    for p in want.plan[::15]:
+        np.testing.assert_array_equal(got.label(p, np.zeros(3)), want.label(p, np.zeros(3)))
+
+
+def _spin():
+    while True:
+        pass

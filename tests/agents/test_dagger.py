@@ -1,0 +1,64 @@
+import json
+
+import numpy as np
+import pytest
+
+from tests.agents.test_networks import SMALL
+from toolkit.agents.bc import BCConfig, pretrain
+from toolkit.agents.checkpoint import read_metrics
+from toolkit.cli import main
+
+
+@pytest.fixture(scope="module")
+def bc_run(tiny_dataset, tmp_path_factory):
+    run = tmp_path_factory.mktemp("dagger") / "bc"
+    pretrain(tiny_dataset, run, BCConfig(steps=20, batch_size=16), SMALL, progress=False)
+    return run
+
+
+def test_tiny_dagger_through_the_cli(bc_run, tiny_dataset, tmp_path, capsys):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from toolkit.agents import load_policy
+    from toolkit.datasets.memory import FrameStore
+
+    out = tmp_path / "dg"
+    argv = ["dagger", "--init", str(bc_run), "--dataset", str(tiny_dataset), "--out", str(out),
+            "--iterations", "2", "--episodes", "2", "--steps", "4", "--batch-size", "8",
+            "--eval-episodes", "1", "--fallback-step", "0.5"]  # fmt: skip
+    assert main(argv) == 0
+    assert "2 iterations" in capsys.readouterr().out
+    rows = read_metrics(out)
+    assert [r["iteration"] for r in rows] == [1, 2]
+    assert [r["fallback_radius"] for r in rows] == [0.5, 1.0]
+    families = ("boxes", "spheres", "capsules", "walls", "mixed")
+    assert set(rows[0]["heldout_rows"]) == {f"heldout/{f}" for f in families}
+    assert (out / "dagger_curve.png").exists()
+    for k in (1, 2):
+        flights = out / f"iter-{k}" / "flights"
+        ds = LeRobotDataset("local/uav-expert", root=flights)  # lerobot loads it
+        assert ds.meta.total_episodes == 2
+        store = FrameStore.load(flights)
+        # The learner flew some steps: there the sent action is not the expert's label.
+        assert not np.allclose(store.actions, store.expert_actions)
+        agg = FrameStore.load(out / f"iter-{k}" / "aggregate")
+        assert agg.num_episodes == FrameStore.load(tiny_dataset).num_episodes + 2 * k
+        # Retraining starts from the previous iteration's weights.
+        cfg = json.loads((out / f"iter-{k}" / "policy" / "config.json").read_text())
+        assert cfg["init"].endswith("bc" if k == 1 else "iter-1/policy")
+    load_policy(out).act(
+        {"image": np.zeros((4, 72, 128), np.uint8), "state": np.zeros(9, np.float32)}
+    )
+    # A rerun finds everything done and changes nothing.
+    before = (out / "metrics.jsonl").read_text()
+    assert main(argv) == 0
+    assert (out / "metrics.jsonl").read_text() == before
+
+
+def test_dagger_bad_input(cli_error, bc_run, tiny_dataset, tmp_path):
+    msg = cli_error(["dagger", "--init", str(tmp_path / "nope"), "--dataset", str(tiny_dataset),
+                     "--out", str(tmp_path / "o")])  # fmt: skip
+    assert "no such run directory" in msg
+    msg = cli_error(["dagger", "--init", str(bc_run), "--dataset", str(tiny_dataset), "--out",
+                     str(tmp_path / "o"), "--family", "boxes"])  # fmt: skip
+    assert "invalid choice" in msg
