@@ -10,7 +10,7 @@ Arms (keys of docs/results.json -> pooled):
 Every stage is a `toolkit` command and every command resumes, so rerunning after a kill
 continues where it stopped; an evaluation that finished is kept.
 
-    python -m experiments.study_v2              # the study (about 35 minutes on 2 cores)
+    python -m experiments.study_v2              # the study (about 30 minutes on 2 cores)
     python -m experiments.study_v2 --scale smoke  # minutes: the plumbing only
 """
 
@@ -36,7 +36,7 @@ class Scale:
     dagger_episodes: int = 30
     dagger_steps: int = 800
     eval_episodes: int = 10
-    seeds: tuple[int, ...] = (0, 1, 2)
+    seeds: tuple[int, ...] = (0, 1)
     lr: float = 3e-4
 
 
