@@ -81,11 +81,11 @@ def run(quick: bool = False) -> list[dict]:
         bc_bare = _rate(bare_bc, bc_batch, seconds, repeats)
         bc_ours = _rate(our_bc, bc_batch, seconds, repeats)
 
-        # -- BC as `toolkit pretrain` trains: 4 windows of 16 frames, each distinct frame
+        # -- BC as `toolkit pretrain` trains: 16 windows of 4 frames, each distinct frame
         # encoded once, bf16 autocast; against the per-sample fp32 step, interleaved.
         def fast_bc():
-            starts = sampler.indices[sampler.rng.integers(0, len(sampler.indices), 4)]
-            targets = window_targets(store, starts, 16)
+            starts = sampler.indices[sampler.rng.integers(0, len(sampler.indices), 16)]
+            targets = window_targets(store, starts, 4)
             with torch.autocast("cpu", dtype=torch.bfloat16):
                 loss = windowed_bc_loss(actor, sampler, targets, norm)
             opt.zero_grad(set_to_none=True)

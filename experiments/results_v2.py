@@ -17,6 +17,7 @@ import numpy as np
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.eval.metrics import iqm_with_ci, wilson_interval
 from toolkit.eval.report import bar_chart
+from toolkit.plotting import line_plot
 
 ARMS = {
     "straight": "obstacle-blind straight line",
@@ -105,7 +106,31 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     curves = {}
     for run in sorted(out.glob("dagger-s*")):
         curves[run.name] = read_metrics(run)
+    # Iteration 0 is BC, the last the dagger arm; the ones between when they were evaluated.
+    stages = {0: pooled["bc"], scale.dagger_iterations: pooled["dagger"]}
+    for i in range(1, scale.dagger_iterations):
+        stages[i] = pool(_episodes(out, f"dagger-it{i}"))
+    held = [r for r in ROW_ORDER if r.startswith("heldout/")]
+    curve = {
+        i: float(np.mean([p["rows"][r]["success_rate"] for r in held]))
+        for i, p in sorted(stages.items())
+        if all(r in p["rows"] for r in held)
+    }
+    figure = line_plot(
+        docs / "figures" / "dagger_curve_v2.png",
+        [(list(curve), [100 * c for c in curve.values()], "held-out success (mean of rows)")],
+        "DAgger iteration (0 = BC)",
+        "success (%)",
+        "DAgger, pooled over seeds",
+        hline=(100 * float(np.mean([straight[r]["success_rate"] for r in held])), "straight"),
+        ylim=(0, 100),
+    )
     lines += ["", "## DAgger iterations", ""]
+    lines.append(
+        "Held-out success (mean of the five rows, pooled over seeds) per iteration, 0 being"
+        " BC: " + ", ".join(f"{i}: {_pct(c)}" for i, c in curve.items()) + "."
+    )
+    lines += ["", f"![DAgger curve]({figure.relative_to(docs)})", ""]
     for name, rows in curves.items():
         for r in rows:
             lines.append(
@@ -117,7 +142,15 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     chart = bar_chart(evals, docs / "figures" / "success_v2.png")
     lines += ["", f"![success per row]({chart.relative_to(docs)})", ""]
     (docs / "results.json").write_text(
-        json.dumps({"scale": asdict(scale), "pooled": pooled, "dagger": curves}, indent=2)
+        json.dumps(
+            {
+                "scale": asdict(scale),
+                "pooled": pooled,
+                "dagger": curves,
+                "dagger_heldout_curve": curve,
+            },
+            indent=2,
+        )
     )
     path = docs / "results.md"
     path.write_text("\n".join(lines) + "\n")

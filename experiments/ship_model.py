@@ -4,7 +4,8 @@ Copies what `toolkit.agents.load_policy` needs (the actor's safetensors, the max
 normalisation stats and the network config) and writes a model card with the run's
 provenance and, when the study evaluated it, its success per suite row.
 
-    python experiments/ship_model.py out/study/ours_s0 models/uav-cnn-gru-columns
+    python -m experiments.ship_model out/study-v2-full/bc-s0 models/uav-cnn-gru-cylinders \
+        --evals out/study-v2-full/eval/bc-0/* --baseline out/study-v2-full/eval/straight-0/*
 """
 
 from __future__ import annotations
@@ -18,7 +19,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def ship(run: Path, dest: Path, evals: list[Path]) -> Path:
+def _rows(evals: list[Path]) -> dict:
+    rows = {}
+    for d in evals:
+        if (d / "results.json").exists():
+            rows.update(json.loads((d / "results.json").read_text())["suites"])
+    return rows
+
+
+def ship(run: Path, dest: Path, evals: list[Path], baseline: list[Path] = ()) -> Path:
     from toolkit.agents.checkpoint import NORMALIZER, read_config
     from toolkit.agents.policy import load_policy
 
@@ -31,7 +40,9 @@ def ship(run: Path, dest: Path, evals: list[Path]) -> Path:
         "kind": config["kind"],
         "network": config["network"],
         "trained_from": {k: Path(config[k]).name for k in ("init", "dataset") if k in config},
-        "training": {k: v for k, v in config.items() if k in ("online", "bc", "warmstart")},
+        "training": {
+            k: v for k, v in config.items() if k in ("online", "bc", "warmstart", "dagger")
+        },
     }
     (dest / "config.json").write_text(json.dumps(shipped, indent=2) + "\n")
     lines = [
@@ -45,16 +56,17 @@ def ship(run: Path, dest: Path, evals: list[Path]) -> Path:
         "velocity command in [-1, 1]^3 (x 3 m/s).",
         "",
     ]
-    rows = {}
-    for d in evals:
-        if (d / "results.json").exists():
-            rows.update(json.loads((d / "results.json").read_text())["suites"])
+    rows, straight = _rows(evals), _rows(list(baseline))
     if rows:
-        lines += ["| suite row | episodes | success | collision | SPL |", "|---|---|---|---|---|"]
+        lines += [
+            "| suite row | episodes | success | collision | SPL | straight line, same scenes |",
+            "|---|---|---|---|---|---|",
+        ]
         for row, s in sorted(rows.items()):
+            base = f"{100 * straight[row]['success_rate']:.0f}%" if row in straight else ""
             lines.append(
                 f"| {row} | {s['episodes']} | {100 * s['success_rate']:.0f}% | "
-                f"{100 * s['collision_rate']:.0f}% | {s['spl']:.2f} |"
+                f"{100 * s['collision_rate']:.0f}% | {s['spl']:.2f} | {base} |"
             )
         lines += ["", "Numbers from the results study (`docs/results.md`), raycast camera.", ""]
     (dest / "README.md").write_text("\n".join(lines))
@@ -66,12 +78,15 @@ def main() -> None:
     p.add_argument("run", type=Path)
     p.add_argument("dest", type=Path)
     p.add_argument("--evals", type=Path, nargs="*", default=None, help="its eval directories")
+    p.add_argument(
+        "--baseline", type=Path, nargs="*", default=(), help="the straight line's, same suites"
+    )
     args = p.parse_args()
     sys.path.insert(0, str(ROOT))
     evals = args.evals
     if evals is None:
         evals = sorted((args.run.parent / "eval").glob(f"{args.run.name}_*"))
-    print(ship(args.run.resolve(), args.dest.resolve(), evals))
+    print(ship(args.run.resolve(), args.dest.resolve(), evals, args.baseline))
 
 
 if __name__ == "__main__":

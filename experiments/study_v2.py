@@ -10,7 +10,7 @@ Arms (keys of docs/results.json -> pooled):
 Every stage is a `toolkit` command and every command resumes, so rerunning after a kill
 continues where it stopped; an evaluation that finished is kept.
 
-    python -m experiments.study_v2              # the study (about 30 minutes on 2 cores)
+    python -m experiments.study_v2              # the study (about an hour on 2 cores)
     python -m experiments.study_v2 --scale smoke  # minutes: the plumbing only
 """
 
@@ -31,11 +31,11 @@ SUITES = ("train", "heldout", "moved-start")
 class Scale:
     demos_per_family: int = 100
     noise: float = 0.15
-    bc_steps: int = 1500
+    bc_steps: int = 3000
     dagger_iterations: int = 2
     dagger_episodes: int = 30
-    dagger_steps: int = 800
-    eval_episodes: int = 10
+    dagger_steps: int = 1000
+    eval_episodes: int = 20
     seeds: tuple[int, ...] = (0, 1)
     lr: float = 3e-4
 
@@ -63,7 +63,7 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
                     "--out", str(part), "--action-noise", str(s.noise), *w)  # fmt: skip
             parts.append(str(part))
         toolkit("dataset", "merge", str(demos), *parts)
-    train = ["--lr", str(s.lr), "--augment"]
+    train = ["--lr", str(s.lr)]
     runs = {"straight": ["straight"], "expert": ["expert"], "bc": [], "dagger": []}
     for seed in s.seeds:
         bc, dg = out / f"bc-s{seed}", out / f"dagger-s{seed}"
@@ -75,9 +75,15 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
                 "--seed", str(seed), *train, *w)  # fmt: skip
         runs["bc"].append(str(bc))
         runs["dagger"].append(str(dg))
-    for arm, policies in runs.items():
+    # The per-iteration curve: every DAgger iteration's policy on the held-out suite
+    # (iteration 0 is the BC arm, the last is the dagger arm).
+    curve = {f"dagger-it{i}": [] for i in range(1, s.dagger_iterations)}
+    for seed in s.seeds:
+        for i in range(1, s.dagger_iterations):
+            curve[f"dagger-it{i}"].append(str(out / f"dagger-s{seed}" / f"iter-{i}" / "policy"))
+    for arm, policies in [*runs.items(), *curve.items()]:
         for k, policy in enumerate(policies):
-            for suite in SUITES:
+            for suite in SUITES if arm in runs else ("heldout",):
                 where = out / "eval" / f"{arm}-{k}" / suite
                 if (where / "results.json").exists():
                     continue

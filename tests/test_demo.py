@@ -23,6 +23,11 @@ def test_demo_writes_plots_and_gifs(tmp_path):
     for policy in ("expert", "bc", "finetune"):
         assert f"| {policy} |" in report or f"| {policy}" in report
     expert = summary.pop("expert_dataset")
+    shipped = summary.pop("shipped", None)
+    if shipped is not None:  # the shipped policy and the straight line, side by side
+        assert set(shipped["success"]) == {"shipped", "straight"}
+        assert set(shipped["success"]["shipped"]) == set(shipped["success"]["straight"])
+        assert shipped["figures"] and all(iio.imread(f).std() > 5 for f in shipped["figures"])
     assert set(summary) == {"columns", "walls"}
     assert expert["episodes"] == 2 and expert["expert_success"] == 1.0
     assert iio.imread(tmp_path / "expert_0.png").std() > 5
@@ -53,7 +58,7 @@ def test_toolkit_demo_runs_the_whole_pipeline_at_tiny_scale(tmp_path, capsys):
     # Every policy on every suite: the train row, the five held-out families, moved-start.
     for row in ("train/columns", "heldout/boxes", "heldout/walls", "moved-start"):
         assert row in report
-    for policy in ("expert", "bc", "finetune"):
+    for policy in ("expert", "straight", "bc", "finetune"):
         for suite in ("train", "heldout", "moved-start"):
             results = json.loads((out / f"eval_{policy}_{suite}" / "results.json").read_text())
             assert all(s["episodes"] == 1 for s in results["suites"].values())

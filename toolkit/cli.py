@@ -230,6 +230,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--eval-episodes", type=_positive_int, default=2, help="per suite row")
     demo.add_argument("--max-episode-steps", type=_positive_int, default=300)
     demo.add_argument("--workers", type=_positive_int, default=2)
+    demo.add_argument(
+        "--shipped-episodes", type=_nonneg_int, default=5, help="per held-out row; 0 skips"
+    )
     return p
 
 
@@ -484,10 +487,12 @@ def _demo(args) -> None:
         eval_episodes=args.eval_episodes,
         eval_workers=args.workers,
         max_episode_steps=args.max_episode_steps,
+        shipped_episodes=args.shipped_episodes,
     )
     summary = run_demo(args.out, seed=args.seed, camera=args.camera, sizes=sizes)
     expert = summary.pop("expert_dataset", None)
     pipeline = summary.pop("pipeline", None)
+    shipped = summary.pop("shipped", None)
     for family, row in summary.items():
         print(
             f"scripted {family:9s} {row['outcome']:8s} "
@@ -505,6 +510,13 @@ def _demo(args) -> None:
             f"fine-tuned held-out success {100 * pipeline['finetune_eval_success']:.0f}%"
         )
         print(f"report: {pipeline['report']}")
+    if shipped:
+        for row, rate in shipped["success"]["shipped"].items():
+            print(
+                f"shipped policy {row:17s} {100 * rate:5.1f}%   "
+                f"straight line {100 * shipped['success']['straight'][row]:5.1f}%"
+            )
+        print("side by side: " + ", ".join(shipped["figures"]))
     print(f"figures and GIFs in {args.out}/")
 
 

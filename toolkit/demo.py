@@ -5,8 +5,11 @@
 2. Collect expert flights (OMPL + tracking) on `columns` into a LeRobot v3 dataset, check
    it, and plot the recorded flights.
 3. Pretrain the CNN-GRU actor on them (BC), warm-start the critic, fine-tune with DDPG,
-   evaluate the expert, BC and the fine-tuned policy on the train, held-out and
-   moved-start suites, and write a report. Sizes are small so that it runs in minutes on a CPU.
+   evaluate the expert, the obstacle-blind straight line, BC and the fine-tuned policy on
+   the train, held-out and moved-start suites, and write a report. Sizes are small so that
+   it runs in minutes on a CPU: this is the pipeline check, not a trained policy.
+4. Evaluate the shipped policy (`models/`, trained by the results study) and the straight
+   line on the held-out suite, with their trajectory figures side by side.
 """
 
 from __future__ import annotations
@@ -82,6 +85,7 @@ class DemoSizes:
     eval_episodes: int = 2  # per suite row
     eval_workers: int = 2
     max_episode_steps: int = 300
+    shipped_episodes: int = 5  # per held-out row, for the shipped policy and straight; 0 skips
 
     @property
     def trains(self) -> bool:
@@ -118,7 +122,13 @@ def train_and_evaluate(out: Path, dataset: Path, sizes: DemoSizes, seed: int) ->
     )
     tuned = finetune(ws, dataset, ft, online)
     evals = []
-    for name, policy in (("expert", "expert"), ("bc", str(bc)), ("finetune", str(ft))):
+    policies = (
+        ("expert", "expert"),
+        ("straight", "straight"),
+        ("bc", str(bc)),
+        ("finetune", str(ft)),
+    )
+    for name, policy in policies:
         for suite in ("train", "heldout", "moved-start"):
             d = out / f"eval_{name}_{suite}"
             cfg = EvalConfig(
@@ -136,6 +146,44 @@ def train_and_evaluate(out: Path, dataset: Path, sizes: DemoSizes, seed: int) ->
         "calibration_error": calib["calibration_error"],
         "finetune_eval_success": tuned["final_eval_success"],
     }
+
+
+SHIPPED = Path(__file__).resolve().parents[1] / "models" / "uav-cnn-gru-cylinders"
+
+
+def shipped_vs_straight(out: Path, sizes: DemoSizes, model: Path = SHIPPED) -> dict | None:
+    """The shipped policy and the straight line on the same held-out scenes; one PNG per
+    row with the two trajectory figures side by side."""
+    import imageio.v3 as iio
+
+    from toolkit.eval.runner import EvalConfig, evaluate
+
+    if not (model / "actor.safetensors").exists() or not sizes.shipped_episodes:
+        return None
+    rates = {}
+    for name, policy in (("shipped", str(model)), ("straight", "straight")):
+        cfg = EvalConfig(
+            policy=policy,
+            suite="heldout",
+            episodes=sizes.shipped_episodes,
+            workers=sizes.eval_workers,
+            max_episode_steps=sizes.max_episode_steps,
+            videos=False,
+        )
+        report = evaluate(cfg, out / f"eval_{name}_heldout")
+        rates[name] = {row: s["success_rate"] for row, s in report["suites"].items()}
+    figures = []
+    for png in sorted((out / "eval_shipped_heldout").glob("trajectories_heldout_*_0.png")):
+        left, right = iio.imread(png), iio.imread(out / "eval_straight_heldout" / png.name)
+        h = max(left.shape[0], right.shape[0])
+        pad = [
+            np.pad(x, ((0, h - x.shape[0]), (0, 0), (0, 0)), constant_values=255)
+            for x in (left, right)
+        ]
+        path = out / png.name.replace("trajectories_", "shipped_vs_straight_")
+        iio.imwrite(path, np.concatenate(pad, axis=1))
+        figures.append(str(path))
+    return {"model": str(model), "success": rates, "figures": figures}
 
 
 def run_demo(
@@ -172,5 +220,8 @@ def run_demo(
         summary["pipeline"] = train_and_evaluate(
             out, Path(summary["expert_dataset"]["root"]), sizes, seed
         )
+    shipped = shipped_vs_straight(out, sizes)
+    if shipped:
+        summary["shipped"] = shipped
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary

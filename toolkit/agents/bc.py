@@ -30,11 +30,11 @@ class BCConfig:
     lr: float = 1e-4  # the paper's actor learning rate
     val_fraction: float = 0.1
     eval_every: int = 100
-    patience: int = 8  # evaluations without improvement before stopping
+    patience: int = 30  # evaluations without improvement before stopping (BC plateaus early)
     checkpoint_every: int = 100
     max_val_samples: int = 2048
     seed: int = 0
-    window: int = 16  # consecutive frames per sampled window; 0: independent samples
+    window: int = 4  # consecutive frames per sampled window; 0: independent samples
     precision: str = "auto"  # "bf16" autocast, "fp32", or "auto": bf16 where the CPU has it
     augment: bool = False  # camera-like brightness, contrast, noise and shifts
 
