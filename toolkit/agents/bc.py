@@ -69,7 +69,11 @@ def resolve_precision(precision: str) -> str:
     """bf16 where the CPU runs it natively (AVX512-BF16 / AMX), else fp32."""
     if precision != "auto":
         return precision
-    return "bf16" if "AVX512" in torch.backends.cpu.get_cpu_capability() else "fp32"
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:  # not Linux: stay exact
+        return "fp32"
+    return "bf16" if ("avx512_bf16" in flags or "amx_bf16" in flags) else "fp32"
 
 
 def bc_loss(actor: Actor, batch, normalizer: MinMaxNormalizer) -> torch.Tensor:
