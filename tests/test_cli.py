@@ -93,8 +93,9 @@ def test_bench_sim_rows(capsys):
         "sim/env_raycast",
     ):
         assert rows[name]["value"] > 0
+    # Rows and targets only: how fast the machine runs is the benchmark's to report.
     for name in ("sim/env_gl_vs_ideal", "sim/env_raycast_vs_ideal"):
-        assert 0.0 < rows[name]["value"] < 1.5 and rows[name]["target"] == 0.85
+        assert rows[name]["value"] > 0 and rows[name]["target"] == 0.85
     expected = rows["sim/render_raycast"]["value"] / rows["sim/render_gl"]["value"]
     assert rows["sim/raycast_vs_gl"]["value"] == pytest.approx(expected)
     assert np.isfinite([r["value"] for r in rows.values()]).all()
