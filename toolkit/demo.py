@@ -170,11 +170,14 @@ def shipped_vs_straight(out: Path, sizes: DemoSizes, model: Path = SHIPPED) -> d
             max_episode_steps=sizes.max_episode_steps,
             videos=False,
         )
-        report = evaluate(cfg, out / f"eval_{name}_heldout")
+        report = evaluate(cfg, out / "shipped_vs_straight" / name)
         rates[name] = {row: s["success_rate"] for row, s in report["suites"].items()}
     figures = []
-    for png in sorted((out / "eval_shipped_heldout").glob("trajectories_heldout_*_0.png")):
-        left, right = iio.imread(png), iio.imread(out / "eval_straight_heldout" / png.name)
+    for png in sorted(
+        (out / "shipped_vs_straight" / "shipped").glob("trajectories_heldout_*_0.png")
+    ):
+        left = iio.imread(png)
+        right = iio.imread(out / "shipped_vs_straight" / "straight" / png.name)
         h = max(left.shape[0], right.shape[0])
         pad = [
             np.pad(x, ((0, h - x.shape[0]), (0, 0), (0, 0)), constant_values=255)
