@@ -16,7 +16,7 @@ import numpy as np
 
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.eval.metrics import iqm_with_ci, wilson_interval
-from toolkit.eval.report import bar_chart
+from toolkit.eval.report import bar_chart, rate_cell
 from toolkit.plotting import line_plot
 
 ARMS = {
@@ -94,8 +94,7 @@ def write_results(out: Path, docs: Path, scale) -> Path:
             if r is None:
                 cells.append("-")
                 continue
-            lo, hi = r["success_ci"]
-            text = f"{_pct(r['success_rate'])} [{100 * lo:.0f}, {100 * hi:.0f}]"
+            text = rate_cell(r)
             if arm in ("bc", "dagger") and row in straight:
                 beats = r["success_rate"] > straight[row]["success_rate"]
                 text = f"**{text}**" if beats else f"{text} *(≤ straight)*"

@@ -19,6 +19,12 @@ def _label(results: dict, path: Path) -> str:
     return "expert" if policy == "expert" else Path(policy).name or path.name
 
 
+def rate_cell(s: dict) -> str:
+    """A success rate with its interval, as every results table writes it."""
+    lo, hi = s["success_ci"]
+    return f"{100 * s['success_rate']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}]"
+
+
 def bar_chart(evals: list[tuple[str, dict]], path: Path) -> Path:
     """Success rate per policy and suite row, with the Wilson 95% intervals."""
     plt = pyplot()
@@ -166,10 +172,8 @@ def report(dirs: list[str | Path], out: str | Path) -> Path:
                 if s is None:
                     cells.append("")
                     continue
-                lo, hi = s["success_ci"]
                 cells.append(
-                    f"{100 * s['success_rate']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}] "
-                    f"coll {100 * s['collision_rate']:.0f}% SPL {s['spl']:.2f}"
+                    f"{rate_cell(s)} coll {100 * s['collision_rate']:.0f}% SPL {s['spl']:.2f}"
                 )
             iqm, (lo, hi) = iqm_with_ci(g["scores"], reps=1000)
             lines.append(
