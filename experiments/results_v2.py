@@ -32,7 +32,10 @@ ROW_ORDER = ["train/columns", "heldout/boxes", "heldout/spheres", "heldout/capsu
 def _episodes(out: Path, arm: str) -> list[list[dict]]:
     """Per seed: every episode row of the arm's three suite evaluations."""
     seeds = []
-    for run in sorted((out / "eval").glob(f"{arm}-*")):
+    # "dagger-0", not "dagger-it1-0": an arm's seeds are its name and a number.
+    for run in sorted(
+        p for p in (out / "eval").glob(f"{arm}-*") if p.name[len(arm) + 1 :].isdigit()
+    ):
         rows = []
         for f in sorted(run.glob("*/results.json")):
             rows += json.loads(f.read_text())["episodes"]
