@@ -107,16 +107,17 @@ def build_parser() -> argparse.ArgumentParser:
     d_import.add_argument("input", type=Path)
     d_import.add_argument("out_dir", type=Path)
 
-    def bc_args(p) -> None:
-        from toolkit.agents.bc import PRECISIONS, BCConfig
+    def bc_args(p, d) -> None:
+        from toolkit.agents.bc import KEEPS, PRECISIONS, SCHEDULES
 
-        d = BCConfig(steps=1)
         p.add_argument("--lr", type=float, default=d.lr)
         p.add_argument(
             "--window", type=_nonneg_int, default=d.window, help="frames per window; 0: per sample"
         )
         p.add_argument("--precision", choices=PRECISIONS, default=d.precision)
         p.add_argument("--augment", action="store_true", help="brightness/contrast/noise/shifts")
+        p.add_argument("--schedule", choices=SCHEDULES, default=d.schedule, help="learning rate")
+        p.add_argument("--keep", choices=KEEPS, default=d.keep, help="weights: best val or last")
 
     pre = sub.add_parser("pretrain", help="behaviour-clone the expert into the CNN-GRU actor")
     pre.add_argument("--dataset", required=True, type=Path)
@@ -125,7 +126,9 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--batch-size", type=_positive_int, default=64)
     pre.add_argument("--seed", type=_nonneg_int, default=0)
     pre.add_argument("--no-gru", action="store_true", help="frames as channels (the ablation)")
-    bc_args(pre)
+    from toolkit.agents.bc import BCConfig
+
+    bc_args(pre, BCConfig())
 
     warm = sub.add_parser("warmstart", help="fit a critic to the BC actor on demo transitions")
     warm.add_argument("--dataset", required=True, type=Path)
@@ -193,7 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
     dag.add_argument("--eval-episodes", type=_nonneg_int, default=dd.eval_episodes)
     dag.add_argument("--workers", type=_positive_int, default=dd.workers)
     dag.add_argument("--seed", type=_nonneg_int, default=dd.seed)
-    bc_args(dag)
+    bc_args(dag, dd.bc)
     backend_args(dag)
 
     ev = sub.add_parser("eval", help="roll a policy out over a suite or a scene directory")
@@ -410,6 +413,8 @@ def _bc_config(args, steps: int):
         window=args.window,
         precision=args.precision,
         augment=args.augment,
+        schedule=args.schedule,
+        keep=args.keep,
     )
 
 

@@ -1,7 +1,9 @@
 """`toolkit pretrain`: behaviour cloning of the expert (MSE to its own action, `action.expert`).
 
 Train/validation split by whole episodes; early stopping on validation loss (the best
-weights are what `actor.safetensors` holds); checkpoints that resume exactly after a kill.
+weights are what `actor.safetensors` holds), or with `keep="last"` the last step's weights
+(DAgger: its aggregate's validation episodes include ones the initial weights were trained
+on, so "best" would pick the least-retrained weights); checkpoints that resume exactly.
 """
 
 from __future__ import annotations
@@ -37,6 +39,8 @@ class BCConfig:
     window: int = 4  # consecutive frames per sampled window; 0: independent samples
     precision: str = "auto"  # "bf16" autocast, "fp32", or "auto": bf16 where the CPU has it
     augment: bool = False  # camera-like brightness, contrast, noise and shifts
+    schedule: str = "constant"  # or "cosine": linear warm-up, then cosine decay to 0
+    keep: str = "best"  # weights to keep: "best" validation loss, or the "last" step
 
     def __post_init__(self) -> None:
         for name in (
@@ -58,11 +62,32 @@ class BCConfig:
             raise ValueError(
                 f"BCConfig.precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}"
             )
+        if self.schedule not in SCHEDULES:
+            raise ValueError(
+                f"BCConfig.schedule must be one of {', '.join(SCHEDULES)}, got {self.schedule!r}"
+            )
+        if self.keep not in KEEPS:
+            raise ValueError(f"BCConfig.keep must be one of {', '.join(KEEPS)}, got {self.keep!r}")
         if not 0 <= self.val_fraction < 1:
             raise ValueError(f"BCConfig.val_fraction must be in [0, 1), got {self.val_fraction!r}")
 
 
 PRECISIONS = ("auto", "bf16", "fp32")
+SCHEDULES = ("constant", "cosine")
+KEEPS = ("best", "last")
+
+
+def learning_rate(cfg: BCConfig, step: int) -> float:
+    """The rate for update `step` (0-based). A pure function of the step, so a resumed run
+    needs no scheduler state. Cosine warms up over the first 5% of the steps: a restarted
+    Adam's first updates are the size of the rate whatever the gradient (DAgger retrains
+    converged weights)."""
+    if cfg.schedule == "constant":
+        return cfg.lr
+    warm = max(1, cfg.steps // 20)
+    if step < warm:
+        return cfg.lr * (step + 1) / warm
+    return 0.5 * cfg.lr * (1 + math.cos(math.pi * (step - warm) / max(1, cfg.steps - warm)))
 
 
 def resolve_precision(precision: str) -> str:
@@ -239,6 +264,8 @@ def pretrain(
                 loss = bc_loss(actor, sampler.sample(cfg.batch_size), normalizer)
         opt.zero_grad(set_to_none=True)
         loss.backward()
+        for group in opt.param_groups:
+            group["lr"] = learning_rate(cfg, step)
         opt.step()
         step += 1
         window.append(loss.detach())
@@ -259,10 +286,11 @@ def pretrain(
                 row["val_loss"] = val
                 if val < best - 1e-7:
                     best, bad = val, 0
-                    ck.save_module(actor, out / "actor.safetensors")
-                else:
+                    if cfg.keep == "best":
+                        ck.save_module(actor, out / "actor.safetensors")
+                elif cfg.keep == "best":
                     bad += 1
-            else:
+            if cfg.keep == "last" or not len(val_idx):
                 ck.save_module(actor, out / "actor.safetensors")
             ck.append_metrics(out, row)
             bar.set_postfix(

@@ -39,7 +39,11 @@ class DaggerConfig:
     workers: int = 1
     seed: int = 0
     eval_episodes: int = 4  # per held-out row, after each iteration; 0 skips
-    bc: BCConfig = field(default_factory=lambda: BCConfig(steps=1000))
+    # Retraining starts from converged weights with a fresh Adam: a lower, warmed-up and
+    # decaying rate, and the last weights (see BCConfig.keep).
+    bc: BCConfig = field(
+        default_factory=lambda: BCConfig(steps=1000, lr=1e-4, schedule="cosine", keep="last")
+    )
     backend: str = "local"
     ray_address: str | None = None
 
