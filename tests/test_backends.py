@@ -3,16 +3,16 @@
 import json
 import os
 import signal
-import subprocess
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from tests.collect.test_collector import _same
 from tests.conftest import TINY
-from toolkit.collect.collector import CollectConfig, collect
+from toolkit.collect.collector import SHARDS, CollectConfig, collect
 from toolkit.datasets.memory import FrameStore
 from toolkit.datasets.tools import validate
 from toolkit.eval.runner import EvalConfig, evaluate
@@ -37,29 +37,60 @@ def test_ray_collection_equals_local(ray_cluster, tiny_dataset, tmp_path):
     assert validate(out)["episodes"] == 4
 
 
-def _kill_first_block_worker(killed: list, stop: threading.Event) -> None:
+def _descendants(root: int) -> list[int]:
+    """Every process below `root`, from /proc: the Ray workers this test's own session
+    started, never another session's on the same machine."""
+    parents: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # the process ended while we looked
+            continue
+        parents.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    out, todo = [], [root]
+    while todo:
+        children = parents.get(todo.pop(), [])
+        out += children
+        todo += children
+    return out
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
+
+
+def _kill_a_worker_mid_block(shards: Path, killed: list, stop: threading.Event) -> None:
+    """SIGKILL the first of our Ray workers seen with a block half written."""
     while not stop.is_set():
-        found = subprocess.run(
-            ["pgrep", "-f", "ray::run_block"], capture_output=True, text=True
-        ).stdout.split()
-        if found:
-            os.kill(int(found[0]), signal.SIGKILL)
-            killed.append(int(found[0]))
-            return
-        time.sleep(0.2)
+        for pid in _descendants(os.getpid()):
+            if "ray::run_block" in _cmdline(pid) and list(shards.glob(f"block-*.tmp-{pid}")):
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+                return
+        time.sleep(0.1)
 
 
 def test_a_worker_killed_mid_collection_is_retried(ray_cluster, tiny_dataset, tmp_path):
     killed, stop = [], threading.Event()
-    killer = threading.Thread(target=_kill_first_block_worker, args=(killed, stop), daemon=True)
-    killer.start()
     out = tmp_path / "killed"
+    killer = threading.Thread(
+        target=_kill_a_worker_mid_block, args=(out / SHARDS, killed, stop), daemon=True
+    )
+    killer.start()
     try:
         result = collect(CollectConfig(episodes=6, backend="ray", **TINY), out, progress=False)
     finally:
         stop.set()
         killer.join(5)
-    assert killed, "no Ray worker was running a block to kill"
+    assert killed, "no Ray worker of this session was running a block to kill"
+    # The killed worker left its block's temporary folder; another worker redid that block.
+    stale = list((out / SHARDS).glob(f"block-*.tmp-{killed[0]}"))
+    assert len(stale) == 1, sorted(p.name for p in (out / SHARDS).iterdir())
+    block = json.loads((out / SHARDS / stale[0].name.split(".")[0] / "block.json").read_text())
+    assert block["worker_pid"] != killed[0] and block["recorded"] > 0
     # Complete and valid: every episode once, no partial shard, the same content as local.
     assert result["episodes"] == 6 and validate(out)["episodes"] == 6
     store = FrameStore.load(out)

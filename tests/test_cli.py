@@ -99,3 +99,18 @@ def test_bench_sim_rows(capsys):
     expected = rows["sim/render_raycast"]["value"] / rows["sim/render_gl"]["value"]
     assert rows["sim/raycast_vs_gl"]["value"] == pytest.approx(expected)
     assert np.isfinite([r["value"] for r in rows.values()]).all()
+
+
+def test_collect_and_merge_print_only_their_own_progress(tmp_path, capfd):
+    """No `datasets` "Map"/"Generating train split" bars, no lerobot tqdm loops and no
+    torchcodec warning: one bar per long step, then the summary line."""
+    out = tmp_path / "c"
+    assert main(["collect", "--family", "spheres", "--seed", "3", "--episodes", "3",
+                 "--block-size", "2", "--out", str(out)]) == 0  # fmt: skip
+    assert main(["dataset", "merge", str(tmp_path / "m"), str(out), str(out)]) == 0
+    captured = capfd.readouterr()
+    text = captured.out + captured.err
+    for noise in ("Map", "Generating train split", "Processing", "Copy data", "torchcodec"):
+        assert noise not in text, noise
+    assert "collect:" in captured.err  # our own bar
+    assert "3 episodes" in captured.out and "merged 2 datasets, 6 episodes" in captured.out

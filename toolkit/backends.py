@@ -7,19 +7,21 @@ from __future__ import annotations
 from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing import get_context
 
+from toolkit.utils.errors import ConfigError
+
 BACKENDS = ("local", "ray")
 RAY_HINT = "--backend ray needs the optional extra: pip install 'uav-toolkit[ray]'"
 
 
-class BackendError(ValueError):
+class BackendError(ConfigError):
     """A backend that cannot start (reported by the CLI in one line, exit status 2)."""
 
 
 def check_backend(backend: str, ray_address: str | None) -> None:
     if backend not in BACKENDS:
-        raise ValueError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+        raise ConfigError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if ray_address is not None and backend != "ray":
-        raise ValueError("--ray-address needs --backend ray")
+        raise ConfigError("--ray-address needs --backend ray")
 
 
 def _import_ray():

@@ -18,6 +18,35 @@ class UsageError(Exception):
     """Bad input from the command line: reported in one line, exit status 2."""
 
 
+# Subcommands whose --out is a directory they create and write into.
+DIR_OUT = ("collect", "pretrain", "warmstart", "finetune", "scratch", "dagger", "eval", "report")
+# Flags whose names are not their config field's.
+FLAG_OF_FIELD = {"mc_lower_bound": "--no-mc-bound", "use_gru": "--no-gru"}
+
+
+def check_out_dir(out: Path) -> None:
+    """--out must be a directory this process can create and write, checked before work
+    starts (so the user sees one line, not an OSError deep inside lerobot)."""
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out}: exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"--out {out}: cannot create it ({e.strerror})") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise UsageError(f"--out {out}: not writable")
+
+
+def flag_message(message: str) -> str:
+    """A library message names `SomeConfig.field`; the user typed `--field`."""
+    import re
+
+    def flag(m: re.Match) -> str:
+        return FLAG_OF_FIELD.get(m.group(1), "--" + m.group(1).replace("_", "-"))
+
+    return re.sub(r"\b[A-Z]\w*Config\.(\w+)", flag, message)
+
+
 def _nonneg_int(text: str) -> int:
     try:
         value = int(text)
@@ -533,6 +562,7 @@ def main(argv: list[str] | None = None) -> int:
     from toolkit.agents.checkpoint import CheckpointError
     from toolkit.datasets.memory import DatasetError
     from toolkit.sim.scene import SceneError
+    from toolkit.utils.errors import ConfigError
 
     handlers = {
         "scene": _scene,
@@ -549,18 +579,20 @@ def main(argv: list[str] | None = None) -> int:
         "demo": _demo,
     }
     try:
+        if args.command in DIR_OUT:
+            check_out_dir(args.out)
         handlers[args.command](args)
     except (
         UsageError,
         SceneError,
         DatasetError,
         CheckpointError,
-        ValueError,
+        ConfigError,
         FileNotFoundError,
-    ) as e:
+    ) as e:  # the user's input; any other exception is a bug and keeps its traceback
         if os.environ.get("TOOLKIT_DEBUG"):
             raise
-        print(f"toolkit: error: {e}", file=sys.stderr)
+        print(f"toolkit: error: {flag_message(str(e))}", file=sys.stderr)
         return 2
     return 0
 

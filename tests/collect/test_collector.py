@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 import pytest
+import torch
 
 from tests.conftest import TINY, make_scene
 from toolkit.collect.collector import CollectConfig, CollectError, collect, episode_seeds
@@ -180,3 +181,33 @@ def test_action_noise_perturbs_the_executed_command_and_keeps_clean_labels(tiny_
     assert validate(out)["episodes"] == 2
     with pytest.raises(ValueError, match="--action-noise"):
         CollectConfig(episodes=1, action_noise=-0.1)
+
+
+def test_keep_failures_records_crashes_flagged_in_the_data(tmp_path, monkeypatch):
+    """`--keep-failures` end to end: a noisy flight that crashes is kept, and the data's own
+    flags (not a reward threshold) mark it terminal for demo replay and for Minari."""
+    from toolkit.agents.ddpg import demo_replay
+    from toolkit.cli import main
+
+    out = tmp_path / "kf"
+    argv = ["collect", "--family", "columns", "--episodes", "4", "--action-noise", "1",
+            "--keep-failures", "--seed", "1", "--block-size", "4", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    store = FrameStore.load(out)
+    last = store.ends - 1
+    assert store.crashes[last].any() and store.successes[last].any()
+    assert not store.truncations.any()
+    assert (store.dones[last] & ~store.successes[last] == store.crashes[last]).all()
+    replay = demo_replay(store, torch.zeros(len(store), 2), 0.99)
+    rows = store.ends - 1 + np.arange(store.num_episodes)  # +1 final observation per episode
+    np.testing.assert_array_equal(replay.batch(rows).terminal.numpy(), store.terminals[last])
+    meta = json.loads((out / "collect.json").read_text())
+    assert meta["config"]["keep_failures"] is True
+    minari = pytest.importorskip("minari")
+    from toolkit.datasets.tools import export_minari
+
+    export_minari(out, tmp_path / "minari")
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    episodes = minari.load_dataset("uav-toolkit/expert-v0").iterate_episodes()
+    ends = [(bool(ep.terminations[-1]), bool(ep.truncations[-1])) for ep in episodes]
+    assert ends == [(bool(t), not t) for t in store.terminals[last]]

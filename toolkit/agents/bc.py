@@ -23,6 +23,7 @@ from toolkit.agents.networks import Actor
 from toolkit.agents.numerics import flush_denormals
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
 from toolkit.plotting import line_plot
+from toolkit.utils.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -53,23 +54,25 @@ class BCConfig:
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-                raise ValueError(f"BCConfig.{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"BCConfig.{name} must be a positive integer, got {value!r}")
         if not (math.isfinite(self.lr) and self.lr > 0):
-            raise ValueError(f"BCConfig.lr must be positive, got {self.lr!r}")
+            raise ConfigError(f"BCConfig.lr must be positive, got {self.lr!r}")
         if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 0:
-            raise ValueError(f"BCConfig.window must be a non-negative integer, got {self.window!r}")
+            raise ConfigError(
+                f"BCConfig.window must be a non-negative integer, got {self.window!r}"
+            )
         if self.precision not in PRECISIONS:
-            raise ValueError(
+            raise ConfigError(
                 f"BCConfig.precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}"
             )
         if self.schedule not in SCHEDULES:
-            raise ValueError(
+            raise ConfigError(
                 f"BCConfig.schedule must be one of {', '.join(SCHEDULES)}, got {self.schedule!r}"
             )
         if self.keep not in KEEPS:
-            raise ValueError(f"BCConfig.keep must be one of {', '.join(KEEPS)}, got {self.keep!r}")
+            raise ConfigError(f"BCConfig.keep must be one of {', '.join(KEEPS)}, got {self.keep!r}")
         if not 0 <= self.val_fraction < 1:
-            raise ValueError(f"BCConfig.val_fraction must be in [0, 1), got {self.val_fraction!r}")
+            raise ConfigError(f"BCConfig.val_fraction must be in [0, 1), got {self.val_fraction!r}")
 
 
 PRECISIONS = ("auto", "bf16", "fp32")

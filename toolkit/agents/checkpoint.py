@@ -148,6 +148,18 @@ def read_config(run: Path) -> dict:
     return read_json(path, CheckpointError)
 
 
+# What each stage may start from: run kinds whose actor it takes over.
+ACTOR_RUNS = ("bc", "dagger")
+
+
+def require_kind(run: Path, config: dict, kinds: tuple[str, ...], stage: str) -> None:
+    """One line naming what `stage` wanted when given a run of another kind."""
+    kind = config.get("kind")
+    if kind not in kinds:
+        wanted = " or ".join(f"a {k!r} run" for k in kinds)
+        raise CheckpointError(f"{run}: {stage} starts from {wanted}, this is a {kind!r} run")
+
+
 def check_same_config(run: Path, config: dict) -> None:
     """A run directory may only be resumed with the config it was started with."""
     path = run / CONFIG

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from toolkit.utils.errors import ConfigError
+
 
 @dataclass(frozen=True)
 class NetworkConfig:
@@ -35,16 +37,16 @@ class NetworkConfig:
         ):
             value = getattr(self, name)
             if not isinstance(value, int) or value <= 0:
-                raise ValueError(f"NetworkConfig.{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"NetworkConfig.{name} must be a positive integer, got {value!r}")
         for name in ("channels", "hidden"):
             value = tuple(getattr(self, name))
             if not value or any(not isinstance(v, int) or v <= 0 for v in value):
-                raise ValueError(f"NetworkConfig.{name} must be positive integers, got {value!r}")
+                raise ConfigError(f"NetworkConfig.{name} must be positive integers, got {value!r}")
             object.__setattr__(self, name, value)
         if not self.final_init > 0:
-            raise ValueError(f"NetworkConfig.final_init must be positive, got {self.final_init!r}")
+            raise ConfigError(f"NetworkConfig.final_init must be positive, got {self.final_init!r}")
         if self.height >> len(self.channels) < 1 or self.width >> len(self.channels) < 1:
-            raise ValueError(
+            raise ConfigError(
                 f"NetworkConfig.channels: {len(self.channels)} stride-2 layers are too many "
                 f"for {self.height}x{self.width} frames"
             )
@@ -59,5 +61,5 @@ class NetworkConfig:
         known = set(cls.__dataclass_fields__)
         unknown = sorted(set(d) - known)
         if unknown:
-            raise ValueError(f"NetworkConfig: unknown field {unknown[0]!r}")
+            raise ConfigError(f"NetworkConfig: unknown field {unknown[0]!r}")
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})

@@ -26,6 +26,7 @@ from toolkit.agents import checkpoint as ck
 from toolkit.agents.bc import BCConfig, pretrain
 from toolkit.plotting import line_plot
 from toolkit.sim.families import TRAIN_FAMILIES
+from toolkit.utils.errors import ConfigError
 
 RUN_FILES = ("actor.safetensors", ck.NORMALIZER)
 
@@ -51,13 +52,17 @@ class DaggerConfig:
         for name in ("iterations", "episodes", "workers"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"DaggerConfig.{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"DaggerConfig.{name} must be a positive integer, got {value!r}")
         if not (isinstance(self.eval_episodes, int) and self.eval_episodes >= 0):
-            raise ValueError(f"DaggerConfig.eval_episodes must be >= 0, got {self.eval_episodes!r}")
+            raise ConfigError(
+                f"DaggerConfig.eval_episodes must be >= 0, got {self.eval_episodes!r}"
+            )
         if not self.fallback_step >= 0:
-            raise ValueError(f"DaggerConfig.fallback_step must be >= 0, got {self.fallback_step!r}")
+            raise ConfigError(
+                f"DaggerConfig.fallback_step must be >= 0, got {self.fallback_step!r}"
+            )
         if self.family not in TRAIN_FAMILIES:
-            raise ValueError(
+            raise ConfigError(
                 f"DaggerConfig.family must be a training family "
                 f"({', '.join(TRAIN_FAMILIES)}), got {self.family!r}"
             )
@@ -80,6 +85,8 @@ def dagger(
     from toolkit.datasets import tools
 
     out, init = Path(out), Path(init)
+    ck.require_kind(init, ck.read_config(init), ck.ACTOR_RUNS, "dagger")
+    tools.validate(dataset)  # before an iteration's flights, not after
     _, _, init_config = load_actor(init)  # a missing or broken run fails here, in one line
     config = {
         "kind": "dagger",

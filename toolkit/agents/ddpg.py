@@ -24,6 +24,7 @@ from torch import nn
 from toolkit.agents.networks import Actor, Critic
 from toolkit.agents.replay import FeatureBatch, FeatureReplay, discounted_returns
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer
+from toolkit.utils.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -38,16 +39,16 @@ class DDPGConfig:
 
     def __post_init__(self) -> None:
         if not 0 < self.gamma <= 1:
-            raise ValueError(f"gamma must be in (0, 1], got {self.gamma!r}")
+            raise ConfigError(f"gamma must be in (0, 1], got {self.gamma!r}")
         if not 0 < self.tau <= 1:
-            raise ValueError(f"tau must be in (0, 1], got {self.tau!r}")
+            raise ConfigError(f"tau must be in (0, 1], got {self.tau!r}")
         for name in ("actor_lr", "critic_lr"):
             if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+                raise ConfigError(f"{name} must be positive, got {getattr(self, name)!r}")
         if self.critic_l2 < 0:
-            raise ValueError(f"critic_l2 must be >= 0, got {self.critic_l2!r}")
+            raise ConfigError(f"critic_l2 must be >= 0, got {self.critic_l2!r}")
         if not isinstance(self.batch_size, int) or self.batch_size <= 0:
-            raise ValueError(f"batch_size must be a positive integer, got {self.batch_size!r}")
+            raise ConfigError(f"batch_size must be a positive integer, got {self.batch_size!r}")
 
 
 # -- networks on replay rows ------------------------------------------------------------------
@@ -86,8 +87,8 @@ def demo_replay(
     store: FrameStore, feats: torch.Tensor, gamma: float, episodes=None
 ) -> FeatureReplay:
     """The dataset as replay (`feats`: one row per frame, from `Learner.rows`); each
-    episode's last frame is repeated as its final observation (recorded successes end in a
-    terminal, so its value is never used)."""
+    episode's last frame is repeated as its final observation (a success or a crash is
+    terminal, so its value is never used; a step-limit end bootstraps from it)."""
     episodes = range(store.num_episodes) if episodes is None else episodes
     rows = sum(store.ends[e] - store.starts[e] + 1 for e in episodes)
     replay = FeatureReplay(int(rows), tuple(feats.shape[1:]), feats.dtype)
@@ -95,9 +96,7 @@ def demo_replay(
         sl = store.episode(e)
         obs = np.append(np.arange(sl.start, sl.stop), sl.stop - 1)
         rewards = store.rewards[sl]
-        terminal = bool(store.dones[sl.stop - 1]) and (
-            bool(store.successes[sl.stop - 1]) or rewards[-1] <= -2
-        )
+        terminal = bool(store.terminals[sl.stop - 1])
         replay.add_episode(
             feats[obs],
             store.states[obs],

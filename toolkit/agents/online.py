@@ -34,6 +34,7 @@ from toolkit.agents.warmstart import build_critic, save_run
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer
 from toolkit.sim.families import FAMILIES, sample_scene
 from toolkit.sim.rollout import run_episode
+from toolkit.utils.errors import ConfigError
 
 NOISES = ("gaussian", "ou")
 
@@ -68,20 +69,20 @@ class OnlineConfig:
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
         for name in ("family", "eval_family"):
             if getattr(self, name) not in FAMILIES:
-                raise ValueError(
+                raise ConfigError(
                     f"{name} must be one of {', '.join(FAMILIES)}, got {getattr(self, name)!r}"
                 )
         if not 0 <= self.demo_ratio <= 1:
-            raise ValueError(f"demo_ratio must be in [0, 1], got {self.demo_ratio!r}")
+            raise ConfigError(f"demo_ratio must be in [0, 1], got {self.demo_ratio!r}")
         if self.noise not in NOISES:
-            raise ValueError(f"noise must be one of {', '.join(NOISES)}, got {self.noise!r}")
+            raise ConfigError(f"noise must be one of {', '.join(NOISES)}, got {self.noise!r}")
         if not (math.isfinite(self.noise_sigma) and self.noise_sigma >= 0):
-            raise ValueError(f"noise_sigma must be >= 0, got {self.noise_sigma!r}")
+            raise ConfigError(f"noise_sigma must be >= 0, got {self.noise_sigma!r}")
         if self.bc_weight < 0 or self.actor_warmup < 0 or self.learning_starts < 0:
-            raise ValueError("bc_weight, actor_warmup and learning_starts must be >= 0")
+            raise ConfigError("bc_weight, actor_warmup and learning_starts must be >= 0")
 
 
 class Noise:
@@ -314,12 +315,8 @@ def finetune(
     init, out = Path(init), Path(out)
     actor, normalizer, init_config = load_actor(init)
     net = NetworkConfig.from_dict(init_config["network"])
-    kind = init_config.get("kind")
-    if kind not in ("warmstart", "bc"):
-        raise ck.CheckpointError(
-            f"{init}: finetune starts from a `toolkit warmstart` run (or a `toolkit pretrain` "
-            f"run, with a fresh critic), this is a {kind!r} run"
-        )
+    ck.require_kind(init, init_config, ("warmstart", *ck.ACTOR_RUNS), "finetune")
+    kind = init_config["kind"]
     config = {
         "kind": "finetune",
         "init": str(init.resolve()),

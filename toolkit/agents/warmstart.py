@@ -22,6 +22,7 @@ from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.policy import load_actor
 from toolkit.datasets.memory import FrameStore
 from toolkit.plotting import line_plot
+from toolkit.utils.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -36,11 +37,11 @@ class WarmstartConfig:
         for name in ("steps", "eval_every"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-                raise ValueError(
+                raise ConfigError(
                     f"WarmstartConfig.{name} must be a positive integer, got {value!r}"
                 )
         if not 0 < self.val_fraction < 1:
-            raise ValueError(
+            raise ConfigError(
                 f"WarmstartConfig.val_fraction must be in (0, 1), got {self.val_fraction!r}"
             )
 
@@ -76,6 +77,7 @@ def warmstart(
     from tqdm import tqdm
 
     out, init = Path(out), Path(init)
+    ck.require_kind(init, ck.read_config(init), ck.ACTOR_RUNS, "warmstart")
     actor, normalizer, init_config = load_actor(init)
     net = replace(
         NetworkConfig.from_dict(init_config["network"]), critic_layernorm=critic_layernorm
@@ -98,7 +100,7 @@ def warmstart(
     order = rng.permutation(store.num_episodes)
     n_val = max(1, round(cfg.val_fraction * store.num_episodes))
     if store.num_episodes < 2:
-        raise ValueError(f"{dataset}: warm-start needs at least 2 episodes (one held out)")
+        raise ConfigError(f"{dataset}: warm-start needs at least 2 episodes (one held out)")
     train = demo_replay(store, feats, cfg.ddpg.gamma, sorted(order[n_val:]))
     val = demo_replay(store, feats, cfg.ddpg.gamma, sorted(order[:n_val]))
 

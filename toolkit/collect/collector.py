@@ -32,6 +32,8 @@ from toolkit.datasets.schema import FPS, REPO_ID, features
 from toolkit.sim.camera import CAMERAS
 from toolkit.sim.families import FAMILIES, sample_scene
 from toolkit.sim.scene import Scene, load_scene_dir
+from toolkit.utils.errors import ConfigError
+from toolkit.utils.quiet import quiet_lerobot
 
 STATE_FILE = "collect.json"
 SHARDS = ".shards"
@@ -63,28 +65,28 @@ class CollectConfig:
             or not isinstance(self.episodes, int)
             or self.episodes <= 0
         ):
-            raise ValueError(f"--episodes must be a positive integer, got {self.episodes!r}")
+            raise ConfigError(f"CollectConfig.episodes must be a positive integer, got {self.episodes!r}")
         if self.family not in FAMILIES:
-            raise ValueError(
+            raise ConfigError(
                 f"unknown family {self.family!r}, expected one of {', '.join(FAMILIES)}"
             )
         if self.planner not in PLANNERS:
-            raise ValueError(
-                f"--planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}"
+            raise ConfigError(
+                f"CollectConfig.planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}"
             )
         if self.camera not in CAMERAS:
-            raise ValueError(f"--camera must be one of {', '.join(CAMERAS)}, got {self.camera!r}")
+            raise ConfigError(f"CollectConfig.camera must be one of {', '.join(CAMERAS)}, got {self.camera!r}")
         if not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"--seed must be a non-negative integer, got {self.seed!r}")
+            raise ConfigError(f"CollectConfig.seed must be a non-negative integer, got {self.seed!r}")
         if not isinstance(self.workers, int) or self.workers < 1:
-            raise ValueError(f"--workers must be a positive integer, got {self.workers!r}")
+            raise ConfigError(f"CollectConfig.workers must be a positive integer, got {self.workers!r}")
         if not isinstance(self.block_size, int) or self.block_size < 1:
-            raise ValueError(f"block_size must be a positive integer, got {self.block_size!r}")
+            raise ConfigError(f"block_size must be a positive integer, got {self.block_size!r}")
         check_backend(self.backend, self.ray_address)
         if not (isinstance(self.fallback_radius, int | float) and self.fallback_radius >= 0):
-            raise ValueError(f"fallback_radius must be >= 0, got {self.fallback_radius!r}")
+            raise ConfigError(f"fallback_radius must be >= 0, got {self.fallback_radius!r}")
         if not (isinstance(self.action_noise, int | float) and 0 <= self.action_noise <= 1):
-            raise ValueError(f"--action-noise must be in [0, 1], got {self.action_noise!r}")
+            raise ConfigError(f"CollectConfig.action_noise must be in [0, 1], got {self.action_noise!r}")
 
     def content_key(self) -> dict:
         """What decides the recorded content; a rerun must match it to reuse OUT."""
@@ -157,7 +159,6 @@ def warm_worker(camera: str) -> None:
 def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] | None) -> dict:
     """Fly attempts [block * K, (block + 1) * K) into `shards/block-XXXXX`."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
-    from lerobot.utils.utils import SuppressProgressBars
 
     env = _worker_env(cfg.camera)
     final = shards / f"block-{block:05d}"
@@ -194,7 +195,7 @@ def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] 
         )
         keep = result.outcome == "success" or (cfg.keep_failures and result.outcome != "unsolvable")
         if keep:
-            with SuppressProgressBars():  # datasets' per-episode "Map" bars
+            with quiet_lerobot():
                 ds.save_episode()
         elif ds.has_pending_frames():
             ds.clear_episode_buffer()
@@ -221,6 +222,7 @@ def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] 
         "recorded": recorded,
         "frames": sum(r["steps"] for r in rows if r["recorded"]),
         "seconds": time.perf_counter() - start,
+        "worker_pid": os.getpid(),
         "episodes": rows,
     }
     tmp.mkdir(parents=True, exist_ok=True)
@@ -231,7 +233,7 @@ def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] 
 
 
 # -- the driver -----------------------------------------------------------------------------
-class CollectError(ValueError):
+class CollectError(ConfigError):
     """Bad collection input (reported by the CLI in one line, exit status 2)."""
 
 
@@ -372,7 +374,6 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
 def _merge(out: Path, shards: Path, blocks: list[dict], cfg: CollectConfig) -> dict:
     from lerobot.datasets.aggregate import aggregate_datasets
     from lerobot.datasets.dataset_tools import delete_episodes
-    from lerobot.utils.utils import SuppressProgressBars
 
     from toolkit.datasets.tools import open_lerobot
 
@@ -385,12 +386,13 @@ def _merge(out: Path, shards: Path, blocks: list[dict], cfg: CollectConfig) -> d
     if surplus > 0:  # drop the last block's extra episodes, latest first
         last = open_lerobot(roots[-1])
         n = last.meta.total_episodes
-        with SuppressProgressBars():
+        with quiet_lerobot():
             delete_episodes(last, list(range(n - surplus, n)), output_dir=trim, repo_id=REPO_ID)
         roots[-1] = trim
     merged = out / ".merge.tmp"
     shutil.rmtree(merged, ignore_errors=True)
-    aggregate_datasets([REPO_ID] * len(roots), REPO_ID, roots=roots, aggr_root=merged)
+    with quiet_lerobot():
+        aggregate_datasets([REPO_ID] * len(roots), REPO_ID, roots=roots, aggr_root=merged)
     for name in ("meta", "data", "images", "videos"):
         shutil.rmtree(out / name, ignore_errors=True)
         if (merged / name).exists():
@@ -442,7 +444,8 @@ Recorded by `toolkit collect` (uav-toolkit) as a LeRobot v3 dataset at {FPS} fps
 
 Features: `observation.images.front` (one grayscale frame per step; stack 4 when reading),
 `observation.state` (position, velocity, goal - position), `action` (velocity command /
-3 m/s, in [-1, 1]), `next.reward` (the paper's eqs. 2-9), `next.done`, `next.success`, and
+3 m/s, in [-1, 1]), `next.reward` (the paper's eqs. 2-9), `next.done`, `next.success`,
+`next.truncated` (step limit, not terminal), and
 `scene_spec` (the episode's toolkit-scene/1 JSON). Task: "fly to the goal and avoid obstacles".
 """
     (out / "README.md").write_text(card)

@@ -27,6 +27,7 @@ from toolkit.collect.planner import PlannerConfig, densify, plan_path
 from toolkit.sim.drone import DroneConfig
 from toolkit.sim.geometry import clearance
 from toolkit.sim.scene import Scene, SceneError
+from toolkit.utils.errors import ConfigError
 
 SPACING = 0.1  # m between the plan's dense points
 
@@ -45,13 +46,15 @@ class ExpertConfig:
         for name in ("speed", "lookahead", "sight_margin"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"ExpertConfig.{name} must be positive, got {value!r}")
+                raise ConfigError(f"ExpertConfig.{name} must be positive, got {value!r}")
         if not (math.isfinite(self.velocity_gain) and self.velocity_gain >= 0):
-            raise ValueError(f"ExpertConfig.velocity_gain must be >= 0, got {self.velocity_gain!r}")
+            raise ConfigError(
+                f"ExpertConfig.velocity_gain must be >= 0, got {self.velocity_gain!r}"
+            )
         for name in ("candidates", "rejoin_checks"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"ExpertConfig.{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"ExpertConfig.{name} must be a positive integer, got {value!r}")
 
 
 def scene_seed(scene: Scene, seed: int = 0) -> int:

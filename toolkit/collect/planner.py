@@ -20,6 +20,7 @@ import numpy as np
 from toolkit.sim.drone import DroneConfig
 from toolkit.sim.scene import Scene
 from toolkit.sim.world import build_probe_model
+from toolkit.utils.errors import ConfigError
 
 PLANNERS = ("rrtconnect", "bitstar", "rrtstar")
 
@@ -36,17 +37,17 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
-            raise ValueError(f"planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}")
+            raise ConfigError(f"planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}")
         for name in ("margin", "cost_factor", "check_resolution", "bounds_margin"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"PlannerConfig.{name} must be positive, got {value!r}")
+                raise ConfigError(f"PlannerConfig.{name} must be positive, got {value!r}")
         if self.cost_factor < 1:
-            raise ValueError(f"PlannerConfig.cost_factor must be >= 1, got {self.cost_factor}")
+            raise ConfigError(f"PlannerConfig.cost_factor must be >= 1, got {self.cost_factor}")
         for name in ("attempts", "max_checks"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"PlannerConfig.{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"PlannerConfig.{name} must be a positive integer, got {value!r}")
 
 
 class ProbeChecker:

@@ -79,6 +79,7 @@ def recorder(add_frame, scene: Scene, label):
                 bool(info["success"]),
                 scene_json,
                 label(obs),
+                truncated and not terminated,
             )
         )
 

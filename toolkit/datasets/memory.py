@@ -57,11 +57,14 @@ class FrameStore:
     ends: np.ndarray  # (E,) one past the last frame
     scenes: list[str]  # (E,) scene JSON per episode
     expert_actions: np.ndarray | None = None  # (N, 3) BC labels; `actions` when not given
+    truncations: np.ndarray | None = None  # (N,) bool: step limit hit; none when not given
 
     def __post_init__(self) -> None:
         n = len(self.frames)
         if self.expert_actions is None:
             self.expert_actions = self.actions
+        if self.truncations is None:
+            self.truncations = np.zeros(n, dtype=bool)
         for name in (
             "states",
             "actions",
@@ -69,12 +72,24 @@ class FrameStore:
             "rewards",
             "dones",
             "successes",
+            "truncations",
             "episode_index",
         ):
             if len(getattr(self, name)) != n:
                 raise DatasetError(f"{name} has {len(getattr(self, name))} rows, frames has {n}")
         self._start_of = self.starts[self.episode_index]
         self._last_of = self.ends[self.episode_index] - 1
+
+    @property
+    def terminals(self) -> np.ndarray:
+        """(N,) bool: the step ended the episode in a terminal state (success or crash),
+        from the data's own flags; a step-limit end is not terminal."""
+        return self.dones & ~self.truncations
+
+    @property
+    def crashes(self) -> np.ndarray:
+        """(N,) bool: the step ended the episode in a collision."""
+        return self.terminals & ~self.successes
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -154,6 +169,9 @@ class FrameStore:
             scenes=scenes,
             expert_actions=np.asarray(table.column(EXPERT_ACTION_KEY).to_pylist(), np.float32)
             if EXPERT_ACTION_KEY in table.column_names
+            else None,
+            truncations=col("next.truncated", bool).reshape(n)
+            if "next.truncated" in table.column_names
             else None,
         )
 

@@ -35,6 +35,9 @@ def features(height: int = 72, width: int = 128) -> dict:
         "next.reward": {"dtype": "float32", "shape": (1,), "names": None},
         "next.done": {"dtype": "bool", "shape": (1,), "names": None},
         "next.success": {"dtype": "bool", "shape": (1,), "names": None},
+        # The episode hit its step limit: its last state is not terminal (Gymnasium's
+        # `truncated`). A crash is `next.done` and neither success nor truncation.
+        "next.truncated": {"dtype": "bool", "shape": (1,), "names": None},
         SCENE_KEY: {"dtype": "string", "shape": (1,), "names": None},
     }
 
@@ -48,6 +51,7 @@ def frame(
     success: bool,
     scene_json: str,
     expert_action=None,
+    truncated: bool = False,
 ) -> dict:
     from PIL import Image
 
@@ -61,6 +65,7 @@ def frame(
         "next.reward": np.array([reward], dtype=np.float32),
         "next.done": np.array([done]),
         "next.success": np.array([success]),
+        "next.truncated": np.array([truncated]),
         SCENE_KEY: scene_json,
         "task": TASK,
     }

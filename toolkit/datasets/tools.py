@@ -13,6 +13,7 @@ from toolkit.datasets.memory import DatasetError, FrameStore
 from toolkit.datasets.schema import FPS, IMAGE_KEY, REPO_ID, TASK, features, frame
 from toolkit.jsonio import read_json
 from toolkit.sim.scene import Scene, SceneError
+from toolkit.utils.quiet import quiet_lerobot
 
 
 def _info_json(root: Path) -> dict:
@@ -77,6 +78,10 @@ def info(root: str | Path) -> dict:
     }
 
 
+# Added after the first datasets were written; readers treat a missing one as all False.
+OPTIONAL_FEATURES = ("next.truncated",)
+
+
 def validate(root: str | Path) -> dict:
     """Raise DatasetError naming the first problem; return a summary when all is well."""
     root = Path(root)
@@ -84,6 +89,8 @@ def validate(root: str | Path) -> dict:
     want = features()
     have = meta.get("features", {})
     for key, spec in want.items():
+        if key not in have and key in OPTIONAL_FEATURES:
+            continue
         if key not in have:
             raise DatasetError(f"{root}: schema: feature {key!r} missing")
         if have[key]["dtype"] != spec["dtype"]:
@@ -132,7 +139,8 @@ def merge(out: str | Path, roots: list[str | Path]) -> dict:
         raise DatasetError("merge needs at least one input dataset")
     for r in roots:
         validate(r)
-    aggregate_datasets([REPO_ID] * len(roots), REPO_ID, roots=roots, aggr_root=out)
+    with quiet_lerobot():
+        aggregate_datasets([REPO_ID] * len(roots), REPO_ID, roots=roots, aggr_root=out)
     return validate(out)
 
 
@@ -167,6 +175,7 @@ def export_robomimic(root: str | Path, path: str | Path) -> dict:
             g.create_dataset("rewards", data=store.rewards[sl])
             g.create_dataset("dones", data=store.dones[sl].astype(np.uint8))
             g.create_dataset("success", data=store.successes[sl].astype(np.uint8))
+            g.create_dataset("truncated", data=store.truncations[sl].astype(np.uint8))
             g.attrs["num_samples"] = sl.stop - sl.start
             g.attrs["scene"] = store.scenes[e] if store.scenes else ""
             total += sl.stop - sl.start
@@ -183,7 +192,6 @@ def import_robomimic(path: str | Path, out: str | Path) -> dict:
     """A robomimic-layout HDF5 (as exported above) back into a LeRobot v3 dataset."""
     import h5py
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
-    from lerobot.utils.utils import SuppressProgressBars
 
     path, out = Path(path), Path(out)
     if out.exists() and any(out.iterdir()):
@@ -216,7 +224,9 @@ def import_robomimic(path: str | Path, out: str | Path) -> dict:
             images, states = g["obs"]["image"][()], g["obs"]["state"][()]
             actions, rewards, dones = g["actions"][()], g["rewards"][()], g["dones"][()]
             expert = g["expert_actions"][()] if "expert_actions" in g else actions
-            success = g["success"][()] if "success" in g else np.zeros(len(actions), np.uint8)
+            zeros = np.zeros(len(actions), np.uint8)
+            success = g["success"][()] if "success" in g else zeros
+            truncated = g["truncated"][()] if "truncated" in g else zeros
             scene = g.attrs.get("scene", "")
             for t in range(len(actions)):
                 ds.add_frame(
@@ -229,9 +239,10 @@ def import_robomimic(path: str | Path, out: str | Path) -> dict:
                         bool(success[t]),
                         str(scene),
                         expert[t],
+                        bool(truncated[t]),
                     )
                 )
-            with SuppressProgressBars():
+            with quiet_lerobot():
                 ds.save_episode()
         ds.finalize()
     return {"episodes": len(demos), "root": str(out)}
@@ -270,8 +281,7 @@ def export_minari(
             sl = store.episode(e)
             obs_idx = np.append(np.arange(sl.start, sl.stop), sl.stop - 1)
             n, last = sl.stop - sl.start, sl.stop - 1
-            # A success or a crash (the paper's -2) ends an episode; anything else is a timeout.
-            terminal = bool(store.successes[last]) or bool(store.rewards[last] <= -2.0)
+            terminal = bool(store.terminals[last])
             buffers.append(
                 EpisodeBuffer(
                     id=e,

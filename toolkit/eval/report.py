@@ -12,6 +12,7 @@ from toolkit.agents.checkpoint import read_metrics
 from toolkit.eval.metrics import iqm_with_ci, wilson_interval
 from toolkit.jsonio import read_json
 from toolkit.plotting import line_plot, pyplot
+from toolkit.utils.errors import ConfigError
 
 
 def _label(results: dict, path: Path) -> str:
@@ -146,7 +147,7 @@ def report(dirs: list[str | Path], out: str | Path) -> Path:
         elif (d / "config.json").exists():
             runs.append(d)
         else:
-            raise ValueError(
+            raise ConfigError(
                 f"{d}: neither an eval directory (results.json) nor a run (config.json)"
             )
     lines = ["# Report", ""]

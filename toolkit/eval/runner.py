@@ -19,6 +19,7 @@ from toolkit.eval.metrics import summarize
 from toolkit.eval.suites import scene_dir_rows, suite_rows
 from toolkit.sim.rollout import StraightPolicy, outcome, run_episode
 from toolkit.sim.scene import Scene
+from toolkit.utils.errors import ConfigError
 
 BASELINES = ("expert", "straight")  # built-in policies `--policy` accepts besides a run
 
@@ -39,11 +40,11 @@ class EvalConfig:
     def __post_init__(self) -> None:
         check_backend(self.backend, self.ray_address)
         if (self.suite is None) == (self.scenes is None):
-            raise ValueError("give exactly one of --suite or --scenes")
+            raise ConfigError("give exactly one of --suite or --scenes")
         if not isinstance(self.episodes, int) or self.episodes <= 0:
-            raise ValueError(f"--episodes must be a positive integer, got {self.episodes!r}")
+            raise ConfigError(f"EvalConfig.episodes must be a positive integer, got {self.episodes!r}")
         if not isinstance(self.workers, int) or self.workers <= 0:
-            raise ValueError(f"--workers must be a positive integer, got {self.workers!r}")
+            raise ConfigError(f"EvalConfig.workers must be a positive integer, got {self.workers!r}")
         if self.policy not in BASELINES:
             from toolkit.agents.checkpoint import read_config
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from toolkit.sim.families import HELDOUT_FAMILIES, sample_scene
 from toolkit.sim.scene import Obstacle, Scene, SceneError, load_scene_dir
+from toolkit.utils.errors import ConfigError
 
 SUITES = ("train", "heldout", "moved-start")
 EVAL_SEED = 1_000_000  # far from the seeds collection draws (SeedSequence outputs)
@@ -36,7 +37,7 @@ def moved_start_scene(k: int) -> Scene:
 def suite_rows(suite: str, episodes: int) -> dict[str, list[Scene]]:
     """{row name: scenes} for a named suite, `episodes` scenes per row."""
     if episodes <= 0:
-        raise ValueError(f"--episodes must be a positive integer, got {episodes}")
+        raise ConfigError(f"--episodes must be a positive integer, got {episodes}")
     if suite == "train":
         return {"train/columns": [sample_scene("columns", EVAL_SEED + k) for k in range(episodes)]}
     if suite == "heldout":
@@ -46,7 +47,7 @@ def suite_rows(suite: str, episodes: int) -> dict[str, list[Scene]]:
         }
     if suite == "moved-start":
         return {"moved-start": [moved_start_scene(k) for k in range(episodes)]}
-    raise ValueError(f"unknown suite {suite!r}, expected one of {', '.join(SUITES)}")
+    raise ConfigError(f"unknown suite {suite!r}, expected one of {', '.join(SUITES)}")
 
 
 def scene_dir_rows(directory: str | Path, episodes: int | None = None) -> dict[str, list[Scene]]:
@@ -55,7 +56,7 @@ def scene_dir_rows(directory: str | Path, episodes: int | None = None) -> dict[s
     try:
         scenes = load_scene_dir(directory)
     except SceneError as e:
-        raise ValueError(str(e)) from None
+        raise ConfigError(str(e)) from None
     if episodes:
         scenes = [scenes[k % len(scenes)] for k in range(episodes)]
     return {directory.resolve().name: scenes}

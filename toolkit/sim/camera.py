@@ -12,6 +12,7 @@ import numpy as np
 
 from toolkit.sim.drone import AIRFRAME_GROUP, HELPER_GROUP
 from toolkit.sim.world import VIEW_DISTANCE
+from toolkit.utils.errors import ConfigError
 
 CAMERAS = ("gl", "raycast")
 _LUMA = np.array([77, 150, 29], dtype=np.uint16)  # ITU-R 601 weights in 1/256
@@ -171,4 +172,4 @@ def make_camera(kind: str, height: int, width: int) -> RaycastCamera | GLCamera:
         return RaycastCamera(height, width)
     if kind == "gl":
         return GLCamera(height, width)
-    raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, got {kind!r}")
+    raise ConfigError(f"camera must be one of {', '.join(CAMERAS)}, got {kind!r}")

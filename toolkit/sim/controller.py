@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolkit.sim.drone import GRAVITY, DroneConfig
+from toolkit.utils.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -30,11 +31,13 @@ class ControllerConfig:
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
             if not value > 0:
-                raise ValueError(f"ControllerConfig.{name} must be positive, got {value}")
+                raise ConfigError(f"ControllerConfig.{name} must be positive, got {value}")
         if not self.max_tilt_deg < 80:
-            raise ValueError(f"ControllerConfig.max_tilt_deg must be < 80, got {self.max_tilt_deg}")
+            raise ConfigError(
+                f"ControllerConfig.max_tilt_deg must be < 80, got {self.max_tilt_deg}"
+            )
         if not self.max_sink_accel < GRAVITY:
-            raise ValueError(
+            raise ConfigError(
                 f"ControllerConfig.max_sink_accel must be < g, got {self.max_sink_accel}"
             )
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from toolkit.utils.errors import ConfigError
+
 GRAVITY = 9.81
 
 
@@ -31,16 +33,16 @@ class DroneConfig:
         for name in ("mass", "arm_length", "rotor_radius", "max_rotor_thrust", "motor_tau"):
             value = getattr(self, name)
             if not value > 0:
-                raise ValueError(f"DroneConfig.{name} must be positive, got {value}")
+                raise ConfigError(f"DroneConfig.{name} must be positive, got {value}")
         if any(not i > 0 for i in self.inertia):
-            raise ValueError(f"DroneConfig.inertia must be positive, got {self.inertia}")
+            raise ConfigError(f"DroneConfig.inertia must be positive, got {self.inertia}")
         if 4 * self.max_rotor_thrust <= self.mass * GRAVITY:
-            raise ValueError(
+            raise ConfigError(
                 f"DroneConfig.max_rotor_thrust={self.max_rotor_thrust} cannot lift "
                 f"mass={self.mass} kg"
             )
         if not 10.0 <= self.camera_hfov_deg < 170.0:
-            raise ValueError(
+            raise ConfigError(
                 f"DroneConfig.camera_hfov_deg must be in [10, 170), got {self.camera_hfov_deg}"
             )
 

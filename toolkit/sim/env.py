@@ -17,6 +17,7 @@ from toolkit.sim.families import FAMILIES, FamilyConfig, sample_scene
 from toolkit.sim.reward import flight_terms, paper_reward
 from toolkit.sim.scene import Scene
 from toolkit.sim.world import build_model, start_yaw
+from toolkit.utils.errors import ConfigError
 
 STACK = 4
 CLEARANCE_CAP = 10.0  # m; min_clearance reports at most this
@@ -107,27 +108,27 @@ class UavAvoidEnv(gym.Env):
         controller: ControllerConfig | None = None,
     ) -> None:
         if scene is not None and not isinstance(scene, Scene):
-            raise ValueError(f"scene must be a toolkit.sim.Scene, got {type(scene).__name__}")
+            raise ConfigError(f"scene must be a toolkit.sim.Scene, got {type(scene).__name__}")
         if family not in FAMILIES:
-            raise ValueError(f"family must be one of {', '.join(FAMILIES)}, got {family!r}")
+            raise ConfigError(f"family must be one of {', '.join(FAMILIES)}, got {family!r}")
         if camera not in CAMERAS:
-            raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, got {camera!r}")
+            raise ConfigError(f"camera must be one of {', '.join(CAMERAS)}, got {camera!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+            raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         for name, value in (("fps", fps), ("control_hz", control_hz), ("physics_hz", physics_hz)):
             if not isinstance(value, int) or value <= 0:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
         if control_hz % fps or physics_hz % control_hz:
-            raise ValueError(
+            raise ConfigError(
                 f"rates must nest: fps={fps} must divide control_hz={control_hz}, "
                 f"which must divide physics_hz={physics_hz}"
             )
         if physics_hz < 200:
-            raise ValueError(f"physics_hz must be >= 200, got {physics_hz}")
+            raise ConfigError(f"physics_hz must be >= 200, got {physics_hz}")
         if not max_speed > 0:
-            raise ValueError(f"max_speed must be positive, got {max_speed!r}")
+            raise ConfigError(f"max_speed must be positive, got {max_speed!r}")
         if not isinstance(max_episode_steps, int) or max_episode_steps <= 0:
-            raise ValueError(
+            raise ConfigError(
                 f"max_episode_steps must be a positive integer, got {max_episode_steps!r}"
             )
         for name, value in (
@@ -137,7 +138,7 @@ class UavAvoidEnv(gym.Env):
             ("goal_reward", goal_reward),
         ):
             if not math.isfinite(value):
-                raise ValueError(f"{name} must be finite, got {value!r}")
+                raise ConfigError(f"{name} must be finite, got {value!r}")
 
         self.fixed_scene = scene
         self.family, self.family_config = family, family_config or FamilyConfig()
@@ -200,9 +201,9 @@ class UavAvoidEnv(gym.Env):
         options = dict(options or {})
         scene = options.pop("scene", None)
         if options:
-            raise ValueError(f"unknown reset option(s): {', '.join(sorted(options))}")
+            raise ConfigError(f"unknown reset option(s): {', '.join(sorted(options))}")
         if scene is not None and not isinstance(scene, Scene):
-            raise ValueError(
+            raise ConfigError(
                 f"options['scene'] must be a toolkit.sim.Scene, got {type(scene).__name__}"
             )
         if scene is None:

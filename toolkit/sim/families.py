@@ -18,6 +18,7 @@ from scipy import ndimage
 
 from toolkit.sim.geometry import clearance, yaw_quat
 from toolkit.sim.scene import Obstacle, Scene
+from toolkit.utils.errors import ConfigError
 
 FAMILIES = ("columns", "boxes", "spheres", "capsules", "walls", "mixed", "cylinders")
 # `cylinders` widens `columns` (still only cylinders) for generalisation: radii, lengths,
@@ -52,16 +53,16 @@ class FamilyConfig:
         for name in ("length", "width", "height", "size_scale", "clearance", "goal_radius"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ValueError(f"FamilyConfig.{name} must be a positive number, got {value!r}")
+                raise ConfigError(f"FamilyConfig.{name} must be a positive number, got {value!r}")
         if not (math.isfinite(self.density) and self.density >= 0):
-            raise ValueError(f"FamilyConfig.density must be >= 0, got {self.density!r}")
+            raise ConfigError(f"FamilyConfig.density must be >= 0, got {self.density!r}")
         if self.length < 10 or self.width < 4 or self.height < 2.5:
-            raise ValueError(
+            raise ConfigError(
                 f"FamilyConfig arena too small: length={self.length} (>= 10), "
                 f"width={self.width} (>= 4), height={self.height} (>= 2.5)"
             )
         if self.max_attempts < 1:
-            raise ValueError(f"FamilyConfig.max_attempts must be >= 1, got {self.max_attempts}")
+            raise ConfigError(f"FamilyConfig.max_attempts must be >= 1, got {self.max_attempts}")
 
     @property
     def zone(self) -> tuple[float, float, float, float]:
@@ -246,9 +247,9 @@ def family_rng(family: str, seed: int) -> np.random.Generator:
 def sample_scene(family: str, seed: int, config: FamilyConfig | None = None) -> Scene:
     """Draw one scene of `family`; the same (family, seed, config) always gives the same scene."""
     if family not in FAMILIES:
-        raise ValueError(f"unknown family {family!r}, expected one of {', '.join(FAMILIES)}")
+        raise ConfigError(f"unknown family {family!r}, expected one of {', '.join(FAMILIES)}")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        raise ConfigError(f"seed must be a non-negative integer, got {seed!r}")
     cfg = config or FamilyConfig()
     rng = family_rng(family, int(seed))
     bounds_min = (-cfg.length / 2, -cfg.width / 2, 0.2)

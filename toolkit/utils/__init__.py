@@ -1,0 +1,1 @@
+"""Small helpers shared across the toolkit's packages."""
