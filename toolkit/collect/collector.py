@@ -65,7 +65,9 @@ class CollectConfig:
             or not isinstance(self.episodes, int)
             or self.episodes <= 0
         ):
-            raise ConfigError(f"CollectConfig.episodes must be a positive integer, got {self.episodes!r}")
+            raise ConfigError(
+                f"CollectConfig.episodes must be a positive integer, got {self.episodes!r}"
+            )
         if self.family not in FAMILIES:
             raise ConfigError(
                 f"unknown family {self.family!r}, expected one of {', '.join(FAMILIES)}"
@@ -75,18 +77,26 @@ class CollectConfig:
                 f"CollectConfig.planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}"
             )
         if self.camera not in CAMERAS:
-            raise ConfigError(f"CollectConfig.camera must be one of {', '.join(CAMERAS)}, got {self.camera!r}")
+            raise ConfigError(
+                f"CollectConfig.camera must be one of {', '.join(CAMERAS)}, got {self.camera!r}"
+            )
         if not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"CollectConfig.seed must be a non-negative integer, got {self.seed!r}")
+            raise ConfigError(
+                f"CollectConfig.seed must be a non-negative integer, got {self.seed!r}"
+            )
         if not isinstance(self.workers, int) or self.workers < 1:
-            raise ConfigError(f"CollectConfig.workers must be a positive integer, got {self.workers!r}")
+            raise ConfigError(
+                f"CollectConfig.workers must be a positive integer, got {self.workers!r}"
+            )
         if not isinstance(self.block_size, int) or self.block_size < 1:
             raise ConfigError(f"block_size must be a positive integer, got {self.block_size!r}")
         check_backend(self.backend, self.ray_address)
         if not (isinstance(self.fallback_radius, int | float) and self.fallback_radius >= 0):
             raise ConfigError(f"fallback_radius must be >= 0, got {self.fallback_radius!r}")
         if not (isinstance(self.action_noise, int | float) and 0 <= self.action_noise <= 1):
-            raise ConfigError(f"CollectConfig.action_noise must be in [0, 1], got {self.action_noise!r}")
+            raise ConfigError(
+                f"CollectConfig.action_noise must be in [0, 1], got {self.action_noise!r}"
+            )
 
     def content_key(self) -> dict:
         """What decides the recorded content; a rerun must match it to reuse OUT."""

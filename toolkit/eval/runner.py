@@ -42,9 +42,13 @@ class EvalConfig:
         if (self.suite is None) == (self.scenes is None):
             raise ConfigError("give exactly one of --suite or --scenes")
         if not isinstance(self.episodes, int) or self.episodes <= 0:
-            raise ConfigError(f"EvalConfig.episodes must be a positive integer, got {self.episodes!r}")
+            raise ConfigError(
+                f"EvalConfig.episodes must be a positive integer, got {self.episodes!r}"
+            )
         if not isinstance(self.workers, int) or self.workers <= 0:
-            raise ConfigError(f"EvalConfig.workers must be a positive integer, got {self.workers!r}")
+            raise ConfigError(
+                f"EvalConfig.workers must be a positive integer, got {self.workers!r}"
+            )
         if self.policy not in BASELINES:
             from toolkit.agents.checkpoint import read_config
 
