@@ -1,7 +1,10 @@
 """Agent throughput: BC and DDPG updates against a bare forward/backward of the same
-networks on a fixed batch (the ratio is what sampling and bookkeeping cost), env steps/s
-while fine-tuning, replay memory per transition in frames, and what end-to-end training
-costs against cached features."""
+networks on a fixed batch (the ratio is what sampling, targets and bookkeeping cost),
+env steps/s while fine-tuning (evaluation excluded), replay memory per transition in
+frames, and what end-to-end training costs against cached features.
+
+Each ours/bare pair runs interleaved, repeat by repeat, so machine noise hits both alike,
+and everything runs under the same denormal flushing as training."""
 
 from __future__ import annotations
 
@@ -17,8 +20,16 @@ import torch
 from toolkit.agents.bc import bc_loss, window_targets, windowed_bc_loss
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.agents.configuration import NetworkConfig
-from toolkit.agents.ddpg import DDPGConfig, Learner, demo_replay, encode_frames
+from toolkit.agents.ddpg import (
+    DDPGConfig,
+    Learner,
+    act_from_rows,
+    demo_replay,
+    encode_frames,
+    q_from_rows,
+)
 from toolkit.agents.networks import Actor
+from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.online import OnlineConfig, train_online
 from toolkit.agents.warmstart import build_critic
 from toolkit.collect.collector import CollectConfig, collect
@@ -37,6 +48,24 @@ def _rate(fn, batch: int, seconds: float, repeats: int) -> float:
     return statistics.median(rates)
 
 
+def _interleaved(ours, bare, batch: int, seconds: float, repeats: int) -> tuple[float, float]:
+    """Median samples/s of `ours` and of `bare`, measured in alternation."""
+    ours(), bare()
+    a, b = [], []
+    for _ in range(repeats):
+        a.append(_rate_once(ours, batch, seconds))
+        b.append(_rate_once(bare, batch, seconds))
+    return statistics.median(a), statistics.median(b)
+
+
+def _rate_once(fn, batch: int, seconds: float) -> float:
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        fn()
+        n += batch
+    return n / (time.perf_counter() - t0)
+
+
 def _counted_rate(fn, seconds: float) -> float:
     """Samples/s of `fn`, which returns how many samples it processed."""
     fn()
@@ -46,6 +75,7 @@ def _counted_rate(fn, seconds: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
+@flush_denormals()
 def run(quick: bool = False) -> list[dict]:
     seconds, repeats = (1.0, 3) if quick else (3.0, 5)
     tmp = Path(tempfile.mkdtemp(prefix="bench_agents_"))
@@ -78,8 +108,7 @@ def run(quick: bool = False) -> list[dict]:
             loss.backward()
             opt.step()
 
-        bc_bare = _rate(bare_bc, bc_batch, seconds, repeats)
-        bc_ours = _rate(our_bc, bc_batch, seconds, repeats)
+        bc_ours, bc_bare = _interleaved(our_bc, bare_bc, bc_batch, seconds, repeats)
 
         # -- BC as `toolkit pretrain` trains: 16 windows of 4 frames, each distinct frame
         # encoded once, bf16 autocast; against the per-sample fp32 step, interleaved.
@@ -107,9 +136,24 @@ def run(quick: bool = False) -> list[dict]:
         demos = demo_replay(store, encode_frames(actor, store.frames), cfg.gamma)
         rng = np.random.default_rng(0)
         fixed_fb = demos.sample(rng, cfg.batch_size)
-        ddpg_bare = _rate(lambda: learner.update(fixed_fb), cfg.batch_size, seconds, repeats)
-        ddpg_ours = _rate(
+        fixed_y = learner.td_target(fixed_fb)
+
+        def bare_ddpg():  # the same networks' forward/backward, nothing else
+            s = norm(fixed_fb.state)
+            q = q_from_rows(learner.critic, fixed_fb.feats, s, fixed_fb.action)
+            loss = torch.mean((q - fixed_y) ** 2)
+            learner.critic_opt.zero_grad(set_to_none=True)
+            loss.backward()
+            learner.critic_opt.step()
+            a = act_from_rows(learner.actor, fixed_fb.feats, s)
+            actor_loss = -q_from_rows(learner.critic, fixed_fb.feats, s, a).mean()
+            learner.actor_opt.zero_grad(set_to_none=True)
+            actor_loss.backward()
+            learner.actor_opt.step()
+
+        ddpg_ours, ddpg_bare = _interleaved(
             lambda: learner.update(demos.sample(rng, cfg.batch_size)),
+            bare_ddpg,
             cfg.batch_size,
             seconds,
             repeats,

@@ -39,8 +39,9 @@ def _ray_rows(cfg, blocks: int, shards: Path, pool_rate: float, pool_seconds: fl
     """The same blocks as Ray tasks on a local 2-CPU Ray instance, warmed like the pool."""
     try:
         import ray
-    except ImportError:
-        return []
+    except ImportError:  # a row that says so, never a silently shorter table
+        why = "ray not installed: pip install 'uav-toolkit[ray]'"
+        return [{"name": "collect/ray_vs_process_pool", "skipped": why, "unit": "ratio"}]
     from concurrent.futures import wait
 
     from toolkit.backends import RayExecutor

@@ -11,12 +11,41 @@ provenance and, when the study evaluated it, its success per suite row.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import shutil
-import sys
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+# The fixed scenes whose outcomes the card records and tests/test_models.py replays.
+CHECK = {"suite": "heldout", "episodes": 1, "max_episode_steps": 300}
+CHECK_FIELDS = ("row", "scene", "success", "collision", "steps")
+
+
+def dataset_sha256(root: Path) -> str:
+    """Content hash of a LeRobot dataset: its data files and meta/info.json, by path."""
+    h = hashlib.sha256()
+    for f in sorted([*(root / "data").rglob("*.parquet"), root / "meta" / "info.json"]):
+        h.update(str(f.relative_to(root)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def config_sha256(config: dict) -> str:
+    return hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()
+
+
+def check_episodes(policy: Path) -> list[dict]:
+    """The policy's outcomes on the CHECK scenes (deterministic: fixed scenes, no noise)."""
+    from toolkit.eval.runner import EvalConfig, evaluate
+
+    with tempfile.TemporaryDirectory() as where:
+        report = evaluate(EvalConfig(policy=str(policy), videos=False, **CHECK), where, False)
+    return [
+        {**{k: e[k] for k in CHECK_FIELDS}, "return": round(e["return"], 3)}
+        for e in report["episodes"]
+    ]
 
 
 def _rows(evals: list[Path]) -> dict:
@@ -45,6 +74,14 @@ def ship(run: Path, dest: Path, evals: list[Path], baseline: list[Path] = ()) ->
         },
     }
     (dest / "config.json").write_text(json.dumps(shipped, indent=2) + "\n")
+    provenance = {
+        "run": run.name,
+        "run_config_sha256": config_sha256(config),
+        "dataset": Path(config["dataset"]).name,
+        "dataset_sha256": dataset_sha256(Path(config["dataset"])),
+        "check": {"eval": CHECK, "episodes": check_episodes(dest)},
+    }
+    (dest / "provenance.json").write_text(json.dumps(provenance, indent=2) + "\n")
     lines = [
         f"# {dest.name}",
         "",
@@ -69,6 +106,15 @@ def ship(run: Path, dest: Path, evals: list[Path], baseline: list[Path] = ()) ->
                 f"{100 * s['collision_rate']:.0f}% | {s['spl']:.2f} | {base} |"
             )
         lines += ["", "Numbers from the results study (`docs/results.md`), raycast camera.", ""]
+    lines += [
+        "## Provenance",
+        "",
+        f"- run config sha256: `{provenance['run_config_sha256']}`",
+        f"- training data `{provenance['dataset']}` sha256: `{provenance['dataset_sha256']}`",
+        f"- `provenance.json` records its outcomes on the first {CHECK['suite']} scene of each",
+        "  row; `tests/test_models.py` replays them.",
+        "",
+    ]
     (dest / "README.md").write_text("\n".join(lines))
     return dest
 
@@ -82,7 +128,6 @@ def main() -> None:
         "--baseline", type=Path, nargs="*", default=(), help="the straight line's, same suites"
     )
     args = p.parse_args()
-    sys.path.insert(0, str(ROOT))
     evals = args.evals
     if evals is None:
         evals = sorted((args.run.parent / "eval").glob(f"{args.run.name}_*"))

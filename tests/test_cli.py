@@ -114,3 +114,15 @@ def test_collect_and_merge_print_only_their_own_progress(tmp_path, capfd):
         assert noise not in text, noise
     assert "collect:" in captured.err  # our own bar
     assert "3 episodes" in captured.out and "merged 2 datasets, 6 episodes" in captured.out
+
+
+def test_a_missing_extra_prints_a_skipped_bench_row(monkeypatch):
+    import sys
+
+    from toolkit.bench import format_table, load_workload
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray now raises ImportError
+    rows = load_workload("collect")._ray_rows(None, 0, None, 0.0, 0.0)
+    assert rows and "uav-toolkit[ray]" in rows[0]["skipped"]
+    table = format_table([*rows, {"name": "x/y", "value": 2.0, "unit": "ratio", "target": 1}])
+    assert "| collect/ray_vs_process_pool | skipped |" in table and "| x/y | 2 |" in table

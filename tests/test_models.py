@@ -44,3 +44,23 @@ def test_toolkit_eval_runs_on_the_shipped_model(model, tmp_path):
     assert main([*argv, "--out", str(out), "--no-videos"]) == 0
     suites = json.loads((out / "results.json").read_text())["suites"]
     assert len(suites) == 5 and all(r.startswith("heldout/") for r in suites)
+
+
+@pytest.mark.parametrize("model", MODELS, ids=[m.name for m in MODELS])
+def test_shipped_model_matches_its_card_on_fixed_scenes(model):
+    """The weights are the ones the card describes: replaying the card's fixed scenes gives
+    the outcomes it records."""
+    from experiments.ship_model import CHECK, check_episodes
+
+    provenance = json.loads((model / "provenance.json").read_text())
+    assert len(provenance["run_config_sha256"]) == 64
+    assert len(provenance["dataset_sha256"]) == 64
+    assert provenance["check"]["eval"] == CHECK
+    got = check_episodes(model)
+    want = provenance["check"]["episodes"]
+    assert [{k: v for k, v in e.items() if k != "return"} for e in got] == [
+        {k: v for k, v in e.items() if k != "return"} for e in want
+    ]
+    assert [e["return"] for e in got] == pytest.approx([e["return"] for e in want], abs=1e-2)
+    card = (model / "README.md").read_text()
+    assert provenance["dataset_sha256"] in card and provenance["run_config_sha256"] in card

@@ -34,6 +34,9 @@ def run(only: str | None = None, quick: bool = False) -> list[dict]:
 def format_table(rows: list[dict]) -> str:
     lines = ["| benchmark | value | unit | target | met |", "|---|---:|---|---:|---|"]
     for r in rows:
+        if "skipped" in r:
+            lines.append(f"| {r['name']} | skipped | {r['unit']} | | {r['skipped']} |")
+            continue
         target, ceiling = r.get("target"), r.get("max")
         if target is not None:
             goal, met = f">= {target}", "yes" if r["value"] >= target else "no"

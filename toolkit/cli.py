@@ -68,6 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     from toolkit.bench import WORKLOADS
     from toolkit.collect.planner import PLANNERS
     from toolkit.eval.suites import SUITES
+    from toolkit.sim.camera import CAMERAS
     from toolkit.sim.families import FAMILIES, TRAIN_FAMILIES
 
     p = _Parser(prog="toolkit", description="UAV obstacle-avoidance toolkit")
@@ -101,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--workers", type=int, default=1)
     collect.add_argument("--seed", type=_nonneg_int, default=0)
     collect.add_argument("--planner", default="rrtconnect", choices=PLANNERS)
-    collect.add_argument("--camera", default="raycast", choices=("gl", "raycast"))
+    collect.add_argument("--camera", default="raycast", choices=CAMERAS)
     collect.add_argument(
         "--scenes", type=Path, help="a directory of scene specs instead of --family"
     )
@@ -182,6 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--noise", default="gaussian", choices=("gaussian", "ou"))
         p.add_argument("--noise-sigma", type=float, default=0.1)
         p.add_argument("--batch-size", type=_positive_int, default=256)
+        p.add_argument("--camera", choices=CAMERAS, default="raycast", help="as the demos used")
         p.add_argument("--seed", type=_nonneg_int, default=0)
         p.add_argument(
             "--end-to-end",
@@ -238,7 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--episodes", type=_positive_int, required=True, help="per suite row")
     ev.add_argument("--out", required=True, type=Path)
     ev.add_argument("--workers", type=_positive_int, default=1)
-    ev.add_argument("--camera", default="raycast", choices=("gl", "raycast"))
+    ev.add_argument("--camera", default="raycast", choices=CAMERAS)
     ev.add_argument("--no-videos", action="store_true")
     backend_args(ev)
 
@@ -254,7 +256,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="run the pipeline at small scale")
     demo.add_argument("--out", type=Path, default=Path("out/demo"))
     demo.add_argument("--seed", type=_nonneg_int, default=0)
-    demo.add_argument("--camera", choices=("raycast", "gl"), default="raycast")
+    demo.add_argument("--camera", choices=CAMERAS, default="raycast")
     demo.add_argument("--expert-episodes", type=_nonneg_int, default=20)
     demo.add_argument("--bc-steps", type=_nonneg_int, default=300, help="0 skips training")
     demo.add_argument("--warmstart-steps", type=_positive_int, default=200)
@@ -391,7 +393,6 @@ def _online_config(args, with_demos: bool):
         extra = {
             "demo_ratio": args.demo_ratio,
             "actor_warmup": args.actor_warmup,
-            "bc_weight": args.bc_weight,
         }
     return OnlineConfig(
         env_steps=args.env_steps,
@@ -403,7 +404,10 @@ def _online_config(args, with_demos: bool):
         noise_sigma=args.noise_sigma,
         seed=args.seed,
         end_to_end=args.end_to_end,
-        ddpg=DDPGConfig(batch_size=args.batch_size),
+        camera=args.camera,
+        ddpg=DDPGConfig(
+            batch_size=args.batch_size, bc_weight=args.bc_weight if with_demos else 0.0
+        ),
         **extra,
     )
 

@@ -92,7 +92,9 @@ class DemoSizes:
         return self.bc_steps > 0 and self.expert_episodes > 1
 
 
-def train_and_evaluate(out: Path, dataset: Path, sizes: DemoSizes, seed: int) -> dict:
+def train_and_evaluate(
+    out: Path, dataset: Path, sizes: DemoSizes, seed: int, camera: str = "raycast"
+) -> dict:
     from toolkit.agents.bc import BCConfig, pretrain
     from toolkit.agents.configuration import NetworkConfig
     from toolkit.agents.ddpg import DDPGConfig
@@ -115,10 +117,10 @@ def train_and_evaluate(out: Path, dataset: Path, sizes: DemoSizes, seed: int) ->
         eval_every=max(sizes.finetune_steps // 2, 1),
         eval_episodes=sizes.eval_episodes,
         actor_warmup=sizes.finetune_steps // 3,
-        bc_weight=0.4,
         seed=seed,
-        ddpg=DDPGConfig(batch_size=64),
+        ddpg=DDPGConfig(batch_size=64, bc_weight=0.4),
         max_episode_steps=sizes.max_episode_steps,
+        camera=camera,
     )
     tuned = finetune(ws, dataset, ft, online)
     evals = []
@@ -137,6 +139,7 @@ def train_and_evaluate(out: Path, dataset: Path, sizes: DemoSizes, seed: int) ->
                 episodes=sizes.eval_episodes,
                 workers=sizes.eval_workers,
                 max_episode_steps=sizes.max_episode_steps,
+                camera=camera,
             )
             evaluate(cfg, d)
             evals.append(d)
@@ -221,7 +224,7 @@ def run_demo(
         summary["expert_dataset"] = collect_demo_dataset(out, sizes.expert_episodes, seed, camera)
     if sizes.trains:
         summary["pipeline"] = train_and_evaluate(
-            out, Path(summary["expert_dataset"]["root"]), sizes, seed
+            out, Path(summary["expert_dataset"]["root"]), sizes, seed, camera
         )
     shipped = shipped_vs_straight(out, sizes)
     if shipped:

@@ -246,6 +246,8 @@ def test_resumed_online_run_equals_uninterrupted(tiny_dataset, ws_run, tmp_path,
 def test_bad_online_config():
     with pytest.raises(ValueError, match="noise must be one of"):
         OnlineConfig(noise="pink")
+    with pytest.raises(ValueError, match="OnlineConfig.camera must be one of gl, raycast"):
+        OnlineConfig(camera="pinhole")
     with pytest.raises(ValueError, match="demo_ratio"):
         OnlineConfig(demo_ratio=1.5)
     with pytest.raises(ValueError, match="eval_family"):
@@ -307,7 +309,7 @@ def test_scratch_end_to_end_trains_its_random_encoder(tmp_path):
 
 def test_bc_term_pulls_the_actor_toward_the_demos(tiny_dataset):
     store = FrameStore.load(tiny_dataset)
-    learner, demos = _learner(store, cfg=DDPGConfig(batch_size=64, actor_lr=1e-3))
+    learner, demos = _learner(store, cfg=DDPGConfig(batch_size=64, actor_lr=1e-3, bc_weight=1.0))
     batch = demos.sample(np.random.default_rng(0), 64)
 
     def mse():
@@ -319,7 +321,7 @@ def test_bc_term_pulls_the_actor_toward_the_demos(tiny_dataset):
 
     before = mse()
     for _ in range(40):
-        learner.update(batch, bc_weight=1.0, bc_batch=batch)
+        learner.update(batch, bc_batch=batch)
     assert mse() < 0.5 * before
 
 

@@ -207,3 +207,15 @@ def test_terminals_come_from_the_flags_whatever_the_crash_reward(crash_reward):
     replay = demo_replay(store, torch.zeros(len(store), 2), 0.99)
     last_rows = np.array([2, 6, 10])  # each episode holds 3 transitions + 1 final observation
     np.testing.assert_array_equal(replay.batch(last_rows).terminal.numpy(), [1, 1, 0])
+
+
+def test_arena_normalizer_spans_the_arena_and_the_speed_limit():
+    from toolkit.datasets.normalize import arena_normalizer
+    from toolkit.sim.drone import MAX_SPEED
+    from toolkit.sim.env import UavAvoidEnv
+    from toolkit.sim.families import FamilyConfig
+
+    assert UavAvoidEnv().max_speed == MAX_SPEED
+    norm = arena_normalizer(FamilyConfig(length=30, width=10, height=4), max_speed=2.0)
+    np.testing.assert_allclose(norm.low, [-15, -5, 0.2, -2.2, -2.2, -2.2, -30, -10, -3.8])
+    np.testing.assert_allclose(norm.high, [15, 5, 4, 2.2, 2.2, 2.2, 30, 10, 3.8], rtol=1e-6)

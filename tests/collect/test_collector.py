@@ -211,3 +211,23 @@ def test_keep_failures_records_crashes_flagged_in_the_data(tmp_path, monkeypatch
     episodes = minari.load_dataset("uav-toolkit/expert-v0").iterate_episodes()
     ends = [(bool(ep.terminations[-1]), bool(ep.truncations[-1])) for ep in episodes]
     assert ends == [(bool(t), not t) for t in store.terminals[last]]
+
+
+def test_same_seed_same_dataset_while_the_cpu_is_hogged(tiny_dataset, tmp_path):
+    """Planning stops on validity-check budgets, never seconds: a loaded machine collects
+    the very same dataset."""
+    import multiprocessing as mp
+
+    from tests.collect.test_expert import _spin
+
+    hogs = [mp.get_context("spawn").Process(target=_spin, daemon=True) for _ in range(3)]
+    for h in hogs:
+        h.start()
+    try:
+        out = tmp_path / "hogged"
+        collect(CollectConfig(episodes=4, **TINY), out, progress=False)
+    finally:
+        for h in hogs:
+            h.terminate()
+    a, b = FrameStore.load(tiny_dataset), FrameStore.load(out)
+    assert _same(a, b, 4) and np.array_equal(a.expert_actions, b.expert_actions)

@@ -36,19 +36,26 @@ class DDPGConfig:
     critic_l2: float = 1e-2
     batch_size: int = 256
     mc_lower_bound: bool = True  # Cal-QL-style: TD targets never below the demo's MC return
+    bc_weight: float = 0.0  # TD3+BC term on demo batches (1/alpha; 0.4 is alpha 2.5); 0: DDPG
 
     def __post_init__(self) -> None:
         if not 0 < self.gamma <= 1:
-            raise ConfigError(f"gamma must be in (0, 1], got {self.gamma!r}")
+            raise ConfigError(f"DDPGConfig.gamma must be in (0, 1], got {self.gamma!r}")
         if not 0 < self.tau <= 1:
-            raise ConfigError(f"tau must be in (0, 1], got {self.tau!r}")
+            raise ConfigError(f"DDPGConfig.tau must be in (0, 1], got {self.tau!r}")
         for name in ("actor_lr", "critic_lr"):
             if not getattr(self, name) > 0:
-                raise ConfigError(f"{name} must be positive, got {getattr(self, name)!r}")
+                raise ConfigError(
+                    f"DDPGConfig.{name} must be positive, got {getattr(self, name)!r}"
+                )
+        if not (math.isfinite(self.bc_weight) and self.bc_weight >= 0):
+            raise ConfigError(f"DDPGConfig.bc_weight must be >= 0, got {self.bc_weight!r}")
         if self.critic_l2 < 0:
             raise ConfigError(f"critic_l2 must be >= 0, got {self.critic_l2!r}")
         if not isinstance(self.batch_size, int) or self.batch_size <= 0:
-            raise ConfigError(f"batch_size must be a positive integer, got {self.batch_size!r}")
+            raise ConfigError(
+                f"DDPGConfig.batch_size must be a positive integer, got {self.batch_size!r}"
+            )
 
 
 # -- networks on replay rows ------------------------------------------------------------------
@@ -173,7 +180,6 @@ class Learner:
         self,
         b: FeatureBatch,
         update_actor: bool = True,
-        bc_weight: float = 0.0,
         bc_batch: FeatureBatch | None = None,
     ) -> dict[str, torch.Tensor]:
         critic_loss = self.critic_loss(b)
@@ -185,6 +191,7 @@ class Learner:
             s = self.normalizer(b.state)
             q = q_from_rows(self.critic, b.feats, s, act_from_rows(self.actor, b.feats, s))
             actor_loss = -q.mean()
+            bc_weight = self.cfg.bc_weight
             if bc_weight > 0 and bc_batch is not None:
                 # TD3+BC: Q scaled by its mean magnitude, so `bc_weight` is 1/alpha whatever
                 # the reward scale (TD3+BC's alpha = 2.5 is bc_weight 0.4).

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +32,8 @@ from toolkit.agents.policy import Policy, load_actor
 from toolkit.agents.replay import FeatureBatch, FeatureReplay
 from toolkit.agents.warmstart import build_critic, save_run
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer
+from toolkit.datasets.normalize import arena_normalizer
+from toolkit.sim.camera import CAMERAS
 from toolkit.sim.families import FAMILIES, sample_scene
 from toolkit.sim.rollout import run_episode
 from toolkit.utils.errors import ConfigError
@@ -51,9 +53,9 @@ class OnlineConfig:
     noise_sigma: float = 0.1
     ou_theta: float = 0.15
     actor_warmup: int = 500  # env steps during which only the critic learns
-    bc_weight: float = 0.0  # TD3+BC term (1/alpha; 0.4 is its alpha 2.5); 0 is plain DDPG
     learning_starts: int = 256  # transitions before updates begin (scratch)
     max_episode_steps: int = 300
+    camera: str = "raycast"  # as the demos were rendered: training and its evaluations
     checkpoint_every: int = 1000  # env steps, taken at the next episode end
     end_to_end: bool = False  # train the frame encoders too (frames, not features, in replay)
     seed: int = 0
@@ -69,20 +71,28 @@ class OnlineConfig:
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"OnlineConfig.{name} must be a positive integer, got {value!r}")
         for name in ("family", "eval_family"):
             if getattr(self, name) not in FAMILIES:
                 raise ConfigError(
                     f"{name} must be one of {', '.join(FAMILIES)}, got {getattr(self, name)!r}"
                 )
         if not 0 <= self.demo_ratio <= 1:
-            raise ConfigError(f"demo_ratio must be in [0, 1], got {self.demo_ratio!r}")
+            raise ConfigError(f"OnlineConfig.demo_ratio must be in [0, 1], got {self.demo_ratio!r}")
         if self.noise not in NOISES:
-            raise ConfigError(f"noise must be one of {', '.join(NOISES)}, got {self.noise!r}")
+            raise ConfigError(
+                f"OnlineConfig.noise must be one of {', '.join(NOISES)}, got {self.noise!r}"
+            )
+        if self.camera not in CAMERAS:
+            raise ConfigError(
+                f"OnlineConfig.camera must be one of {', '.join(CAMERAS)}, got {self.camera!r}"
+            )
         if not (math.isfinite(self.noise_sigma) and self.noise_sigma >= 0):
-            raise ConfigError(f"noise_sigma must be >= 0, got {self.noise_sigma!r}")
-        if self.bc_weight < 0 or self.actor_warmup < 0 or self.learning_starts < 0:
-            raise ConfigError("bc_weight, actor_warmup and learning_starts must be >= 0")
+            raise ConfigError(f"OnlineConfig.noise_sigma must be >= 0, got {self.noise_sigma!r}")
+        if self.actor_warmup < 0 or self.learning_starts < 0:
+            raise ConfigError(
+                "OnlineConfig.actor_warmup and OnlineConfig.learning_starts must be >= 0"
+            )
 
 
 class Noise:
@@ -117,13 +127,14 @@ def evaluate(
     episodes: int,
     seed: int,
     max_episode_steps: int,
+    camera: str = "raycast",
 ) -> dict:
     """Deterministic policy on fixed held-out scenes (the same at every evaluation)."""
     from toolkit.sim.env import UavAvoidEnv
 
     was_training = actor.training
     policy = Policy(actor, normalizer)
-    env = UavAvoidEnv(family=family, max_episode_steps=max_episode_steps)
+    env = UavAvoidEnv(family=family, max_episode_steps=max_episode_steps, camera=camera)
     successes, returns = [], []
     for k in range(episodes):
         # The scene env.reset(seed=...) would draw, chosen here so the shared loop flies it.
@@ -207,18 +218,29 @@ def train_online(
             },
         )
 
-    env = UavAvoidEnv(family=cfg.family, max_episode_steps=cfg.max_episode_steps)
+    env = UavAvoidEnv(family=cfg.family, max_episode_steps=cfg.max_episode_steps, camera=cfg.camera)
     bar = tqdm(
         total=cfg.env_steps, initial=env_steps, desc=out.name, unit="step", disable=not progress
     )
     n_demo = int(round(cfg.ddpg.batch_size * cfg.demo_ratio)) if demos is not None else 0
     next_eval = (env_steps // cfg.eval_every + 1) * cfg.eval_every
-    t0 = time.perf_counter()
+    # env_steps_per_s: this process's steps over its time outside evaluation.
+    t0, steps0, eval_seconds = time.perf_counter(), env_steps, 0.0
 
     def held_out() -> dict:
-        return evaluate(
-            actor, normalizer, cfg.eval_family, cfg.eval_episodes, cfg.seed, cfg.max_episode_steps
+        nonlocal eval_seconds
+        start = time.perf_counter()
+        row = evaluate(
+            actor,
+            normalizer,
+            cfg.eval_family,
+            cfg.eval_episodes,
+            cfg.seed,
+            cfg.max_episode_steps,
+            cfg.camera,
         )
+        eval_seconds += time.perf_counter() - start
+        return row
 
     if env_steps == 0:
         ck.append_metrics(out, {"step": 0, **held_out()})
@@ -260,19 +282,19 @@ def train_online(
             if batch is not None:
                 bc_batch = (
                     demos.sample(rng, max(n_demo, 1))
-                    if demos is not None and cfg.bc_weight > 0
+                    if demos is not None and cfg.ddpg.bc_weight > 0
                     else None
                 )
                 learner.update(
                     batch,
                     update_actor=env_steps > cfg.actor_warmup,
-                    bc_weight=cfg.bc_weight,
                     bc_batch=bc_batch,
                 )
             if env_steps >= next_eval or env_steps == cfg.env_steps:
                 row = held_out()
+                training = time.perf_counter() - t0 - eval_seconds
                 row.update(
-                    step=env_steps, env_steps_per_s=env_steps / max(time.perf_counter() - t0, 1e-9)
+                    step=env_steps, env_steps_per_s=(env_steps - steps0) / max(training, 1e-9)
                 )
                 ck.append_metrics(out, row)
                 bar.set_postfix(eval_success=f"{row['eval_success']:.2f}")
@@ -354,9 +376,14 @@ def scratch(
     out = Path(out)
     net = net or NetworkConfig()
     cfg = OnlineConfig(
-        **{**asdict(cfg), "ddpg": cfg.ddpg, "demo_ratio": 0.0, "bc_weight": 0.0, "actor_warmup": 0}
+        **{
+            **asdict(cfg),
+            "ddpg": replace(cfg.ddpg, bc_weight=0.0),
+            "demo_ratio": 0.0,
+            "actor_warmup": 0,
+        }
     )
-    normalizer = normalizer or default_normalizer()
+    normalizer = normalizer or arena_normalizer()
     config = {
         "kind": "scratch",
         "online": {**asdict(cfg), "ddpg": asdict(cfg.ddpg)},
@@ -369,11 +396,3 @@ def scratch(
     critic.trunk.encoder = actor.trunk.encoder
     learner = Learner(actor, critic, normalizer, cfg.ddpg, cfg.end_to_end)
     return train_online(learner, None, out, cfg, progress)
-
-
-def default_normalizer() -> MinMaxNormalizer:
-    """Max-min bounds of the default arena, for runs that have no dataset to take them from:
-    position in the bounds, velocity within the 3 m/s command, goal offset across the arena."""
-    low = np.array([-10, -6, 0.2, -3.5, -3.5, -3.5, -20, -12, -5], np.float32)
-    high = np.array([10, 6, 5, 3.5, 3.5, 3.5, 20, 12, 5], np.float32)
-    return MinMaxNormalizer(low, high)

@@ -89,10 +89,14 @@ class CollectConfig:
                 f"CollectConfig.workers must be a positive integer, got {self.workers!r}"
             )
         if not isinstance(self.block_size, int) or self.block_size < 1:
-            raise ConfigError(f"block_size must be a positive integer, got {self.block_size!r}")
+            raise ConfigError(
+                f"CollectConfig.block_size must be a positive integer, got {self.block_size!r}"
+            )
         check_backend(self.backend, self.ray_address)
         if not (isinstance(self.fallback_radius, int | float) and self.fallback_radius >= 0):
-            raise ConfigError(f"fallback_radius must be >= 0, got {self.fallback_radius!r}")
+            raise ConfigError(
+                f"CollectConfig.fallback_radius must be >= 0, got {self.fallback_radius!r}"
+            )
         if not (isinstance(self.action_noise, int | float) and 0 <= self.action_noise <= 1):
             raise ConfigError(
                 f"CollectConfig.action_noise must be in [0, 1], got {self.action_noise!r}"

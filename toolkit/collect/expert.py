@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from toolkit.collect.planner import PlannerConfig, densify, plan_path
-from toolkit.sim.drone import DroneConfig
+from toolkit.sim.drone import MAX_SPEED, DroneConfig
 from toolkit.sim.geometry import clearance
 from toolkit.sim.scene import Scene, SceneError
 from toolkit.utils.errors import ConfigError
@@ -202,7 +202,7 @@ def make_expert(
     seed: int = 0,
     planner: PlannerConfig | None = None,
     expert: ExpertConfig | None = None,
-    max_speed: float = 3.0,
+    max_speed: float = MAX_SPEED,
     drone: DroneConfig | None = None,
 ) -> PlanExpert | None:
     """Plan `scene` once and wrap the plan; None when OMPL finds no path. The same scene

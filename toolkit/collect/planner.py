@@ -37,7 +37,9 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
-            raise ConfigError(f"planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}")
+            raise ConfigError(
+                f"PlannerConfig.planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}"
+            )
         for name in ("margin", "cost_factor", "check_resolution", "bounds_margin"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):

@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
+from toolkit.datasets.normalize import MinMaxNormalizer  # noqa: F401 (its old home)
 from toolkit.datasets.schema import EXPERT_ACTION_KEY, IMAGE_KEY, SCENE_KEY, STATE_KEY
 
 STACK = 4
@@ -201,38 +202,6 @@ class FrameStore:
         val_eps = np.sort(order[:n_val])
         val = np.isin(self.episode_index, val_eps)
         return np.flatnonzero(~val), np.flatnonzero(val)
-
-
-class MinMaxNormalizer:
-    """The paper's max-min normalisation to [0, 1], from the data's own min and max."""
-
-    def __init__(self, low: np.ndarray, high: np.ndarray, eps: float = 1e-6) -> None:
-        self.low = np.asarray(low, dtype=np.float32)
-        self.high = np.asarray(high, dtype=np.float32)
-        self.scale = 1.0 / np.maximum(self.high - self.low, eps)
-        self._torch: dict = {}  # device -> (low, scale), built once: it runs on every update
-
-    @classmethod
-    def fit(cls, x: np.ndarray) -> MinMaxNormalizer:
-        return cls(x.min(axis=0), x.max(axis=0))
-
-    def __call__(self, x):
-        if isinstance(x, torch.Tensor):
-            if x.device not in self._torch:
-                self._torch[x.device] = (
-                    torch.as_tensor(self.low, device=x.device),
-                    torch.as_tensor(self.scale, device=x.device),
-                )
-            low, scale = self._torch[x.device]
-            return (x - low) * scale
-        return (np.asarray(x, dtype=np.float32) - self.low) * self.scale
-
-    def state_dict(self) -> dict[str, np.ndarray]:
-        return {"low": self.low, "high": self.high}
-
-    @classmethod
-    def from_state_dict(cls, d: dict) -> MinMaxNormalizer:
-        return cls(np.asarray(d["low"]), np.asarray(d["high"]))
 
 
 class Batch(NamedTuple):

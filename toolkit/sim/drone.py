@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from toolkit.utils.errors import ConfigError
 
 GRAVITY = 9.81
+MAX_SPEED = 3.0  # m/s: an action of norm 1 commands this speed (env, expert, normaliser)
 
 
 @dataclass(frozen=True)

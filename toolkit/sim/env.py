@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from toolkit.sim.camera import CAMERAS, make_camera
 from toolkit.sim.controller import ControllerConfig, VelocityController
-from toolkit.sim.drone import DroneConfig
+from toolkit.sim.drone import MAX_SPEED, DroneConfig
 from toolkit.sim.families import FAMILIES, FamilyConfig, sample_scene
 from toolkit.sim.reward import flight_terms, paper_reward
 from toolkit.sim.scene import Scene
@@ -97,7 +97,7 @@ class UavAvoidEnv(gym.Env):
         fps: int = 10,
         control_hz: int = 100,
         physics_hz: int = 400,
-        max_speed: float = 3.0,
+        max_speed: float = MAX_SPEED,
         alpha: float = 1.0,
         beta: float = 0.1,
         crash_reward: float = -2.0,
