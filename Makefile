@@ -31,8 +31,8 @@ results: $(STAMP)
 	$(VENV)/bin/python -m experiments.study_v2
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check toolkit tests benchmarks experiments
-	$(VENV)/bin/ruff format --check toolkit tests benchmarks experiments
+	$(VENV)/bin/ruff check toolkit tests experiments
+	$(VENV)/bin/ruff format --check toolkit tests experiments
 
 clean:
 	rm -rf out .pytest_cache .ruff_cache

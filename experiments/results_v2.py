@@ -17,7 +17,7 @@ import numpy as np
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.eval.metrics import iqm_with_ci, wilson_interval
 from toolkit.eval.report import bar_chart, rate_cell
-from toolkit.plotting import line_plot
+from toolkit.utils.plotting import line_plot
 
 ARMS = {
     "straight": "obstacle-blind straight line",

@@ -1,27 +1,16 @@
-"""`toolkit bench`: run the workloads in benchmarks/ and print the ratio table."""
+"""`toolkit bench`: run the workloads in toolkit/benchmarks/ and print the ratio table."""
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import json
-from pathlib import Path
 
 WORKLOADS = ("sim", "collect", "data", "agents", "eval")  # one benchmarks/bench_<name>.py each
 
 
-def benchmarks_dir() -> Path:
-    path = Path(__file__).resolve().parent.parent / "benchmarks"
-    if not path.is_dir():
-        raise FileNotFoundError(f"{path}: benchmarks/ not found; run from a source checkout")
-    return path
-
-
 def load_workload(name: str):
-    path = benchmarks_dir() / f"bench_{name}.py"
-    spec = importlib.util.spec_from_file_location(f"bench_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """The workload module; part of the installed package, so no checkout is needed."""
+    return importlib.import_module(f"toolkit.benchmarks.bench_{name}")
 
 
 def run(only: str | None = None, quick: bool = False) -> list[dict]:

@@ -156,6 +156,9 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--batch-size", type=_positive_int, default=64)
     pre.add_argument("--seed", type=_nonneg_int, default=0)
     pre.add_argument("--no-gru", action="store_true", help="frames as channels (the ablation)")
+    pre.add_argument(
+        "--init", type=Path, default=None, help="continue from this run's weights and normaliser"
+    )
     from toolkit.agents.bc import BCConfig
 
     bc_args(pre, BCConfig())
@@ -362,7 +365,12 @@ def _pretrain(args) -> None:
     from toolkit.agents.configuration import NetworkConfig
 
     cfg = _bc_config(args, args.steps)
-    result = pretrain(args.dataset, args.out, cfg, NetworkConfig(use_gru=not args.no_gru))
+    if args.init is not None:
+        from toolkit.agents import checkpoint as ck
+
+        ck.require_kind(args.init, ck.read_config(args.init), ck.ACTOR_RUNS, "pretrain --init")
+    net = NetworkConfig(use_gru=not args.no_gru)
+    result = pretrain(args.dataset, args.out, cfg, net, init=args.init)
     how = "stopped early" if result["stopped_early"] else "done"
     print(
         f"{args.out}: {how} at step {result['step']}, "

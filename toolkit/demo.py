@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from toolkit.scripted import LookaheadPilot
+from toolkit.collect.scripted import LookaheadPilot
 from toolkit.sim.draw import plot_scene
 from toolkit.sim.env import UavAvoidEnv
 from toolkit.sim.families import FAMILIES, sample_scene

@@ -22,8 +22,8 @@ from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.networks import Actor
 from toolkit.agents.numerics import flush_denormals
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
-from toolkit.plotting import line_plot
 from toolkit.utils.errors import ConfigError
+from toolkit.utils.plotting import line_plot
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
-from toolkit.jsonio import read_json
+from toolkit.utils.jsonio import read_json
 
 CONFIG = "config.json"
 METRICS = "metrics.jsonl"

@@ -24,9 +24,9 @@ import numpy as np
 
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.bc import BCConfig, pretrain
-from toolkit.plotting import line_plot
 from toolkit.sim.families import TRAIN_FAMILIES
 from toolkit.utils.errors import ConfigError
+from toolkit.utils.plotting import line_plot
 
 RUN_FILES = ("actor.safetensors", ck.NORMALIZER)
 

@@ -21,8 +21,8 @@ from toolkit.agents.networks import Critic
 from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.policy import load_actor
 from toolkit.datasets.memory import FrameStore
-from toolkit.plotting import line_plot
 from toolkit.utils.errors import ConfigError
+from toolkit.utils.plotting import line_plot
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,6 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit.backends import check_backend, make_executor
 from toolkit.collect.expert import ExpertConfig
 from toolkit.collect.planner import PLANNERS, PlannerConfig
 from toolkit.collect.rollout import fly_expert
@@ -32,6 +31,7 @@ from toolkit.datasets.schema import FPS, REPO_ID, features
 from toolkit.sim.camera import CAMERAS
 from toolkit.sim.families import FAMILIES, sample_scene
 from toolkit.sim.scene import Scene, load_scene_dir
+from toolkit.utils.backends import check_backend, make_executor
 from toolkit.utils.errors import ConfigError
 from toolkit.utils.quiet import quiet_lerobot
 

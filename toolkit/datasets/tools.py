@@ -11,8 +11,8 @@ import numpy as np
 
 from toolkit.datasets.memory import DatasetError, FrameStore
 from toolkit.datasets.schema import FPS, IMAGE_KEY, REPO_ID, TASK, features, frame
-from toolkit.jsonio import read_json
 from toolkit.sim.scene import Scene, SceneError
+from toolkit.utils.jsonio import read_json
 from toolkit.utils.quiet import quiet_lerobot
 
 

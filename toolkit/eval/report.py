@@ -10,9 +10,9 @@ import numpy as np
 
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.eval.metrics import iqm_with_ci, wilson_interval
-from toolkit.jsonio import read_json
-from toolkit.plotting import line_plot, pyplot
 from toolkit.utils.errors import ConfigError
+from toolkit.utils.jsonio import read_json
+from toolkit.utils.plotting import line_plot, pyplot
 
 
 def _label(results: dict, path: Path) -> str:

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit.backends import check_backend, make_executor
 from toolkit.eval.metrics import summarize
 from toolkit.eval.suites import scene_dir_rows, suite_rows
 from toolkit.sim.rollout import StraightPolicy, outcome, run_episode
 from toolkit.sim.scene import Scene
+from toolkit.utils.backends import check_backend, make_executor
 from toolkit.utils.errors import ConfigError
 
 BASELINES = ("expert", "straight")  # built-in policies `--policy` accepts besides a run

@@ -67,7 +67,7 @@ def plot_scene(
 ) -> Path:
     """Write a PNG with the top-down view above the side view; one line per trajectory,
     coloured by outcome ("success", "crash", "timeout")."""
-    from toolkit.plotting import pyplot
+    from toolkit.utils.plotting import pyplot
 
     plt = pyplot()
     lo, hi = scene.bounds_min, scene.bounds_max

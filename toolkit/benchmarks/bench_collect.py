@@ -44,7 +44,7 @@ def _ray_rows(cfg, blocks: int, shards: Path, pool_rate: float, pool_seconds: fl
         return [{"name": "collect/ray_vs_process_pool", "skipped": why, "unit": "ratio"}]
     from concurrent.futures import wait
 
-    from toolkit.backends import RayExecutor
+    from toolkit.utils.backends import RayExecutor
 
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
