@@ -126,3 +126,32 @@ def test_a_missing_extra_prints_a_skipped_bench_row(monkeypatch):
     assert rows and "uav-toolkit[ray]" in rows[0]["skipped"]
     table = format_table([*rows, {"name": "x/y", "value": 2.0, "unit": "ratio", "target": 1}])
     assert "| collect/ray_vs_process_pool | skipped |" in table and "| x/y | 2 |" in table
+
+
+def test_flag_defaults_are_the_configs_defaults():
+    import dataclasses
+
+    from toolkit.agents.bc import BCConfig
+    from toolkit.agents.dagger import DaggerConfig
+    from toolkit.agents.ddpg import DDPGConfig
+    from toolkit.agents.online import OnlineConfig
+    from toolkit.agents.warmstart import WarmstartConfig
+    from toolkit.cli import BC_FLAGS, ONLINE_DEMO_FLAGS, ONLINE_FLAGS, build_parser
+
+    parse = build_parser().parse_args
+    pre = parse(["pretrain", "--dataset", "d", "--out", "o"])
+    assert {n: getattr(pre, n) for n in BC_FLAGS} == {n: getattr(BCConfig(), n) for n in BC_FLAGS}
+    dag = parse(["dagger", "--init", "i", "--dataset", "d", "--out", "o"])
+    bc = DaggerConfig().bc
+    assert {n: getattr(dag, n) for n in BC_FLAGS} == {n: getattr(bc, n) for n in BC_FLAGS}
+    fine = parse(["finetune", "--init", "i", "--dataset", "d", "--out", "o"])
+    names = ONLINE_FLAGS + ONLINE_DEMO_FLAGS
+    assert {n: getattr(fine, n) for n in names} == {n: getattr(OnlineConfig(), n) for n in names}
+    assert (fine.batch_size, fine.bc_weight) == (DDPGConfig().batch_size, DDPGConfig().bc_weight)
+    warm = parse(["warmstart", "--dataset", "d", "--init", "i", "--out", "o"])
+    assert warm.steps == WarmstartConfig().steps
+    # The CLI builds the very config a library caller gets by default.
+    from toolkit.cli import _online_config
+
+    assert _online_config(fine, True) == OnlineConfig()
+    assert dataclasses.asdict(_online_config(fine, True).ddpg) == dataclasses.asdict(DDPGConfig())

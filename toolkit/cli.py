@@ -8,6 +8,8 @@ import os
 import sys
 from pathlib import Path
 
+from toolkit.utils.flags import add_flags, from_flags
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, not argparse's usage dump
@@ -18,6 +20,21 @@ class UsageError(Exception):
     """Bad input from the command line: reported in one line, exit status 2."""
 
 
+# The config fields that `finetune` and `scratch` expose as flags (defaults from the config).
+ONLINE_FLAGS = (
+    "env_steps",
+    "family",
+    "eval_family",
+    "eval_every",
+    "eval_episodes",
+    "noise",
+    "noise_sigma",
+    "camera",
+    "seed",
+    "end_to_end",
+)
+ONLINE_DEMO_FLAGS = ("demo_ratio", "actor_warmup")
+BC_FLAGS = ("steps", "batch_size", "lr", "window", "precision", "augment", "schedule", "keep")
 # Subcommands whose --out is a directory they create and write into.
 DIR_OUT = ("collect", "pretrain", "warmstart", "finetune", "scratch", "dagger", "eval", "report")
 # Flags whose names are not their config field's.
@@ -140,21 +157,23 @@ def build_parser() -> argparse.ArgumentParser:
     def bc_args(p, d) -> None:
         from toolkit.agents.bc import KEEPS, PRECISIONS, SCHEDULES
 
-        p.add_argument("--lr", type=float, default=d.lr)
-        p.add_argument(
-            "--window", type=_nonneg_int, default=d.window, help="frames per window; 0: per sample"
+        add_flags(
+            p,
+            d,
+            BC_FLAGS,
+            choices={"precision": PRECISIONS, "schedule": SCHEDULES, "keep": KEEPS},
+            helps={
+                "steps": "updates",
+                "window": "frames per window; 0: per sample",
+                "augment": "brightness/contrast/noise/shifts",
+                "schedule": "learning rate",
+                "keep": "weights: best validation loss or the last step",
+            },
         )
-        p.add_argument("--precision", choices=PRECISIONS, default=d.precision)
-        p.add_argument("--augment", action="store_true", help="brightness/contrast/noise/shifts")
-        p.add_argument("--schedule", choices=SCHEDULES, default=d.schedule, help="learning rate")
-        p.add_argument("--keep", choices=KEEPS, default=d.keep, help="weights: best val or last")
 
     pre = sub.add_parser("pretrain", help="behaviour-clone the expert into the CNN-GRU actor")
     pre.add_argument("--dataset", required=True, type=Path)
     pre.add_argument("--out", required=True, type=Path)
-    pre.add_argument("--steps", type=_positive_int, default=2000)
-    pre.add_argument("--batch-size", type=_positive_int, default=64)
-    pre.add_argument("--seed", type=_nonneg_int, default=0)
     pre.add_argument("--no-gru", action="store_true", help="frames as channels (the ablation)")
     pre.add_argument(
         "--init", type=Path, default=None, help="continue from this run's weights and normaliser"
@@ -162,41 +181,44 @@ def build_parser() -> argparse.ArgumentParser:
     from toolkit.agents.bc import BCConfig
 
     bc_args(pre, BCConfig())
+    add_flags(pre, BCConfig(), ("seed",))
 
     warm = sub.add_parser("warmstart", help="fit a critic to the BC actor on demo transitions")
     warm.add_argument("--dataset", required=True, type=Path)
     warm.add_argument("--init", required=True, type=Path, help="a `toolkit pretrain` run")
     warm.add_argument("--out", required=True, type=Path)
-    warm.add_argument("--steps", type=_positive_int, default=2000)
+    from toolkit.agents.warmstart import WarmstartConfig
+
+    add_flags(warm, WarmstartConfig(), ("steps", "seed"))
     warm.add_argument(
         "--no-mc-bound", action="store_true", help="plain TD targets, no MC lower bound"
     )
-    warm.add_argument("--seed", type=_nonneg_int, default=0)
     warm.add_argument(
         "--critic-layernorm", action="store_true", help="LayerNorm in the critic's head"
     )
 
     def online_args(p, with_demos: bool) -> None:
+        from toolkit.agents.ddpg import DDPGConfig
+        from toolkit.agents.online import NOISES, OnlineConfig
+
         p.add_argument("--out", required=True, type=Path)
-        p.add_argument("--env-steps", type=_positive_int, default=5000)
-        p.add_argument("--family", default="columns", choices=FAMILIES)
-        p.add_argument("--eval-family", default="boxes", choices=FAMILIES)
-        p.add_argument("--eval-every", type=_positive_int, default=1000)
-        p.add_argument("--eval-episodes", type=_positive_int, default=5)
-        p.add_argument("--noise", default="gaussian", choices=("gaussian", "ou"))
-        p.add_argument("--noise-sigma", type=float, default=0.1)
-        p.add_argument("--batch-size", type=_positive_int, default=256)
-        p.add_argument("--camera", choices=CAMERAS, default="raycast", help="as the demos used")
-        p.add_argument("--seed", type=_nonneg_int, default=0)
-        p.add_argument(
-            "--end-to-end",
-            action="store_true",
-            help="train the frame encoders too (slow on a CPU; frames kept in replay)",
+        names = ONLINE_FLAGS + (ONLINE_DEMO_FLAGS if with_demos else ())
+        add_flags(
+            p,
+            OnlineConfig(),
+            names,
+            choices={
+                "family": FAMILIES,
+                "eval_family": FAMILIES,
+                "noise": NOISES,
+                "camera": CAMERAS,
+            },
+            helps={
+                "camera": "as the demos were rendered",
+                "end_to_end": "train the frame encoders too (slow on a CPU; frames in replay)",
+            },
         )
-        if with_demos:
-            p.add_argument("--demo-ratio", type=float, default=0.5)
-            p.add_argument("--actor-warmup", type=_nonneg_int, default=500)
-            p.add_argument("--bc-weight", type=float, default=0.0)
+        add_flags(p, DDPGConfig(), ("batch_size", "bc_weight") if with_demos else ("batch_size",))
 
     fine = sub.add_parser("finetune", help="online DDPG from a warm-started run, with demos")
     fine.add_argument(
@@ -223,8 +245,6 @@ def build_parser() -> argparse.ArgumentParser:
     dag.add_argument("--out", required=True, type=Path)
     dag.add_argument("--iterations", type=_positive_int, default=dd.iterations)
     dag.add_argument("--episodes", type=_positive_int, default=dd.episodes, help="per iteration")
-    dag.add_argument("--steps", type=_positive_int, default=dd.bc.steps, help="retraining steps")
-    dag.add_argument("--batch-size", type=_positive_int, default=dd.bc.batch_size)
     dag.add_argument("--fallback-step", type=float, default=dd.fallback_step)
     dag.add_argument("--family", default=dd.family, choices=TRAIN_FAMILIES)
     dag.add_argument("--eval-episodes", type=_nonneg_int, default=dd.eval_episodes)
@@ -364,7 +384,7 @@ def _pretrain(args) -> None:
     from toolkit.agents.bc import pretrain
     from toolkit.agents.configuration import NetworkConfig
 
-    cfg = _bc_config(args, args.steps)
+    cfg = _bc_config(args)
     if args.init is not None:
         from toolkit.agents import checkpoint as ck
 
@@ -396,28 +416,11 @@ def _online_config(args, with_demos: bool):
     from toolkit.agents.ddpg import DDPGConfig
     from toolkit.agents.online import OnlineConfig
 
-    extra = {}
-    if with_demos:
-        extra = {
-            "demo_ratio": args.demo_ratio,
-            "actor_warmup": args.actor_warmup,
-        }
-    return OnlineConfig(
-        env_steps=args.env_steps,
-        family=args.family,
-        eval_family=args.eval_family,
-        eval_every=args.eval_every,
-        eval_episodes=args.eval_episodes,
-        noise=args.noise,
-        noise_sigma=args.noise_sigma,
-        seed=args.seed,
-        end_to_end=args.end_to_end,
-        camera=args.camera,
-        ddpg=DDPGConfig(
-            batch_size=args.batch_size, bc_weight=args.bc_weight if with_demos else 0.0
-        ),
-        **extra,
+    ddpg = from_flags(
+        DDPGConfig, args, ("batch_size", "bc_weight") if with_demos else ("batch_size",)
     )
+    names = ONLINE_FLAGS + (ONLINE_DEMO_FLAGS if with_demos else ())
+    return from_flags(OnlineConfig, args, names, ddpg=ddpg)
 
 
 def _report_online(out, r) -> None:
@@ -443,20 +446,10 @@ def _scratch(args) -> None:
     _report_online(args.out, scratch(args.out, _online_config(args, False), net))
 
 
-def _bc_config(args, steps: int):
+def _bc_config(args):
     from toolkit.agents.bc import BCConfig
 
-    return BCConfig(
-        steps=steps,
-        batch_size=args.batch_size,
-        seed=args.seed,
-        lr=args.lr,
-        window=args.window,
-        precision=args.precision,
-        augment=args.augment,
-        schedule=args.schedule,
-        keep=args.keep,
-    )
+    return from_flags(BCConfig, args, BC_FLAGS, seed=args.seed)
 
 
 def _dagger(args) -> None:
@@ -470,7 +463,7 @@ def _dagger(args) -> None:
         workers=args.workers,
         seed=args.seed,
         eval_episodes=args.eval_episodes,
-        bc=_bc_config(args, args.steps),
+        bc=_bc_config(args),
         backend=args.backend,
         ray_address=args.ray_address,
     )

@@ -72,10 +72,15 @@ class OnlineConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
                 raise ConfigError(f"OnlineConfig.{name} must be a positive integer, got {value!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(
+                f"OnlineConfig.seed must be a non-negative integer, got {self.seed!r}"
+            )
         for name in ("family", "eval_family"):
             if getattr(self, name) not in FAMILIES:
                 raise ConfigError(
-                    f"{name} must be one of {', '.join(FAMILIES)}, got {getattr(self, name)!r}"
+                    f"OnlineConfig.{name} must be one of {', '.join(FAMILIES)}, "
+                    f"got {getattr(self, name)!r}"
                 )
         if not 0 <= self.demo_ratio <= 1:
             raise ConfigError(f"OnlineConfig.demo_ratio must be in [0, 1], got {self.demo_ratio!r}")
