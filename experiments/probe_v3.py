@@ -4,7 +4,8 @@ does a longer, decaying BC schedule help? Every arm flies the same suite scenes.
 Arms (all from study v2's data, seed 0):
   bc            study v2's BC (3000 steps, Adam 3e-4 constant, best validation weights)
   dagger        study v2's DAgger (2 iterations, retrained at 3e-4, best validation weights)
-  dagger-fix    the same flights' recipe, retrained at 1e-4 with warm-up + cosine, last weights
+  dagger-fix    DAgger retrained at 1e-4 with warm-up + cosine, last weights (-it1: its
+                first iteration, held-out suite only)
   retrain-demos the control: that retraining recipe on the demos alone, from bc
   bc-cosine     BC for 6000 steps, 3e-4 with warm-up + cosine decay
 
@@ -17,9 +18,11 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
+
 from experiments.study_v2 import ROOT, SUITES, toolkit
 
-ARMS = ("straight", "bc", "dagger", "dagger-fix", "retrain-demos", "bc-cosine")
+ARMS = ("straight", "bc", "dagger", "dagger-fix-it1", "dagger-fix", "retrain-demos", "bc-cosine")
 
 
 def run_probes(study: Path, out: Path, episodes: int, workers: int) -> dict[str, str]:
@@ -37,12 +40,13 @@ def run_probes(study: Path, out: Path, episodes: int, workers: int) -> dict[str,
         "straight": "straight",
         "bc": str(bc),
         "dagger": str(study / "dagger-s0"),
+        "dagger-fix-it1": str(out / "dagger-fix" / "iter-1" / "policy"),
         "dagger-fix": str(out / "dagger-fix"),
         "retrain-demos": str(out / "retrain-demos"),
         "bc-cosine": str(out / "bc-cosine"),
     }
     for arm, policy in policies.items():
-        for suite in SUITES:
+        for suite in ("heldout",) if arm.endswith("-it1") else SUITES:
             where = out / "eval" / arm / suite
             if not (where / "results.json").exists():
                 toolkit("eval", "--policy", policy, "--suite", suite, "--episodes", str(episodes),
@@ -68,9 +72,37 @@ def outcomes(eval_dir: Path) -> dict:
     }
 
 
-def write_table(out: Path, docs: Path) -> Path:
+def offline_mse(study: Path, out: Path, samples: int = 1500) -> dict:
+    """BC loss (MSE to the expert's label) of BC, the control and DAgger's first retrain, on
+    BC's held-out demo episodes and on the learner states of DAgger's first flights."""
+    from toolkit.agents.bc import evaluate
+    from toolkit.agents.policy import load_actor
+    from toolkit.datasets.memory import FrameStore, TransitionSampler
+
+    demos = FrameStore.load(study / "demos")
+    flights = FrameStore.load(out / "dagger-fix" / "iter-1" / "flights")
+    val = demos.split_episodes(0.1, 0)[1][:samples]
+    learner_states = np.arange(min(samples, len(flights)))
+    runs = {
+        "bc": study / "bc-s0",
+        "retrain-demos": out / "retrain-demos",
+        "dagger-fix-it1": out / "dagger-fix" / "iter-1" / "policy",
+    }
+    result = {}
+    for arm, run in runs.items():
+        actor, norm, _ = load_actor(run)
+        result[arm] = {
+            "demo_val": evaluate(actor, TransitionSampler(demos, val), val, norm, 256),
+            "learner_states": evaluate(
+                actor, TransitionSampler(flights, learner_states), learner_states, norm, 256
+            ),
+        }
+    return result
+
+
+def write_table(out: Path, docs: Path, study: Path) -> Path:
     data = {arm: outcomes(out / "eval" / arm) for arm in ARMS if (out / "eval" / arm).exists()}
-    rows = list(next(iter(data.values()))["rows"])
+    rows = list(data["bc"]["rows"])
     short = [r.split("/")[-1] for r in rows]
     lines = [
         "| arm | " + " | ".join(short) + " | held-out mean | crashes into bounds |",
@@ -78,12 +110,22 @@ def write_table(out: Path, docs: Path) -> Path:
     ]
     for arm, d in data.items():
         held = [v for r, v in d["rows"].items() if r.startswith("heldout/")]
-        cells = " | ".join(f"{100 * d['rows'].get(r, float('nan')):.0f}%" for r in rows)
+        cells = " | ".join(f"{100 * d['rows'][r]:.0f}%" if r in d["rows"] else "" for r in rows)
         lines.append(
             f"| {arm} | {cells} | {100 * sum(held) / max(len(held), 1):.0f}% | "
             f"{d['out_of_bounds']}/{d['crashes']} |"
         )
-    (docs / "probe_v3.json").write_text(json.dumps(data, indent=1) + "\n")
+    mse = offline_mse(study, out)
+    lines += [
+        "",
+        "BC loss (MSE to the expert's label) on BC's held-out demo episodes and on the learner",
+        "states of DAgger's first flights:",
+        "",
+        "| run | held-out demos | learner states |",
+        "|---|---|---|",
+        *(f"| {arm} | {m['demo_val']:.4f} | {m['learner_states']:.4f} |" for arm, m in mse.items()),
+    ]
+    (docs / "probe_v3.json").write_text(json.dumps({"arms": data, "offline_mse": mse}, indent=1))
     path = docs / "probe_v3.md"
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -100,7 +142,7 @@ def main() -> None:
     args = p.parse_args()
     if not args.table_only:
         run_probes(args.study, args.out, args.episodes, args.workers)
-    print(write_table(args.out, args.docs))
+    print(write_table(args.out, args.docs, args.study))
 
 
 if __name__ == "__main__":

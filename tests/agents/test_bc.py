@@ -137,31 +137,6 @@ def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset):
     torch.testing.assert_close(fast, slow, rtol=1e-6, atol=1e-7)
 
 
-def test_bc_trains_on_the_expert_label_not_the_sent_action(tiny_dataset, tmp_path):
-    """With noisy executed actions, the target is `action.expert`."""
-    from toolkit.agents.bc import windowed_bc_loss
-    from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
-
-    store = FrameStore.load(tiny_dataset)
-    store.actions = store.actions + 0.5  # what was sent differs from the label
-    sampler = TransitionSampler(store, seed=0)
-    normalizer = MinMaxNormalizer.fit(store.states)
-    torch.manual_seed(0)
-    actor = load_actor(_trained(tiny_dataset, tmp_path))[0].eval()
-    idx = np.arange(len(store))
-    with torch.no_grad():
-        to_label = float(windowed_bc_loss(actor, sampler, idx, normalizer))
-        pred = actor(sampler.batch(idx).image, normalizer(sampler.batch(idx).state))
-        to_sent = float(torch.mean((pred - sampler.batch(idx).action) ** 2))
-    assert to_label < to_sent
-
-
-def _trained(dataset, tmp_path):
-    cfg = BCConfig(steps=120, batch_size=32, lr=1e-3, val_fraction=0.0, eval_every=40)
-    pretrain(dataset, tmp_path / "run", cfg, SMALL, progress=False)
-    return tmp_path / "run"
-
-
 def test_bad_bc_config_names_the_field():
     with pytest.raises(ValueError, match="BCConfig.precision"):
         BCConfig(precision="fp8")

@@ -179,7 +179,7 @@ def test_action_noise_perturbs_the_executed_command_and_keeps_clean_labels(tiny_
     assert noisy.scenes[0] == clean.scenes[0]  # same scene seeds, different flights
     assert not np.array_equal(noisy.states[:20], clean.states[:20])
     assert validate(out)["episodes"] == 2
-    with pytest.raises(ValueError, match="--action-noise"):
+    with pytest.raises(ValueError, match="CollectConfig.action_noise"):
         CollectConfig(episodes=1, action_noise=-0.1)
 
 
