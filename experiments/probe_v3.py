@@ -119,7 +119,8 @@ def write_table(out: Path, docs: Path, study: Path) -> Path:
     lines += [
         "",
         "BC loss (MSE to the expert's label) on BC's held-out demo episodes and on the learner",
-        "states of DAgger's first flights:",
+        "states of DAgger's first flights (retrain-demos drew its own split, seed 1, so some of",
+        "BC's held-out episodes were in its training data; the others never saw them):",
         "",
         "| run | held-out demos | learner states |",
         "|---|---|---|",

@@ -56,7 +56,13 @@ def _rows(evals: list[Path]) -> dict:
     return rows
 
 
-def ship(run: Path, dest: Path, evals: list[Path], baseline: list[Path] = ()) -> Path:
+def ship(
+    run: Path,
+    dest: Path,
+    evals: list[Path],
+    baseline: list[Path] = (),
+    source: str = "the results study (`docs/results.md`)",
+) -> Path:
     from toolkit.agents.checkpoint import NORMALIZER, read_config
     from toolkit.agents.policy import load_policy
 
@@ -105,7 +111,7 @@ def ship(run: Path, dest: Path, evals: list[Path], baseline: list[Path] = ()) ->
                 f"| {row} | {s['episodes']} | {100 * s['success_rate']:.0f}% | "
                 f"{100 * s['collision_rate']:.0f}% | {s['spl']:.2f} | {base} |"
             )
-        lines += ["", "Numbers from the results study (`docs/results.md`), raycast camera.", ""]
+        lines += ["", f"Numbers from {source}, raycast camera, 20 episodes per row.", ""]
     lines += [
         "## Provenance",
         "",
@@ -127,11 +133,12 @@ def main() -> None:
     p.add_argument(
         "--baseline", type=Path, nargs="*", default=(), help="the straight line's, same suites"
     )
+    p.add_argument("--source", default="the results study (`docs/results.md`)")
     args = p.parse_args()
     evals = args.evals
     if evals is None:
         evals = sorted((args.run.parent / "eval").glob(f"{args.run.name}_*"))
-    print(ship(args.run.resolve(), args.dest.resolve(), evals, args.baseline))
+    print(ship(args.run.resolve(), args.dest.resolve(), evals, args.baseline, args.source))
 
 
 if __name__ == "__main__":
