@@ -115,3 +115,10 @@ def test_internal_errors_keep_their_traceback(monkeypatch, tmp_path):
     with pytest.raises(ValueError, match="internal bug"):
         main(["eval", "--policy", "straight", "--suite", "train", "--episodes", "1",
               "--out", str(tmp_path / "e")])  # fmt: skip
+
+
+def test_negative_seeds_are_refused_by_the_configs(cli_error, tmp_path):
+    for argv in (["pretrain", "--dataset", "d"], ["warmstart", "--dataset", "d", "--init", "i"],
+                 ["scratch"]):  # fmt: skip
+        err = cli_error([*argv, "--seed", "-2", "--out", str(tmp_path / argv[0])])
+        assert err == "toolkit: error: --seed must be a non-negative integer, got -2"

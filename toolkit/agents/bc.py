@@ -57,6 +57,8 @@ class BCConfig:
                 raise ConfigError(f"BCConfig.{name} must be a positive integer, got {value!r}")
         if not (math.isfinite(self.lr) and self.lr > 0):
             raise ConfigError(f"BCConfig.lr must be positive, got {self.lr!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"BCConfig.seed must be a non-negative integer, got {self.seed!r}")
         if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 0:
             raise ConfigError(
                 f"BCConfig.window must be a non-negative integer, got {self.window!r}"

@@ -34,6 +34,10 @@ class WarmstartConfig:
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     def __post_init__(self) -> None:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(
+                f"WarmstartConfig.seed must be a non-negative integer, got {self.seed!r}"
+            )
         for name in ("steps", "eval_every"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
