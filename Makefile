@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results lint clean
+.PHONY: venv test demo bench results probe lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -29,6 +29,10 @@ bench: $(STAMP)
 # The results study v2 (about 35 minutes on 2 cores; resumes where it stopped): docs/results.md.
 results: $(STAMP)
 	$(VENV)/bin/python -m experiments.study_v2
+
+# Round-3 probes on the study's seed-0 runs (needs `make results` first): docs/probe_v3.md.
+probe: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v3
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

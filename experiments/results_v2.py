@@ -143,6 +143,16 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     evals = [(arm, {"suites": pooled[arm]["rows"]}) for arm in ARMS if pooled[arm]["rows"]]
     chart = bar_chart(evals, docs / "figures" / "success_v2.png")
     lines += ["", f"![success per row]({chart.relative_to(docs)})", ""]
+    if (docs / "probe_v3.md").exists():
+        lines += [
+            "## Round-3 probes",
+            "",
+            "Why DAgger lowered success, and what a longer or continued BC schedule buys:",
+            "[`probe_v3.md`](probe_v3.md) (`python -m experiments.probe_v3`, seed 0, the same",
+            "scenes). The drop comes with the DAgger flights, not the retraining recipe; the",
+            "shipped model is that probe's `retrain-demos` arm.",
+            "",
+        ]
     (docs / "results.json").write_text(
         json.dumps(
             {
