@@ -32,6 +32,7 @@ DIR_OUT = {
     "dagger": ["dagger", "--dataset", "{data}", "--init", "{bc}"],
     "eval": ["eval", "--policy", "straight", "--suite", "train", "--episodes", "1"],
     "report": ["report", "{bc}"],
+    "demo": ["demo"],
 }
 
 
@@ -93,6 +94,11 @@ def test_policy_and_report_inputs(runs, tiny_dataset, cli_error, tmp_path):
     assert "nothing" in err
     err = cli_error(["dataset", "merge", str(runs / "bc"), str(tiny_dataset)])
     assert "exists and is not empty" in err
+    for sub in ("info", "validate"):
+        assert "not a LeRobot v3 dataset" in cli_error(["dataset", sub, str(tmp_path / "none")])
+    err = cli_error(["dataset", "export", str(tmp_path / "none"), str(tmp_path / "x.h5"),
+                     "--format", "robomimic"])  # fmt: skip
+    assert "not a LeRobot v3 dataset" in err
 
 
 def test_library_errors_name_fields_and_the_cli_names_flags(cli_error, tmp_path):

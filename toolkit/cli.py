@@ -36,7 +36,17 @@ ONLINE_FLAGS = (
 ONLINE_DEMO_FLAGS = ("demo_ratio", "actor_warmup")
 BC_FLAGS = ("steps", "batch_size", "lr", "window", "precision", "augment", "schedule", "keep")
 # Subcommands whose --out is a directory they create and write into.
-DIR_OUT = ("collect", "pretrain", "warmstart", "finetune", "scratch", "dagger", "eval", "report")
+DIR_OUT = (
+    "collect",
+    "pretrain",
+    "warmstart",
+    "finetune",
+    "scratch",
+    "dagger",
+    "eval",
+    "report",
+    "demo",
+)
 # Flags whose names are not their config field's.
 FLAG_OF_FIELD = {"mc_lower_bound": "--no-mc-bound", "use_gru": "--no-gru"}
 
