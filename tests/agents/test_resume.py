@@ -71,22 +71,23 @@ def _check_resume(stage, data, tmp_path, init=None) -> Path:
 
 
 @pytest.fixture(scope="module")
-def chain(tiny_dataset, tmp_path_factory):
-    """pretrain -> warmstart -> finetune, each resumed once after kill -9."""
-    return {"data": tiny_dataset, "tmp": tmp_path_factory.mktemp("resume")}
+def resumed_bc(tiny_dataset, tmp_path_factory) -> Path:
+    """The pretrain check; its uninterrupted run starts the warm-start check."""
+    return _check_resume("pretrain", tiny_dataset, tmp_path_factory.mktemp("bc"))
 
 
-def test_pretrain_resumes_bit_identical_after_kill_9(chain):
-    chain["bc"] = _check_resume("pretrain", chain["data"], chain["tmp"])
+@pytest.fixture(scope="module")
+def resumed_ws(tiny_dataset, resumed_bc, tmp_path_factory) -> Path:
+    return _check_resume("warmstart", tiny_dataset, tmp_path_factory.mktemp("ws"), resumed_bc)
 
 
-def test_warmstart_resumes_bit_identical_after_kill_9(chain):
-    if "bc" not in chain:
-        pytest.skip("needs the pretrain run")
-    chain["ws"] = _check_resume("warmstart", chain["data"], chain["tmp"], chain["bc"])
+def test_pretrain_resumes_bit_identical_after_kill_9(resumed_bc):
+    assert (resumed_bc / "actor.safetensors").exists()
 
 
-def test_finetune_resumes_bit_identical_after_kill_9(chain):
-    if "ws" not in chain:
-        pytest.skip("needs the warmstart run")
-    _check_resume("finetune", chain["data"], chain["tmp"], chain["ws"])
+def test_warmstart_resumes_bit_identical_after_kill_9(resumed_ws):
+    assert (resumed_ws / "critic.safetensors").exists()
+
+
+def test_finetune_resumes_bit_identical_after_kill_9(tiny_dataset, resumed_ws, tmp_path):
+    _check_resume("finetune", tiny_dataset, tmp_path, resumed_ws)
