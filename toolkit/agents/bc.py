@@ -22,7 +22,7 @@ from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.networks import Actor
 from toolkit.agents.numerics import flush_denormals
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
-from toolkit.utils.errors import ConfigError
+from toolkit.utils.errors import ConfigError, require_int
 from toolkit.utils.plotting import line_plot
 
 
@@ -57,8 +57,7 @@ class BCConfig:
                 raise ConfigError(f"BCConfig.{name} must be a positive integer, got {value!r}")
         if not (math.isfinite(self.lr) and self.lr > 0):
             raise ConfigError(f"BCConfig.lr must be positive, got {self.lr!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"BCConfig.seed must be a non-negative integer, got {self.seed!r}")
+        require_int(self, "seed", 0)
         if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 0:
             raise ConfigError(
                 f"BCConfig.window must be a non-negative integer, got {self.window!r}"

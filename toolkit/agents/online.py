@@ -36,7 +36,7 @@ from toolkit.datasets.normalize import arena_normalizer
 from toolkit.sim.camera import CAMERAS
 from toolkit.sim.families import FAMILIES, sample_scene
 from toolkit.sim.rollout import run_episode
-from toolkit.utils.errors import ConfigError
+from toolkit.utils.errors import ConfigError, require_int
 
 NOISES = ("gaussian", "ou")
 
@@ -72,10 +72,7 @@ class OnlineConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
                 raise ConfigError(f"OnlineConfig.{name} must be a positive integer, got {value!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(
-                f"OnlineConfig.seed must be a non-negative integer, got {self.seed!r}"
-            )
+        require_int(self, "seed", 0)
         for name in ("family", "eval_family"):
             if getattr(self, name) not in FAMILIES:
                 raise ConfigError(

@@ -21,7 +21,7 @@ from toolkit.agents.networks import Critic
 from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.policy import load_actor
 from toolkit.datasets.memory import FrameStore
-from toolkit.utils.errors import ConfigError
+from toolkit.utils.errors import ConfigError, require_int
 from toolkit.utils.plotting import line_plot
 
 
@@ -34,10 +34,7 @@ class WarmstartConfig:
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)
 
     def __post_init__(self) -> None:
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(
-                f"WarmstartConfig.seed must be a non-negative integer, got {self.seed!r}"
-            )
+        require_int(self, "seed", 0)
         for name in ("steps", "eval_every"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value <= 0:

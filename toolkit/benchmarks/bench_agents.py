@@ -38,14 +38,7 @@ from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSamp
 
 def _rate(fn, batch: int, seconds: float, repeats: int) -> float:
     fn()
-    rates = []
-    for _ in range(repeats):
-        n, t0 = 0, time.perf_counter()
-        while time.perf_counter() - t0 < seconds:
-            fn()
-            n += batch
-        rates.append(n / (time.perf_counter() - t0))
-    return statistics.median(rates)
+    return statistics.median(_rate_once(fn, batch, seconds) for _ in range(repeats))
 
 
 def _interleaved(ours, bare, batch: int, seconds: float, repeats: int) -> tuple[float, float]:

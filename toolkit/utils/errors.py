@@ -6,3 +6,11 @@ class ConfigError(ValueError):
     `SomeConfig.field` with the bad value; the CLI rewrites that to the flag's name and
     reports it in one line (exit status 2). Other ValueErrors are bugs and keep their
     traceback."""
+
+
+def require_int(config, name: str, minimum: int) -> None:
+    """Raise ConfigError unless `config.name` is an int (not a bool) of at least `minimum`."""
+    value = getattr(config, name)
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        kind = "a positive" if minimum > 0 else "a non-negative"
+        raise ConfigError(f"{type(config).__name__}.{name} must be {kind} integer, got {value!r}")
