@@ -38,6 +38,7 @@ class Scale:
     eval_episodes: int = 20
     seeds: tuple[int, ...] = (0, 1)
     lr: float = 3e-4
+    schedule: str = "cosine"
 
 
 SCALES = {
@@ -63,7 +64,7 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
                     "--out", str(part), "--action-noise", str(s.noise), *w)  # fmt: skip
             parts.append(str(part))
         toolkit("dataset", "merge", str(demos), *parts)
-    train = ["--lr", str(s.lr)]
+    train = ["--lr", str(s.lr), "--schedule", s.schedule]
     runs = {"straight": ["straight"], "expert": ["expert"], "bc": [], "dagger": []}
     for seed in s.seeds:
         bc, dg = out / f"bc-s{seed}", out / f"dagger-s{seed}"
@@ -72,7 +73,7 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
         toolkit("dagger", "--init", str(bc), "--dataset", str(demos), "--out", str(dg),
                 "--iterations", str(s.dagger_iterations), "--episodes", str(s.dagger_episodes),
                 "--steps", str(s.dagger_steps), "--family", "cylinders", "--eval-episodes", "0",
-                "--seed", str(seed), *train, *w)  # fmt: skip
+                "--seed", str(seed), *w)  # fmt: skip; retraining keeps DaggerConfig's recipe
         runs["bc"].append(str(bc))
         runs["dagger"].append(str(dg))
     # The per-iteration curve: every DAgger iteration's policy on the held-out suite

@@ -117,7 +117,7 @@ def test_bad_runs_and_checkpoints(tiny_dataset, tmp_path, capsys):
 def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset):
     """Encoding each distinct frame once is only a speed-up: in fp32 with BatchNorm in eval
     mode the loss is the per-sample one, windows crossing episode starts included."""
-    from toolkit.agents.bc import bc_loss, window_targets, windowed_bc_loss
+    from toolkit.agents.losses import bc_loss, window_targets, windowed_bc_loss
     from toolkit.agents.networks import Actor
     from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
 

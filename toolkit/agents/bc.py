@@ -15,14 +15,14 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from safetensors.torch import save_file
 
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
+from toolkit.agents.losses import bc_loss, window_targets, windowed_bc_loss
 from toolkit.agents.networks import Actor
 from toolkit.agents.numerics import flush_denormals
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
-from toolkit.utils.errors import ConfigError, require_int
+from toolkit.utils.errors import ConfigError, require_choice, require_int
 from toolkit.utils.plotting import line_plot
 
 
@@ -52,9 +52,7 @@ class BCConfig:
             "checkpoint_every",
             "max_val_samples",
         ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-                raise ConfigError(f"BCConfig.{name} must be a positive integer, got {value!r}")
+            require_int(self, name, 1)
         if not (math.isfinite(self.lr) and self.lr > 0):
             raise ConfigError(f"BCConfig.lr must be positive, got {self.lr!r}")
         require_int(self, "seed", 0)
@@ -62,16 +60,9 @@ class BCConfig:
             raise ConfigError(
                 f"BCConfig.window must be a non-negative integer, got {self.window!r}"
             )
-        if self.precision not in PRECISIONS:
-            raise ConfigError(
-                f"BCConfig.precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}"
-            )
-        if self.schedule not in SCHEDULES:
-            raise ConfigError(
-                f"BCConfig.schedule must be one of {', '.join(SCHEDULES)}, got {self.schedule!r}"
-            )
-        if self.keep not in KEEPS:
-            raise ConfigError(f"BCConfig.keep must be one of {', '.join(KEEPS)}, got {self.keep!r}")
+        require_choice(self, "precision", PRECISIONS)
+        require_choice(self, "schedule", SCHEDULES)
+        require_choice(self, "keep", KEEPS)
         if not 0 <= self.val_fraction < 1:
             raise ConfigError(f"BCConfig.val_fraction must be in [0, 1), got {self.val_fraction!r}")
 
@@ -103,54 +94,6 @@ def resolve_precision(precision: str) -> str:
     except OSError:  # not Linux: stay exact
         return "fp32"
     return "bf16" if ("avx512_bf16" in flags or "amx_bf16" in flags) else "fp32"
-
-
-def bc_loss(actor: Actor, batch, normalizer: MinMaxNormalizer) -> torch.Tensor:
-    return torch.mean((actor(batch.image, normalizer(batch.state)) - batch.expert_action) ** 2)
-
-
-def augment_frames(x: torch.Tensor) -> torch.Tensor:
-    """Camera-like perturbations of float frames (N, 1, H, W) in [0, 1]: brightness and
-    contrast (+-15%), sensor noise (std 0.02) and shifts of up to 4 pixels."""
-    n = len(x)
-    gain = 1 + 0.15 * (2 * torch.rand(n, 1, 1, 1) - 1)
-    mean = x.mean(dim=(2, 3), keepdim=True)
-    contrast = 1 + 0.15 * (2 * torch.rand(n, 1, 1, 1) - 1)
-    x = (x - mean) * contrast + mean * gain
-    x = x + 0.02 * torch.randn_like(x)
-    dy, dx = (int(v) for v in torch.randint(-4, 5, (2,)))
-    x = torch.roll(x, shifts=(dy, dx), dims=(2, 3))
-    return x.clamp(0, 1)
-
-
-def window_targets(store: FrameStore, starts: np.ndarray, length: int) -> np.ndarray:
-    """Frame indices of windows [i, i + length) cut at each episode's end."""
-    idx = starts[:, None] + np.arange(length)[None, :]
-    keep = idx <= store.ends[store.episode_index[starts]][:, None] - 1
-    return idx[keep]
-
-
-def windowed_bc_loss(
-    actor: Actor,
-    sampler: TransitionSampler,
-    targets: np.ndarray,
-    normalizer: MinMaxNormalizer,
-    augment: bool = False,
-) -> torch.Tensor:
-    """The BC loss over `targets`, encoding each distinct frame of their 4-stacks once (a
-    batch of windows shares 3 of every 4 frames), then running the GRU over index windows.
-    With BatchNorm in eval mode it equals `bc_loss` on the same targets exactly."""
-    trunk = actor.trunk
-    stacks = sampler.store.stack_indices(targets)
-    unique, inverse = np.unique(stacks, return_inverse=True)
-    x = trunk.to_float(sampler.frames[torch.from_numpy(unique)]).unsqueeze(1)
-    if augment:
-        x = augment_frames(x)
-    feats = trunk.encoder(x)[torch.from_numpy(inverse.reshape(stacks.shape))]
-    t = torch.from_numpy(targets)
-    state = normalizer(sampler.states[t])
-    pred = actor.from_trunk(trunk.from_features(feats), state)
-    return torch.mean((pred.float() - sampler.expert_actions[t]) ** 2)
 
 
 @torch.no_grad()
@@ -202,10 +145,7 @@ def pretrain(
         else (np.arange(len(store)), np.arange(0))
     )
     normalizer = init_normalizer if init is not None else MinMaxNormalizer.fit(store.states)
-    save_file(
-        {k: torch.from_numpy(v) for k, v in normalizer.state_dict().items()},
-        str(out / ck.NORMALIZER),
-    )
+    ck.save_normalizer(out, normalizer)
 
     torch.manual_seed(cfg.seed)
     actor = Actor(net)
@@ -217,36 +157,9 @@ def pretrain(
     val_idx = (
         np.sort(val_rng.permutation(val_idx)[: cfg.max_val_samples]) if len(val_idx) else val_idx
     )
-    step, best, bad = 0, math.inf, 0
-
-    saved = ck.read_checkpoint(out)
-    if saved is not None:
-        tensors, meta = saved
-        actor.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("actor.")})
-        ck.restore_optimizer(opt, tensors, meta["optimizer"], "opt")
-        ck.set_rng_state(sampler.rng, meta["sampler_rng"])
-        torch.set_rng_state(tensors["torch_rng"])
-        step, best, bad = meta["step"], meta["best"], meta["bad"]
-        ck.truncate_metrics(out, step)
-    elif (out / ck.METRICS).exists():
-        (out / ck.METRICS).unlink()
-
-    def save_state():
-        tensors = {f"actor.{k}": v for k, v in actor.state_dict().items()}
-        opt_t, opt_meta = ck.optimizer_tensors(opt, "opt")
-        tensors.update(opt_t)
-        tensors["torch_rng"] = torch.get_rng_state()
-        ck.write_checkpoint(
-            out,
-            tensors,
-            {
-                "step": step,
-                "best": best,
-                "bad": bad,
-                "optimizer": opt_meta,
-                "sampler_rng": ck.rng_state(sampler.rng),
-            },
-        )
+    state = ck.TrainingState({"actor": actor}, {"opt": opt}, {"sampler": sampler.rng})
+    meta = state.restore(out) or {"step": 0, "best": math.inf, "bad": 0}
+    step, best, bad = meta["step"], meta["best"], meta["bad"]
 
     actor.train()
     bar = tqdm(total=cfg.steps, initial=step, desc="pretrain", unit="step", disable=not progress)
@@ -303,7 +216,7 @@ def pretrain(
             if bad >= cfg.patience:
                 stopped_early = True
         if step % cfg.checkpoint_every == 0 or step == cfg.steps or stopped_early:
-            save_state()
+            state.save(out, step, best=best, bad=bad)
         if stopped_early:
             break
     bar.close()

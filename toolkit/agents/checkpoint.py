@@ -1,18 +1,26 @@
 """Run directories: `config.json`, weights as `*.safetensors` (never pickle), the
-normalisation stats, `metrics.jsonl`, and a resumable `checkpoint/` written atomically."""
+normalisation stats, `metrics.jsonl`, and a resumable `checkpoint/` written atomically.
+
+Every trainer resumes the same way: it names what a checkpoint must hold in a
+`TrainingState` (modules, optimizers, numpy generators, replay buffers), calls
+`restore(run)` once before its loop and `save(run, step=..., **meta)` at its checkpoints.
+"""
 
 from __future__ import annotations
 
 import json
 import os
 import shutil
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
+from toolkit.datasets.normalize import MinMaxNormalizer
 from toolkit.utils.jsonio import read_json
 
 CONFIG = "config.json"
@@ -107,12 +115,78 @@ def read_checkpoint(run: Path) -> tuple[dict, dict] | None:
         ) from None
 
 
-def rng_state(rng: np.random.Generator) -> dict:
-    return rng.bit_generator.state
+class Stateful(Protocol):
+    def state_dict(self) -> dict[str, torch.Tensor]: ...
+
+    def load_state_dict(self, state: dict[str, torch.Tensor]) -> Any: ...
 
 
-def set_rng_state(rng: np.random.Generator, state: dict) -> None:
-    rng.bit_generator.state = state
+def _prefixed(tensors: dict[str, torch.Tensor], name: str) -> dict[str, torch.Tensor]:
+    return {k[len(name) + 1 :]: v for k, v in tensors.items() if k.startswith(name + ".")}
+
+
+@dataclass
+class TrainingState:
+    """What a run must save to resume bit for bit. `modules` and `buffers` (anything with
+    `state_dict`/`load_state_dict` of tensors) and `optimizers` are saved under their
+    names; `rngs` are numpy generators; torch's global generator always comes along."""
+
+    modules: dict[str, Stateful] = field(default_factory=dict)
+    optimizers: dict[str, torch.optim.Optimizer] = field(default_factory=dict)
+    rngs: dict[str, np.random.Generator] = field(default_factory=dict)
+    buffers: dict[str, Stateful] = field(default_factory=dict)
+
+    def save(self, run: Path, step: int, **meta) -> None:
+        """Checkpoint at progress `step` (metrics rows past it are dropped on resume)."""
+        tensors = {
+            f"{name}.{k}": v
+            for name, m in {**self.modules, **self.buffers}.items()
+            for k, v in m.state_dict().items()
+        }
+        optimizers = {}
+        for name, opt in self.optimizers.items():
+            opt_tensors, optimizers[name] = optimizer_tensors(opt, name)
+            tensors.update(opt_tensors)
+        tensors["torch_rng"] = torch.get_rng_state()
+        rngs = {name: rng.bit_generator.state for name, rng in self.rngs.items()}
+        meta = {**meta, "step": step, "optimizers": optimizers, "rngs": rngs}
+        write_checkpoint(run, tensors, meta)
+
+    def restore(self, run: Path) -> dict | None:
+        """Load the last checkpoint into the state and return its meta, or None when the
+        run starts fresh (its stale metrics are then removed)."""
+        saved = read_checkpoint(run)
+        if saved is None:
+            (run / METRICS).unlink(missing_ok=True)
+            return None
+        tensors, meta = saved
+        for name, m in {**self.modules, **self.buffers}.items():
+            m.load_state_dict(_prefixed(tensors, name))
+        for name, opt in self.optimizers.items():
+            restore_optimizer(opt, tensors, meta["optimizers"][name], name)
+        for name, rng in self.rngs.items():
+            rng.bit_generator.state = meta["rngs"][name]
+        torch.set_rng_state(tensors["torch_rng"])
+        truncate_metrics(run, meta["step"])
+        return meta
+
+
+def save_normalizer(run: Path, normalizer: MinMaxNormalizer) -> None:
+    save_file(
+        {k: torch.from_numpy(v) for k, v in normalizer.state_dict().items()},
+        str(run / NORMALIZER),
+    )
+
+
+def load_normalizer(run: Path) -> MinMaxNormalizer:
+    path = run / NORMALIZER
+    if not path.exists():
+        raise CheckpointError(f"{path}: missing")
+    try:
+        state = load_file(str(path))
+    except (SafetensorError, OSError) as e:
+        raise CheckpointError(f"{path}: corrupt normaliser ({e})") from None
+    return MinMaxNormalizer.from_state_dict({k: v.numpy() for k, v in state.items()})
 
 
 def append_metrics(run: Path, row: dict) -> None:

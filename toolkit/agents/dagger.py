@@ -25,7 +25,7 @@ import numpy as np
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.bc import BCConfig, pretrain
 from toolkit.sim.families import TRAIN_FAMILIES
-from toolkit.utils.errors import ConfigError
+from toolkit.utils.errors import ConfigError, require_int
 from toolkit.utils.plotting import line_plot
 
 RUN_FILES = ("actor.safetensors", ck.NORMALIZER)
@@ -50,9 +50,7 @@ class DaggerConfig:
 
     def __post_init__(self) -> None:
         for name in ("iterations", "episodes", "workers"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"DaggerConfig.{name} must be a positive integer, got {value!r}")
+            require_int(self, name, 1)
         if not (isinstance(self.eval_episodes, int) and self.eval_episodes >= 0):
             raise ConfigError(
                 f"DaggerConfig.eval_episodes must be >= 0, got {self.eval_episodes!r}"

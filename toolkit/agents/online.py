@@ -1,11 +1,13 @@
 """Online DDPG: `toolkit finetune` (from a warm-started run, with a demo buffer) and
 `toolkit scratch` (the paper's DDPG from random initialisation, no demos), one loop.
 
-Read top to bottom: reset an episode, act with exploration noise, step the env, store the
-episode's features when it ends, update once per env step (critic only during the
-actor-frozen warm-up), evaluate on a held-out family now and then, checkpoint at episode
-boundaries. Episode k's scene comes from `SeedSequence(seed, spawn_key=(k,))`, so a run
-resumed from its checkpoint continues exactly as the uninterrupted run would have.
+`train_online` reads top to bottom: each episode is flown by the shared loop
+(`run_episode`) with the actor plus exploration noise; after every env step the learner
+updates once from a `DemoMix` batch (critic only during the actor-frozen warm-up), and
+now and then the policy is evaluated on a held-out family; the episode then goes into
+the online buffer and a checkpoint is taken at episode boundaries. Episode k's scene
+comes from `SeedSequence(seed, spawn_key=(k,))`, so a run resumed from its checkpoint
+continues exactly as the uninterrupted run would have.
 """
 
 from __future__ import annotations
@@ -20,25 +22,19 @@ import torch
 
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
-from toolkit.agents.ddpg import (
-    DDPGConfig,
-    Learner,
-    act_from_rows,
-    demo_replay,
-)
+from toolkit.agents.ddpg import DDPGConfig, Learner, demo_replay
+from toolkit.agents.exploration import NOISES, Explorer, Noise
 from toolkit.agents.networks import Actor, Critic
 from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.policy import Policy, load_actor
-from toolkit.agents.replay import FeatureBatch, FeatureReplay
+from toolkit.agents.replay import DemoMix, FeatureReplay
 from toolkit.agents.warmstart import build_critic, save_run
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer
 from toolkit.datasets.normalize import arena_normalizer
 from toolkit.sim.camera import CAMERAS
-from toolkit.sim.families import FAMILIES, sample_scene
+from toolkit.sim.families import FAMILIES, seeded_scene
 from toolkit.sim.rollout import run_episode
-from toolkit.utils.errors import ConfigError, require_int
-
-NOISES = ("gaussian", "ou")
+from toolkit.utils.errors import ConfigError, require_choice, require_int
 
 
 @dataclass(frozen=True)
@@ -69,26 +65,14 @@ class OnlineConfig:
             "max_episode_steps",
             "checkpoint_every",
         ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-                raise ConfigError(f"OnlineConfig.{name} must be a positive integer, got {value!r}")
+            require_int(self, name, 1)
         require_int(self, "seed", 0)
         for name in ("family", "eval_family"):
-            if getattr(self, name) not in FAMILIES:
-                raise ConfigError(
-                    f"OnlineConfig.{name} must be one of {', '.join(FAMILIES)}, "
-                    f"got {getattr(self, name)!r}"
-                )
+            require_choice(self, name, FAMILIES)
         if not 0 <= self.demo_ratio <= 1:
             raise ConfigError(f"OnlineConfig.demo_ratio must be in [0, 1], got {self.demo_ratio!r}")
-        if self.noise not in NOISES:
-            raise ConfigError(
-                f"OnlineConfig.noise must be one of {', '.join(NOISES)}, got {self.noise!r}"
-            )
-        if self.camera not in CAMERAS:
-            raise ConfigError(
-                f"OnlineConfig.camera must be one of {', '.join(CAMERAS)}, got {self.camera!r}"
-            )
+        require_choice(self, "noise", NOISES)
+        require_choice(self, "camera", CAMERAS)
         if not (math.isfinite(self.noise_sigma) and self.noise_sigma >= 0):
             raise ConfigError(f"OnlineConfig.noise_sigma must be >= 0, got {self.noise_sigma!r}")
         if self.actor_warmup < 0 or self.learning_starts < 0:
@@ -97,29 +81,8 @@ class OnlineConfig:
             )
 
 
-class Noise:
-    """Gaussian, or Ornstein-Uhlenbeck (reset at each episode start)."""
-
-    def __init__(self, cfg: OnlineConfig, rng: np.random.Generator) -> None:
-        self.cfg, self.rng, self.x = cfg, rng, np.zeros(3)
-
-    def reset(self) -> None:
-        self.x = np.zeros(3)
-
-    def __call__(self) -> np.ndarray:
-        c = self.cfg
-        if c.noise == "gaussian":
-            return self.rng.normal(0.0, c.noise_sigma, 3)
-        self.x = self.x - c.ou_theta * self.x + c.noise_sigma * self.rng.normal(size=3)
-        return self.x
-
-
 def episode_seed(seed: int, k: int) -> int:
     return int(np.random.SeedSequence(seed, spawn_key=(k,)).generate_state(1)[0]) & 0x7FFFFFFF
-
-
-def _cat(a: FeatureBatch, b: FeatureBatch) -> FeatureBatch:
-    return FeatureBatch(*(torch.cat([x, y]) for x, y in zip(a, b, strict=True)))
 
 
 def evaluate(
@@ -137,19 +100,16 @@ def evaluate(
     was_training = actor.training
     policy = Policy(actor, normalizer)
     env = UavAvoidEnv(family=family, max_episode_steps=max_episode_steps, camera=camera)
-    successes, returns = [], []
-    for k in range(episodes):
-        # The scene env.reset(seed=...) would draw, chosen here so the shared loop flies it.
-        draw = int(np.random.default_rng(episode_seed(seed + 10_007, k)).integers(2**31 - 1))
-        ep = run_episode(env, policy, sample_scene(family, draw))
-        successes.append(ep.success)
-        returns.append(ep.ret)
+    episodes_ = [
+        run_episode(env, policy, seeded_scene(family, episode_seed(seed + 10_007, k)))
+        for k in range(episodes)
+    ]
     env.close()
     actor.train(was_training)
     actor.trunk.encoder.eval()
     return {
-        "eval_success": float(np.mean(successes)),
-        "eval_return": float(np.mean(returns)),
+        "eval_success": float(np.mean([ep.success for ep in episodes_])),
+        "eval_return": float(np.mean([ep.ret for ep in episodes_])),
         "eval_family": family,
         "eval_episodes": episodes,
     }
@@ -167,65 +127,24 @@ def train_online(
 
     from toolkit.sim.env import UavAvoidEnv
 
-    actor, normalizer = learner.actor, learner.normalizer
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(cfg.seed)
-    noise = Noise(cfg, np.random.default_rng(cfg.seed + 1))
+    noise = Noise(cfg.noise, cfg.noise_sigma, cfg.ou_theta, np.random.default_rng(cfg.seed + 1))
+    explorer = Explorer(learner, noise)
+    net = learner.actor.cfg
+    probe = learner.rows(np.zeros((1, net.stack, net.height, net.width), np.uint8))
     # An episode of T steps takes T + 1 rows, so 2 * env_steps rows always suffice.
-    probe = learner.rows(
-        np.zeros((1, actor.cfg.stack, actor.cfg.height, actor.cfg.width), np.uint8)
-    )
     online = FeatureReplay(2 * cfg.env_steps + 1, tuple(probe.shape[1:]), probe.dtype)
-    env_steps = episode = 0
-    last_ckpt = 0
-
-    saved = ck.read_checkpoint(out)
-    if saved is not None:
-        tensors, meta = saved
-        for name, module in learner.modules().items():
-            module.load_state_dict(
-                {k[len(name) + 1 :]: v for k, v in tensors.items() if k.startswith(name + ".")}
-            )
-        ck.restore_optimizer(learner.actor_opt, tensors, meta["actor_opt"], "aopt")
-        ck.restore_optimizer(learner.critic_opt, tensors, meta["critic_opt"], "copt")
-        online.load_state_dict({k[7:]: v for k, v in tensors.items() if k.startswith("online.")})
-        ck.set_rng_state(rng, meta["rng"])
-        ck.set_rng_state(noise.rng, meta["noise_rng"])
-        torch.set_rng_state(tensors["torch_rng"])
-        env_steps, episode, last_ckpt = meta["env_steps"], meta["episode"], meta["env_steps"]
-        ck.truncate_metrics(out, env_steps)
-    elif (out / ck.METRICS).exists():
-        (out / ck.METRICS).unlink()
-
-    def save_checkpoint():
-        tensors = {
-            f"{n}.{k}": v for n, m in learner.modules().items() for k, v in m.state_dict().items()
-        }
-        at, ameta = ck.optimizer_tensors(learner.actor_opt, "aopt")
-        ct, cmeta = ck.optimizer_tensors(learner.critic_opt, "copt")
-        tensors.update(at)
-        tensors.update(ct)
-        tensors.update({f"online.{k}": v for k, v in online.state_dict().items()})
-        tensors["torch_rng"] = torch.get_rng_state()
-        ck.write_checkpoint(
-            out,
-            tensors,
-            {
-                "env_steps": env_steps,
-                "episode": episode,
-                "actor_opt": ameta,
-                "critic_opt": cmeta,
-                "rng": ck.rng_state(rng),
-                "noise_rng": ck.rng_state(noise.rng),
-            },
-        )
-
-    env = UavAvoidEnv(family=cfg.family, max_episode_steps=cfg.max_episode_steps, camera=cfg.camera)
-    bar = tqdm(
-        total=cfg.env_steps, initial=env_steps, desc=out.name, unit="step", disable=not progress
+    replay = DemoMix(online, demos, cfg.demo_ratio, cfg.ddpg.batch_size, cfg.learning_starts)
+    state = ck.TrainingState(
+        learner.modules(),
+        {"aopt": learner.actor_opt, "copt": learner.critic_opt},
+        {"rng": rng, "noise_rng": noise.rng},
+        {"online": online},
     )
-    n_demo = int(round(cfg.ddpg.batch_size * cfg.demo_ratio)) if demos is not None else 0
-    next_eval = (env_steps // cfg.eval_every + 1) * cfg.eval_every
+    meta = state.restore(out) or {"step": 0, "episode": 0}
+    env_steps, episode = meta["step"], meta["episode"]
+    last_ckpt = env_steps
     # env_steps_per_s: this process's steps over its time outside evaluation.
     t0, steps0, eval_seconds = time.perf_counter(), env_steps, 0.0
 
@@ -233,8 +152,8 @@ def train_online(
         nonlocal eval_seconds
         start = time.perf_counter()
         row = evaluate(
-            actor,
-            normalizer,
+            learner.actor,
+            learner.normalizer,
             cfg.eval_family,
             cfg.eval_episodes,
             cfg.seed,
@@ -246,77 +165,57 @@ def train_online(
 
     if env_steps == 0:
         ck.append_metrics(out, {"step": 0, **held_out()})
-    while env_steps < cfg.env_steps:
-        # -- one episode ------------------------------------------------------------------
-        obs, _ = env.reset(seed=episode_seed(cfg.seed, episode))
-        noise.reset()
-        feats = [learner.rows(obs["image"][None])[0]]
-        states, actions, rewards = [obs["state"]], [], []
-        done = terminated = False
-        ret = 0.0
-        while not done:
-            with torch.no_grad():
-                stack = torch.stack([feats[max(0, len(feats) - 4 + i)] for i in range(4)])[None]
-                state_n = normalizer(torch.from_numpy(obs["state"]))[None]
-                a = act_from_rows(actor, stack, state_n)[0].numpy()
-            action = np.clip(a + noise(), -1.0, 1.0).astype(np.float32)
-            obs, reward, terminated, truncated, info = env.step(action)
-            done = terminated or truncated
-            feats.append(learner.rows(obs["image"][None])[0])
-            states.append(obs["state"])
-            actions.append(action)
-            rewards.append(reward)
-            ret += reward
-            env_steps += 1
-            bar.update(1)
+    env = UavAvoidEnv(family=cfg.family, max_episode_steps=cfg.max_episode_steps, camera=cfg.camera)
+    bar = tqdm(
+        total=cfg.env_steps, initial=env_steps, desc=out.name, unit="step", disable=not progress
+    )
+    next_eval = (env_steps // cfg.eval_every + 1) * cfg.eval_every
+    trace: list[tuple] = []  # (state, action, reward) of each step of the episode in flight
 
-            # -- learn ------------------------------------------------------------------
-            batch = None
-            if demos is None:
-                if len(online) >= max(cfg.ddpg.batch_size, cfg.learning_starts):
-                    batch = online.sample(rng, cfg.ddpg.batch_size)
-            elif n_demo < cfg.ddpg.batch_size and len(online) >= cfg.ddpg.batch_size - n_demo:
-                batch = online.sample(rng, cfg.ddpg.batch_size - n_demo)
-                if n_demo:
-                    batch = _cat(demos.sample(rng, n_demo), batch)
-            else:  # demos only, until the online buffer can fill its share
-                batch = demos.sample(rng, cfg.ddpg.batch_size)
-            if batch is not None:
-                bc_batch = (
-                    demos.sample(rng, max(n_demo, 1))
-                    if demos is not None and cfg.ddpg.bc_weight > 0
-                    else None
-                )
-                learner.update(
-                    batch,
-                    update_actor=env_steps > cfg.actor_warmup,
-                    bc_batch=bc_batch,
-                )
-            if env_steps >= next_eval or env_steps == cfg.env_steps:
-                row = held_out()
-                training = time.perf_counter() - t0 - eval_seconds
-                row.update(
-                    step=env_steps, env_steps_per_s=(env_steps - steps0) / max(training, 1e-9)
-                )
-                ck.append_metrics(out, row)
-                bar.set_postfix(eval_success=f"{row['eval_success']:.2f}")
-                next_eval += cfg.eval_every
-            if env_steps >= cfg.env_steps:
-                break
-        online.add_episode(torch.stack(feats), states, actions, rewards, terminal=terminated)
+    def learn(obs, action, reward, terminated, truncated, info) -> None:
+        """After each env step: keep it, update once, evaluate when due."""
+        nonlocal env_steps, next_eval
+        trace.append((obs["state"], action, reward))
+        env_steps += 1
+        bar.update(1)
+        batch = replay.sample(rng)
+        if batch is not None:
+            bc_batch = replay.demo_batch(rng) if cfg.ddpg.bc_weight > 0 else None
+            learner.update(batch, update_actor=env_steps > cfg.actor_warmup, bc_batch=bc_batch)
+        if env_steps >= next_eval or env_steps == cfg.env_steps:
+            row = held_out()
+            training = time.perf_counter() - t0 - eval_seconds
+            row.update(step=env_steps, env_steps_per_s=(env_steps - steps0) / max(training, 1e-9))
+            ck.append_metrics(out, row)
+            bar.set_postfix(eval_success=f"{row['eval_success']:.2f}")
+            next_eval += cfg.eval_every
+
+    while env_steps < cfg.env_steps:
+        scene = seeded_scene(cfg.family, episode_seed(cfg.seed, episode))
+        trace.clear()
+        ep = run_episode(env, explorer, scene, learn, max_steps=cfg.env_steps - env_steps)
+        explorer.observe(ep.final_obs)  # the last observation has a row, no transition
+        states, actions, rewards = zip(*trace, strict=True)
+        online.add_episode(
+            torch.stack(explorer.rows),
+            [*states, ep.final_obs["state"]],
+            actions,
+            rewards,
+            terminal=ep.terminated,
+        )
         ck.append_metrics(
             out,
             {
                 "step": env_steps,
                 "episode": episode,
-                "return": ret,
-                "success": bool(info["success"]),
-                "length": len(actions),
+                "return": ep.ret,
+                "success": ep.success,
+                "length": ep.steps,
             },
         )
         episode += 1
         if env_steps - last_ckpt >= cfg.checkpoint_every or env_steps >= cfg.env_steps:
-            save_checkpoint()
+            state.save(out, env_steps, episode=episode)
             last_ckpt = env_steps
     bar.close()
     env.close()

@@ -6,9 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from safetensors.torch import load_file
 
-from toolkit.agents.checkpoint import NORMALIZER, CheckpointError, load_module, read_config
+from toolkit.agents.checkpoint import CheckpointError, load_module, load_normalizer, read_config
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.networks import Actor
 from toolkit.datasets.memory import MinMaxNormalizer
@@ -55,13 +54,7 @@ def load_actor(run: str | Path) -> tuple[Actor, MinMaxNormalizer, dict]:
         raise CheckpointError(f"{run}/config.json: bad network config ({e})") from None
     actor = Actor(net)
     load_module(actor, run / "actor.safetensors")
-    path = run / NORMALIZER
-    if not path.exists():
-        raise CheckpointError(f"{path}: missing")
-    normalizer = MinMaxNormalizer.from_state_dict(
-        {k: v.numpy() for k, v in load_file(str(path)).items()}
-    )
-    return actor, normalizer, config
+    return actor, load_normalizer(run), config
 
 
 def load_policy(run: str | Path) -> Policy:

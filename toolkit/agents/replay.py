@@ -144,3 +144,41 @@ def discounted_returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
         acc = rewards[i] + gamma * acc
         out[i] = acc
     return out
+
+
+def concat(a: FeatureBatch, b: FeatureBatch) -> FeatureBatch:
+    return FeatureBatch(*(torch.cat([x, y]) for x, y in zip(a, b, strict=True)))
+
+
+class DemoMix:
+    """Online DDPG's batches. With demos, `ratio` of each batch comes from them and the
+    rest from the online buffer (demos alone until it can fill its share); without, the
+    online buffer alone once it holds `learning_starts` transitions."""
+
+    def __init__(
+        self,
+        online: FeatureReplay,
+        demos: FeatureReplay | None,
+        ratio: float,
+        batch_size: int,
+        learning_starts: int = 0,
+    ) -> None:
+        self.online, self.demos = online, demos
+        self.batch_size, self.learning_starts = batch_size, learning_starts
+        self.n_demo = int(round(batch_size * ratio)) if demos is not None else 0
+
+    def sample(self, rng: np.random.Generator) -> FeatureBatch | None:
+        """A batch, or None while there is nothing to learn from yet."""
+        n_online = self.batch_size - self.n_demo
+        if self.demos is None:
+            if len(self.online) < max(self.batch_size, self.learning_starts):
+                return None
+            return self.online.sample(rng, self.batch_size)
+        if n_online == 0 or len(self.online) < n_online:
+            return self.demos.sample(rng, self.batch_size)
+        batch = self.online.sample(rng, n_online)
+        return concat(self.demos.sample(rng, self.n_demo), batch) if self.n_demo else batch
+
+    def demo_batch(self, rng: np.random.Generator) -> FeatureBatch | None:
+        """Demo transitions for a BC term (as many as a batch's demo share, at least 1)."""
+        return None if self.demos is None else self.demos.sample(rng, max(self.n_demo, 1))

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from safetensors.torch import save_file
 
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
@@ -36,11 +35,7 @@ class WarmstartConfig:
     def __post_init__(self) -> None:
         require_int(self, "seed", 0)
         for name in ("steps", "eval_every"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-                raise ConfigError(
-                    f"WarmstartConfig.{name} must be a positive integer, got {value!r}"
-                )
+            require_int(self, name, 1)
         if not 0 < self.val_fraction < 1:
             raise ConfigError(
                 f"WarmstartConfig.val_fraction must be in (0, 1), got {self.val_fraction!r}"
@@ -60,10 +55,7 @@ def build_critic(actor, net: NetworkConfig) -> Critic:
 def save_run(out: Path, learner: Learner) -> None:
     for name, module in learner.modules().items():
         ck.save_module(module, out / f"{name}.safetensors")
-    save_file(
-        {k: torch.from_numpy(v) for k, v in learner.normalizer.state_dict().items()},
-        str(out / ck.NORMALIZER),
-    )
+    ck.save_normalizer(out, learner.normalizer)
 
 
 @flush_denormals()
@@ -105,21 +97,12 @@ def warmstart(
     train = demo_replay(store, feats, cfg.ddpg.gamma, sorted(order[n_val:]))
     val = demo_replay(store, feats, cfg.ddpg.gamma, sorted(order[:n_val]))
 
-    step = 0
-    saved = ck.read_checkpoint(out)
-    if saved is not None:
-        tensors, meta = saved
-        for name in ("critic", "critic_target"):
-            getattr(learner, name).load_state_dict(
-                {k[len(name) + 1 :]: v for k, v in tensors.items() if k.startswith(name + ".")}
-            )
-        ck.restore_optimizer(learner.critic_opt, tensors, meta["optimizer"], "opt")
-        ck.set_rng_state(rng, meta["rng"])
-        torch.set_rng_state(tensors["torch_rng"])
-        step = meta["step"]
-        ck.truncate_metrics(out, step)
-    elif (out / ck.METRICS).exists():
-        (out / ck.METRICS).unlink()
+    state = ck.TrainingState(
+        {"critic": learner.critic, "critic_target": learner.critic_target},
+        {"opt": learner.critic_opt},
+        {"rng": rng},
+    )
+    step = (state.restore(out) or {"step": 0})["step"]
 
     bar = tqdm(total=cfg.steps, initial=step, desc="warmstart", unit="step", disable=not progress)
     losses = []
@@ -137,16 +120,7 @@ def warmstart(
             losses = []
             ck.append_metrics(out, row)
             bar.set_postfix(q=f"{row['mean_q']:.2f}", mc=f"{row['mean_mc_return']:.2f}")
-            tensors = {f"critic.{k}": v for k, v in learner.critic.state_dict().items()}
-            tensors.update(
-                {f"critic_target.{k}": v for k, v in learner.critic_target.state_dict().items()}
-            )
-            opt_t, opt_meta = ck.optimizer_tensors(learner.critic_opt, "opt")
-            tensors.update(opt_t)
-            tensors["torch_rng"] = torch.get_rng_state()
-            ck.write_checkpoint(
-                out, tensors, {"step": step, "optimizer": opt_meta, "rng": ck.rng_state(rng)}
-            )
+            state.save(out, step)
     bar.close()
     save_run(out, learner)
     result = {"step": step, **calibration(learner, val), "held_out_episodes": n_val}

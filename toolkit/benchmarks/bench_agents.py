@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from toolkit.agents.bc import bc_loss, window_targets, windowed_bc_loss
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.ddpg import (
@@ -28,6 +27,7 @@ from toolkit.agents.ddpg import (
     encode_frames,
     q_from_rows,
 )
+from toolkit.agents.losses import bc_loss, window_targets, windowed_bc_loss
 from toolkit.agents.networks import Actor
 from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.online import OnlineConfig, train_online

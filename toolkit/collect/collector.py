@@ -32,7 +32,7 @@ from toolkit.sim.camera import CAMERAS
 from toolkit.sim.families import FAMILIES, sample_scene
 from toolkit.sim.scene import Scene, load_scene_dir
 from toolkit.utils.backends import check_backend, make_executor
-from toolkit.utils.errors import ConfigError
+from toolkit.utils.errors import ConfigError, require_choice, require_int
 from toolkit.utils.quiet import quiet_lerobot
 
 STATE_FILE = "collect.json"
@@ -60,38 +60,12 @@ class CollectConfig:
     scene_digest: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
-        if (
-            isinstance(self.episodes, bool)
-            or not isinstance(self.episodes, int)
-            or self.episodes <= 0
-        ):
-            raise ConfigError(
-                f"CollectConfig.episodes must be a positive integer, got {self.episodes!r}"
-            )
-        if self.family not in FAMILIES:
-            raise ConfigError(
-                f"unknown family {self.family!r}, expected one of {', '.join(FAMILIES)}"
-            )
-        if self.planner not in PLANNERS:
-            raise ConfigError(
-                f"CollectConfig.planner must be one of {', '.join(PLANNERS)}, got {self.planner!r}"
-            )
-        if self.camera not in CAMERAS:
-            raise ConfigError(
-                f"CollectConfig.camera must be one of {', '.join(CAMERAS)}, got {self.camera!r}"
-            )
-        if not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(
-                f"CollectConfig.seed must be a non-negative integer, got {self.seed!r}"
-            )
-        if not isinstance(self.workers, int) or self.workers < 1:
-            raise ConfigError(
-                f"CollectConfig.workers must be a positive integer, got {self.workers!r}"
-            )
-        if not isinstance(self.block_size, int) or self.block_size < 1:
-            raise ConfigError(
-                f"CollectConfig.block_size must be a positive integer, got {self.block_size!r}"
-            )
+        for name in ("episodes", "workers", "block_size"):
+            require_int(self, name, 1)
+        require_int(self, "seed", 0)
+        require_choice(self, "family", FAMILIES)
+        require_choice(self, "planner", PLANNERS)
+        require_choice(self, "camera", CAMERAS)
         check_backend(self.backend, self.ray_address)
         if not (isinstance(self.fallback_radius, int | float) and self.fallback_radius >= 0):
             raise ConfigError(

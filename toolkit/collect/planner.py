@@ -20,7 +20,7 @@ import numpy as np
 from toolkit.sim.drone import DroneConfig
 from toolkit.sim.scene import Scene
 from toolkit.sim.world import build_probe_model
-from toolkit.utils.errors import ConfigError
+from toolkit.utils.errors import ConfigError, require_int
 
 PLANNERS = ("rrtconnect", "bitstar", "rrtstar")
 
@@ -47,9 +47,7 @@ class PlannerConfig:
         if self.cost_factor < 1:
             raise ConfigError(f"PlannerConfig.cost_factor must be >= 1, got {self.cost_factor}")
         for name in ("attempts", "max_checks"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"PlannerConfig.{name} must be a positive integer, got {value!r}")
+            require_int(self, name, 1)
 
 
 class ProbeChecker:

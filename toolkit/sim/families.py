@@ -286,3 +286,9 @@ def sample_scene(family: str, seed: int, config: FamilyConfig | None = None) -> 
         f"no solvable {family} scene in {cfg.max_attempts} draws for seed {seed}; "
         "lower FamilyConfig.density or size_scale"
     )
+
+
+def seeded_scene(family: str, seed: int, config: FamilyConfig | None = None) -> Scene:
+    """The scene that `UavAvoidEnv(family=family).reset(seed=seed)` draws, so that a loop
+    which hands the env its scene flies the same episodes as one that seeds it."""
+    return sample_scene(family, int(np.random.default_rng(seed).integers(2**31 - 1)), config)

@@ -9,10 +9,12 @@ clearance computed here is conservative.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from toolkit.sim.scene import Obstacle
+if TYPE_CHECKING:  # scene.py imports this module; the dependency runs one way at run time
+    from toolkit.sim.scene import Obstacle
 
 
 def quat_to_mat(quat: Sequence[float]) -> np.ndarray:

@@ -33,6 +33,12 @@ class Episode:
     truncated: bool
     min_clearance: float
     frames: list = field(default_factory=list)  # video frames, when asked for
+    final_obs: dict | None = None  # the observation after the last step
+
+    @property
+    def terminated(self) -> bool:
+        """Ended in a terminal state (the goal or a crash), not by a step limit."""
+        return self.success or self.collided
 
     @property
     def outcome(self) -> str:
@@ -57,15 +63,17 @@ def run_episode(
     scene: Scene,
     on_step: OnStep | None = None,
     video: Callable[[dict, object], np.ndarray] | None = None,
+    max_steps: int | None = None,
 ) -> Episode:
-    """Reset `env` on `scene`, fly `policy` until the episode ends. With `video`, each
+    """Reset `env` on `scene`, fly `policy` until the episode ends, or for at most
+    `max_steps` steps (a training budget that runs out mid-episode). With `video`, each
     step's `video(obs, env)` image is kept in `Episode.frames`."""
     obs, info = env.reset(options={"scene": scene})
     policy.reset(scene)
     positions, frames = [info["position"]], []
     min_clear, ret, steps = info["min_clearance"], 0.0, 0
     terminated = truncated = False
-    while not (terminated or truncated):
+    while not (terminated or truncated) and (max_steps is None or steps < max_steps):
         if video is not None:
             frames.append(video(obs, env))
         action = policy.act(obs)
@@ -86,6 +94,7 @@ def run_episode(
         truncated=bool(truncated and not terminated),
         min_clearance=float(min_clear),
         frames=frames,
+        final_obs=obs,
     )
 
 

@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from toolkit.sim.geometry import obstacle_distances
+
 FORMAT = "toolkit-scene/1"
 
 # Number of `size` values for each MuJoCo primitive, with their meaning.
@@ -159,8 +161,6 @@ class Scene:
             if not self.contains(point):
                 raise SceneError(f"{where}: {list(point)} is outside the bounds")
             if obstacles:
-                from toolkit.sim.geometry import obstacle_distances
-
                 dist = obstacle_distances(obstacles, np.asarray([point]))[0]
                 inside = np.flatnonzero(dist <= 0.0)
                 if inside.size:

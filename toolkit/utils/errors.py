@@ -14,3 +14,12 @@ def require_int(config, name: str, minimum: int) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         kind = "a positive" if minimum > 0 else "a non-negative"
         raise ConfigError(f"{type(config).__name__}.{name} must be {kind} integer, got {value!r}")
+
+
+def require_choice(config, name: str, choices) -> None:
+    """Raise ConfigError unless `config.name` is one of `choices`."""
+    value = getattr(config, name)
+    if value not in choices:
+        raise ConfigError(
+            f"{type(config).__name__}.{name} must be one of {', '.join(choices)}, got {value!r}"
+        )
