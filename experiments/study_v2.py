@@ -70,10 +70,28 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
         bc, dg = out / f"bc-s{seed}", out / f"dagger-s{seed}"
         toolkit("pretrain", "--dataset", str(demos), "--out", str(bc),
                 "--steps", str(s.bc_steps), "--seed", str(seed), *train)  # fmt: skip
-        toolkit("dagger", "--init", str(bc), "--dataset", str(demos), "--out", str(dg),
-                "--iterations", str(s.dagger_iterations), "--episodes", str(s.dagger_episodes),
-                "--steps", str(s.dagger_steps), "--family", "cylinders", "--eval-episodes", "0",
-                "--seed", str(seed), *w)  # fmt: skip; retraining keeps DaggerConfig's recipe
+        toolkit(
+            "dagger",
+            "--init",
+            str(bc),
+            "--dataset",
+            str(demos),
+            "--out",
+            str(dg),
+            "--iterations",
+            str(s.dagger_iterations),
+            "--episodes",
+            str(s.dagger_episodes),
+            "--steps",
+            str(s.dagger_steps),
+            "--family",
+            "cylinders",
+            "--eval-episodes",
+            "0",
+            "--seed",
+            str(seed),
+            *w,
+        )  # fmt: skip; retraining keeps DaggerConfig's recipe
         runs["bc"].append(str(bc))
         runs["dagger"].append(str(dg))
     # The per-iteration curve: every DAgger iteration's policy on the held-out suite

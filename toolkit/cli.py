@@ -349,7 +349,7 @@ def _collect(args) -> None:
 
 
 def _dataset(args) -> None:
-    from toolkit.datasets import tools
+    from toolkit.datasets import hdf5, tools
 
     if args.dataset_command == "info":
         result = tools.info(args.dir)
@@ -377,16 +377,16 @@ def _dataset(args) -> None:
         print(f"{args.out}: merged {len(args.dirs)} datasets, {result['episodes']} episodes")
     elif args.dataset_command == "export":
         if args.format == "robomimic":
-            result = tools.export_robomimic(args.dir, args.out)
+            result = hdf5.export_robomimic(args.dir, args.out)
             print(f"{args.out}: {result['episodes']} demos, {result['frames']} samples (robomimic)")
         else:
-            result = tools.export_minari(args.dir, args.out)
+            result = hdf5.export_minari(args.dir, args.out)
             print(
                 f"{args.out}: Minari dataset {result['dataset_id']!r}; read it with "
                 f"MINARI_DATASETS_PATH={args.out} minari.load_dataset({result['dataset_id']!r})"
             )
     else:
-        result = tools.import_robomimic(args.input, args.out_dir)
+        result = hdf5.import_robomimic(args.input, args.out_dir)
         print(f"{args.out_dir}: imported {result['episodes']} episodes")
 
 

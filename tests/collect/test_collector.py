@@ -10,7 +10,8 @@ import pytest
 import torch
 
 from tests.conftest import TINY, make_scene
-from toolkit.collect.collector import CollectConfig, CollectError, collect, episode_seeds
+from toolkit.collect.collector import CollectConfig, CollectError, collect
+from toolkit.collect.seeds import episode_seeds
 from toolkit.datasets.memory import FrameStore
 from toolkit.datasets.schema import TASK, features
 from toolkit.datasets.tools import validate
@@ -204,7 +205,7 @@ def test_keep_failures_records_crashes_flagged_in_the_data(tmp_path, monkeypatch
     meta = json.loads((out / "collect.json").read_text())
     assert meta["config"]["keep_failures"] is True
     minari = pytest.importorskip("minari")
-    from toolkit.datasets.tools import export_minari
+    from toolkit.datasets.hdf5 import export_minari
 
     export_minari(out, tmp_path / "minari")
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))

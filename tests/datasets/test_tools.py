@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from toolkit.cli import main
-from toolkit.datasets import tools
+from toolkit.datasets import hdf5, tools
 from toolkit.datasets.memory import DatasetError, FrameStore
 
 ARRAYS = ("frames", "states", "actions", "rewards", "dones", "successes", "starts", "ends")
@@ -24,7 +24,7 @@ def test_info(tiny_dataset, capsys):
 
 def test_robomimic_round_trip_is_exact(tiny_dataset, tmp_path):
     h5 = tmp_path / "demo.h5"
-    tools.export_robomimic(tiny_dataset, h5)
+    hdf5.export_robomimic(tiny_dataset, h5)
     with h5py.File(h5) as f:
         g = f["data/demo_0"]
         assert g["obs/image"].dtype == np.uint8 and g["obs/image"].shape[1:] == (72, 128)
@@ -34,7 +34,7 @@ def test_robomimic_round_trip_is_exact(tiny_dataset, tmp_path):
         assert f["data"].attrs["total"] == sum(len(f["data"][k]["actions"]) for k in f["data"])
         assert json.loads(g.attrs["scene"])["format"] == "toolkit-scene/1"
     back = tmp_path / "back"
-    tools.import_robomimic(h5, back)
+    hdf5.import_robomimic(h5, back)
     a, b = FrameStore.load(tiny_dataset), FrameStore.load(back)
     for k in ARRAYS:
         np.testing.assert_array_equal(getattr(a, k), getattr(b, k), err_msg=k)
@@ -54,7 +54,7 @@ def test_merge_keeps_scenes(tiny_dataset, tmp_path):
 def test_minari_export_loads(tiny_dataset, tmp_path, monkeypatch):
     import minari
 
-    tools.export_minari(tiny_dataset, tmp_path / "minari")
+    hdf5.export_minari(tiny_dataset, tmp_path / "minari")
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
     ds = minari.load_dataset("uav-toolkit/expert-v0")
     store = FrameStore.load(tiny_dataset)
@@ -92,8 +92,8 @@ def test_import_rejects_bad_files(tmp_path):
     bad = tmp_path / "bad.h5"
     bad.write_bytes(b"nope")
     with pytest.raises(DatasetError, match="not a readable HDF5"):
-        tools.import_robomimic(bad, tmp_path / "o")
+        hdf5.import_robomimic(bad, tmp_path / "o")
     with h5py.File(tmp_path / "empty.h5", "w") as f:
         f.create_group("other")
     with pytest.raises(DatasetError, match="no 'data' group"):
-        tools.import_robomimic(tmp_path / "empty.h5", tmp_path / "o")
+        hdf5.import_robomimic(tmp_path / "empty.h5", tmp_path / "o")

@@ -103,3 +103,14 @@ def test_bad_family_and_seed():
         sample_scene("cones", 0)
     with pytest.raises(ValueError, match="seed"):
         sample_scene("columns", -1)
+
+
+def test_seeded_scene_is_what_a_seeded_reset_draws():
+    from toolkit.sim.env import UavAvoidEnv
+    from toolkit.sim.families import seeded_scene
+
+    env = UavAvoidEnv(family="spheres")
+    for seed in (0, 7, 123456):
+        env.reset(seed=seed)
+        assert env.scene == seeded_scene("spheres", seed)
+    env.close()

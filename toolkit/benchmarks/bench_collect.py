@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit.collect.collector import CollectConfig, run_block, warm_worker
+from toolkit.collect.collector import CollectConfig
+from toolkit.collect.worker import run_block, warm_worker
 from toolkit.sim.env import UavAvoidEnv
 from toolkit.sim.families import sample_scene
 

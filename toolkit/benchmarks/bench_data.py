@@ -13,7 +13,7 @@ import numpy as np
 from toolkit.collect.collector import CollectConfig, collect
 from toolkit.datasets.memory import FrameStore, TransitionSampler
 from toolkit.datasets.schema import IMAGE_KEY, STATE_KEY
-from toolkit.datasets.tools import open_lerobot
+from toolkit.datasets.writer import open_lerobot
 
 
 def run(quick: bool = False) -> list[dict]:

@@ -13,9 +13,7 @@ open parquet files without footers and no episode metadata, and `resume` cannot 
 
 from __future__ import annotations
 
-import hashlib
 import json
-import os
 import shutil
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
@@ -24,16 +22,15 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit.collect.expert import ExpertConfig
 from toolkit.collect.planner import PLANNERS, PlannerConfig
-from toolkit.collect.rollout import fly_expert
-from toolkit.datasets.schema import FPS, REPO_ID, features
+from toolkit.collect.seeds import digest_scenes
+from toolkit.collect.worker import run_block
+from toolkit.datasets.writer import drop_last_episodes, replace_dataset, write_card
 from toolkit.sim.camera import CAMERAS
-from toolkit.sim.families import FAMILIES, sample_scene
-from toolkit.sim.scene import Scene, load_scene_dir
+from toolkit.sim.families import FAMILIES
+from toolkit.sim.scene import load_scene_dir
 from toolkit.utils.backends import check_backend, make_executor
 from toolkit.utils.errors import ConfigError, require_choice, require_int
-from toolkit.utils.quiet import quiet_lerobot
 
 STATE_FILE = "collect.json"
 SHARDS = ".shards"
@@ -89,135 +86,6 @@ class CollectConfig:
             key["family"] = None
             key["scene_digest"] = self.scene_digest
         return key
-
-
-def episode_seeds(seed: int, index: int) -> tuple[int, int, int]:
-    """(scene seed, planner seed, action-noise seed) of attempt `index`."""
-    words = np.random.SeedSequence(seed, spawn_key=(index,)).generate_state(3)
-    return tuple(int(w) & 0x7FFFFFFF for w in words)
-
-
-def scene_for(cfg: CollectConfig, index: int, scenes: list[Scene] | None) -> Scene:
-    if scenes:
-        return scenes[index % len(scenes)]
-    return sample_scene(cfg.family, episode_seeds(cfg.seed, index)[0])
-
-
-def digest_scenes(scenes: list[Scene]) -> str:
-    h = hashlib.sha256()
-    for s in scenes:
-        h.update(json.dumps(s.to_dict(), sort_keys=True).encode())
-    return h.hexdigest()[:16]
-
-
-# -- one block, in a worker ----------------------------------------------------------------
-_ENV = None
-
-
-def _worker_env(camera: str):
-    global _ENV
-    if _ENV is None or _ENV.camera_kind != camera:
-        from toolkit.sim.env import UavAvoidEnv
-
-        _ENV = UavAvoidEnv(camera=camera)
-    return _ENV
-
-
-_LEARNER: dict = {}
-
-
-def _worker_learner(run: str | None):
-    """The learner policy of a DAgger collection, loaded once per worker process."""
-    if run is None:
-        return None
-    if _LEARNER.get("run") != run:
-        from toolkit.agents.policy import load_policy
-
-        _LEARNER.update(run=run, policy=load_policy(run))
-    return _LEARNER["policy"]
-
-
-def warm_worker(camera: str) -> None:
-    """Import everything and build the worker's env, so that timing excludes start-up."""
-    import lerobot.datasets.lerobot_dataset  # noqa: F401
-
-    _worker_env(camera)
-
-
-def run_block(cfg: CollectConfig, block: int, shards: Path, scenes: list[Scene] | None) -> dict:
-    """Fly attempts [block * K, (block + 1) * K) into `shards/block-XXXXX`."""
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
-    env = _worker_env(cfg.camera)
-    final = shards / f"block-{block:05d}"
-    tmp = shards / f"block-{block:05d}.tmp-{os.getpid()}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    planner, expert = PlannerConfig(planner=cfg.planner, max_checks=cfg.plan_checks), ExpertConfig()
-    ds = None
-    rows = []
-    start = time.perf_counter()
-    for index in range(block * cfg.block_size, (block + 1) * cfg.block_size):
-        scene = scene_for(cfg, index, scenes)
-        if ds is None:
-            ds = LeRobotDataset.create(
-                REPO_ID,
-                fps=FPS,
-                features=features(),
-                root=tmp / "data",
-                use_videos=False,
-                image_writer_threads=2,
-                video_backend="pyav",
-            )
-        _, _, noise_seed = episode_seeds(cfg.seed, index)
-        result = fly_expert(
-            env,
-            scene,
-            0,  # the expert's seed derives from the scene: one expert per scene
-            planner,
-            expert,
-            add_frame=ds.add_frame,
-            action_noise=cfg.action_noise,
-            noise_seed=noise_seed,
-            learner=_worker_learner(cfg.learner),
-            fallback_radius=cfg.fallback_radius,
-        )
-        keep = result.outcome == "success" or (cfg.keep_failures and result.outcome != "unsolvable")
-        if keep:
-            with quiet_lerobot():
-                ds.save_episode()
-        elif ds.has_pending_frames():
-            ds.clear_episode_buffer()
-        rows.append(
-            {
-                "index": index,
-                "scene": scene.name,
-                "outcome": result.outcome,
-                "steps": result.steps,
-                "recorded": keep,
-                "path_length": result.path_length,
-                "plan_length": result.plan_length,
-                "plan_seconds": result.plan_seconds,
-                "return": result.ret,
-            }
-        )
-    recorded = sum(r["recorded"] for r in rows)
-    if ds is not None:
-        ds.finalize()
-    if recorded == 0:
-        shutil.rmtree(tmp / "data", ignore_errors=True)
-    summary = {
-        "block": block,
-        "recorded": recorded,
-        "frames": sum(r["steps"] for r in rows if r["recorded"]),
-        "seconds": time.perf_counter() - start,
-        "worker_pid": os.getpid(),
-        "episodes": rows,
-    }
-    tmp.mkdir(parents=True, exist_ok=True)
-    (tmp / "block.json").write_text(json.dumps(summary, indent=1))
-    shutil.rmtree(final, ignore_errors=True)
-    os.replace(tmp, final)  # atomic: a block exists whole or not at all
-    return summary
 
 
 # -- the driver -----------------------------------------------------------------------------
@@ -352,7 +220,7 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
     last = _prefix(done, cfg.episodes)
     blocks = [done[b] for b in range(last + 1)]
     result = _merge(out, shards, blocks, cfg)
-    _write_card(out, cfg, blocks, result)
+    write_card(out, _card_rows(cfg, result))
     (out / STATE_FILE).write_text(
         json.dumps({"config": cfg.content_key(), "complete": result}, indent=1)
     )
@@ -360,11 +228,6 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
 
 
 def _merge(out: Path, shards: Path, blocks: list[dict], cfg: CollectConfig) -> dict:
-    from lerobot.datasets.aggregate import aggregate_datasets
-    from lerobot.datasets.dataset_tools import delete_episodes
-
-    from toolkit.datasets.tools import open_lerobot
-
     roots, surplus = [], sum(b["recorded"] for b in blocks) - cfg.episodes
     for b in blocks:
         if b["recorded"]:
@@ -372,20 +235,8 @@ def _merge(out: Path, shards: Path, blocks: list[dict], cfg: CollectConfig) -> d
     trim = shards / "trim.tmp"
     shutil.rmtree(trim, ignore_errors=True)
     if surplus > 0:  # drop the last block's extra episodes, latest first
-        last = open_lerobot(roots[-1])
-        n = last.meta.total_episodes
-        with quiet_lerobot():
-            delete_episodes(last, list(range(n - surplus, n)), output_dir=trim, repo_id=REPO_ID)
-        roots[-1] = trim
-    merged = out / ".merge.tmp"
-    shutil.rmtree(merged, ignore_errors=True)
-    with quiet_lerobot():
-        aggregate_datasets([REPO_ID] * len(roots), REPO_ID, roots=roots, aggr_root=merged)
-    for name in ("meta", "data", "images", "videos"):
-        shutil.rmtree(out / name, ignore_errors=True)
-        if (merged / name).exists():
-            os.replace(merged / name, out / name)
-    shutil.rmtree(merged, ignore_errors=True)
+        roots[-1] = drop_last_episodes(roots[-1], surplus, trim)
+    replace_dataset(out, roots)
     shutil.rmtree(trim, ignore_errors=True)
     rows = [r for b in blocks for r in b["episodes"]]
     kept = [r for r in rows if r["recorded"]][: cfg.episodes]
@@ -403,37 +254,24 @@ def _merge(out: Path, shards: Path, blocks: list[dict], cfg: CollectConfig) -> d
     }
 
 
-def _write_card(out: Path, cfg: CollectConfig, blocks: list[dict], result: dict) -> None:
+def _card_rows(cfg: CollectConfig, result: dict) -> dict[str, str]:
     source = (
         f"scene directory `{cfg.scenes}` (digest {cfg.scene_digest})"
         if cfg.scenes
         else f"family `{cfg.family}`"
     )
     outcomes = ", ".join(f"{n} {k}" for k, n in result["outcomes"].items())
-    card = f"""---
-license: apache-2.0
-task_categories: [robotics]
-tags: [LeRobot, uav, obstacle-avoidance, expert-demonstrations, uav-toolkit]
----
-# UAV obstacle avoidance: expert flights
-
-Recorded by `toolkit collect` (uav-toolkit) as a LeRobot v3 dataset at {FPS} fps.
-
-| | |
-|---|---|
-| scenes | {source} |
-| seed | {cfg.seed} (episode i uses `SeedSequence({cfg.seed}, spawn_key=(i,))`) |
-| planner | OMPL `{cfg.planner}`, probe radius = drone radius + {PlannerConfig().margin} m |
-| camera | `{cfg.camera}`, 72x128 grayscale |
-| episodes | {result["episodes"]} recorded, {result["frames"]} frames |
-| attempts | {result["attempts"]}: {outcomes} |
-| expert success | {100 * result["expert_success"]:.1f}% of planned flights |
-| failures | {"kept and flagged by next.success = false" if cfg.keep_failures else "dropped"} |
-
-Features: `observation.images.front` (one grayscale frame per step; stack 4 when reading),
-`observation.state` (position, velocity, goal - position), `action` (velocity command /
-3 m/s, in [-1, 1]), `next.reward` (the paper's eqs. 2-9), `next.done`, `next.success`,
-`next.truncated` (step limit, not terminal), and
-`scene_spec` (the episode's toolkit-scene/1 JSON). Task: "fly to the goal and avoid obstacles".
-"""
-    (out / "README.md").write_text(card)
+    pilot = "the expert" if cfg.learner is None else f"the learner `{cfg.learner}` (DAgger)"
+    return {
+        "scenes": source,
+        "seed": f"{cfg.seed} (episode i uses `SeedSequence({cfg.seed}, spawn_key=(i,))`)",
+        "planner": f"OMPL `{cfg.planner}`, probe radius = drone radius + "
+        f"{PlannerConfig().margin} m",
+        "flown by": pilot
+        + (f", executed-command noise {cfg.action_noise}" if cfg.action_noise else ""),
+        "camera": f"`{cfg.camera}`, 72x128 grayscale",
+        "episodes": f"{result['episodes']} recorded, {result['frames']} frames",
+        "attempts": f"{result['attempts']}: {outcomes}",
+        "expert success": f"{100 * result['expert_success']:.1f}% of planned flights",
+        "failures": "kept and flagged by next.success = false" if cfg.keep_failures else "dropped",
+    }

@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from toolkit.collect.planner import PlannerConfig, densify, plan_path
-from toolkit.sim.drone import MAX_SPEED, DroneConfig
+from toolkit.sim.drone import MAX_SPEED, DroneConfig, clip_action
 from toolkit.sim.geometry import clearance
 from toolkit.sim.scene import Scene, SceneError
 from toolkit.utils.errors import ConfigError, require_int
@@ -190,11 +190,7 @@ class PlanExpert:
         direction = direction / max(np.linalg.norm(direction), 1e-9)
         v_des = self.cfg.speed * direction
         cmd = v_des + self.cfg.velocity_gain * (v_des - v)
-        a = cmd / self.max_speed
-        norm = np.linalg.norm(a)
-        if norm > 1.0:
-            a /= norm
-        return a.astype(np.float32)
+        return clip_action(cmd / self.max_speed).astype(np.float32)
 
 
 def make_expert(

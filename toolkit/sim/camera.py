@@ -167,6 +167,26 @@ class GLCamera:
             self._gl = None
 
 
+class ChaseCamera:
+    """The view for people (`render()`): behind and above the drone, looking along the
+    course, 320x240 RGB through MuJoCo's renderer."""
+
+    def __init__(self, model: mujoco.MjModel, yaw: float) -> None:
+        self.renderer = mujoco.Renderer(model, height=240, width=320)
+        self.cam = mujoco.MjvCamera()
+        self.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        self.cam.trackbodyid = model.body("drone").id
+        self.cam.distance, self.cam.elevation = 3.5, -18.0
+        self.cam.azimuth = float(np.degrees(yaw))
+
+    def render(self, data: mujoco.MjData) -> np.ndarray:
+        self.renderer.update_scene(data, camera=self.cam)
+        return self.renderer.render()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
 def make_camera(kind: str, height: int, width: int) -> RaycastCamera | GLCamera:
     if kind == "raycast":
         return RaycastCamera(height, width)

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from toolkit.utils.errors import ConfigError
 
 GRAVITY = 9.81
@@ -107,3 +109,17 @@ def drone_actuators_xml(cfg: DroneConfig) -> str:
             f'actrange="0 {cfg.max_rotor_thrust}"/>'
         )
     return "\n      ".join(rows)
+
+
+def clip_action(action) -> np.ndarray:
+    """An action as the env applies it: clipped to [-1, 1] per axis, then scaled back to
+    norm 1 if longer, so the commanded speed never exceeds `max_speed`. The wrong shape,
+    NaN or infinity raise ValueError."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != (3,):
+        raise ValueError(f"action must have shape (3,), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"action must be finite, got {a.tolist()}")
+    a = np.clip(a, -1.0, 1.0)
+    norm = float(np.linalg.norm(a))
+    return a / norm if norm > 1.0 else a

@@ -10,18 +10,22 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from toolkit.sim.camera import CAMERAS, make_camera
+from toolkit.sim.camera import CAMERAS, ChaseCamera, make_camera
 from toolkit.sim.controller import ControllerConfig, VelocityController
-from toolkit.sim.drone import MAX_SPEED, DroneConfig
+from toolkit.sim.drone import MAX_SPEED, DroneConfig, clip_action
 from toolkit.sim.families import FAMILIES, FamilyConfig, sample_scene
 from toolkit.sim.reward import flight_terms, paper_reward
 from toolkit.sim.scene import Scene
-from toolkit.sim.world import build_model, start_yaw
+from toolkit.sim.world import build_model, envelope_clearance, start_yaw
 from toolkit.utils.errors import ConfigError
 
 STACK = 4
-CLEARANCE_CAP = 10.0  # m; min_clearance reports at most this
 STATE_BOUND = 1e4
+
+
+def _check_scene(scene, name: str) -> None:
+    if scene is not None and not isinstance(scene, Scene):
+        raise ConfigError(f"{name} must be a toolkit.sim.Scene, got {type(scene).__name__}")
 
 
 class UavAvoidEnv(gym.Env):
@@ -49,17 +53,14 @@ class UavAvoidEnv(gym.Env):
       position (3), in metres and m/s. Normalisation belongs to the agent.
 
     ## Rewards
-    The paper's eqs. 2-9: `crash_reward` (-2) on a crash, `goal_reward` (+2) on reaching
-    the goal sphere, and otherwise `alpha * r1 + beta * r2`, where r1 is the decrease in
-    distance to the goal over the step (eq. 4) and r2 = 2 cos(angle between goal - position
-    and velocity) (eqs. 5-8). The paper leaves alpha and beta open. The defaults:
-    - `alpha = 1.0`: r1 is at most max_speed / fps = 0.3 per step and telescopes to the
-      distance flown toward the goal, a potential-based shaping term (Ng et al., 1999) that
-      leaves the optimal policy unchanged; at weight 1 one crash (-2) costs as much as
-      ~7 steps of full-speed progress.
-    - `beta = 0.1`: r2 is not potential-based and pays for pointing at the goal even when
-      an obstacle stands in the way, so it is kept a nudge: at most 0.2 a step, below r1 at
-      full speed.
+    The paper's eqs. 2-9: `crash_reward` (-2) on a crash, `goal_reward` (+2) at the goal,
+    else `alpha * r1 + beta * r2`: r1 is the step's decrease in distance to the goal (eq.
+    4), r2 = 2 cos(angle between goal - position and velocity) (eqs. 5-8). The paper leaves
+    alpha and beta open. `alpha = 1`: r1 (at most 0.3 a step) telescopes to the distance
+    flown toward the goal, potential-based shaping (Ng et al., 1999) that keeps the optimal
+    policy; one crash costs ~7 steps of full-speed progress. `beta = 0.1`: r2 is not
+    potential-based and pays for pointing at the goal through an obstacle, so it stays a
+    nudge (at most 0.2 a step).
     `info["reward_terms"]` holds r1 and r2 every step, crash or not.
 
     ## Starting State
@@ -75,8 +76,7 @@ class UavAvoidEnv(gym.Env):
     ## Info
     `position`, `velocity`, `goal`, `distance_to_goal`, `min_clearance` (from the drone's
     enclosing sphere to the nearest obstacle or the ground, capped at 10 m), `collided`,
-    `out_of_bounds`, `success`, `reward_terms={"r1", "r2"}`, plus `scene` (its name) and
-    `time` (s).
+    `out_of_bounds`, `success`, `reward_terms={"r1", "r2"}`, `scene` (name), `time` (s).
 
     ## Arguments
     `scene`: a fixed `Scene` for every reset (else one is sampled from `family` with
@@ -107,16 +107,15 @@ class UavAvoidEnv(gym.Env):
         drone: DroneConfig | None = None,
         controller: ControllerConfig | None = None,
     ) -> None:
-        if scene is not None and not isinstance(scene, Scene):
-            raise ConfigError(f"scene must be a toolkit.sim.Scene, got {type(scene).__name__}")
-        if family not in FAMILIES:
-            raise ConfigError(f"family must be one of {', '.join(FAMILIES)}, got {family!r}")
-        if camera not in CAMERAS:
-            raise ConfigError(f"camera must be one of {', '.join(CAMERAS)}, got {camera!r}")
+        _check_scene(scene, "scene")
+        for name, value, choices in (("family", family, FAMILIES), ("camera", camera, CAMERAS)):
+            if value not in choices:
+                raise ConfigError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        for name, value in (("fps", fps), ("control_hz", control_hz), ("physics_hz", physics_hz)):
-            if not isinstance(value, int) or value <= 0:
+        rates = {"fps": fps, "control_hz": control_hz, "physics_hz": physics_hz}
+        for name, value in {**rates, "max_episode_steps": max_episode_steps}.items():
+            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
                 raise ConfigError(f"{name} must be a positive integer, got {value!r}")
         if control_hz % fps or physics_hz % control_hz:
             raise ConfigError(
@@ -127,10 +126,6 @@ class UavAvoidEnv(gym.Env):
             raise ConfigError(f"physics_hz must be >= 200, got {physics_hz}")
         if not max_speed > 0:
             raise ConfigError(f"max_speed must be positive, got {max_speed!r}")
-        if not isinstance(max_episode_steps, int) or max_episode_steps <= 0:
-            raise ConfigError(
-                f"max_episode_steps must be a positive integer, got {max_episode_steps!r}"
-            )
         for name, value in (
             ("alpha", alpha),
             ("beta", beta),
@@ -157,17 +152,14 @@ class UavAvoidEnv(gym.Env):
             self.drone, controller or ControllerConfig(), 1.0 / control_hz
         )
         h, w = self.drone.image_height, self.drone.image_width
-        self.observation_space = spaces.Dict(
-            {
-                "image": spaces.Box(0, 255, (STACK, h, w), np.uint8),
-                # Loose finite bounds; normalisation is the agent's (max-min on data).
-                "state": spaces.Box(-STATE_BOUND, STATE_BOUND, (9,), np.float32),
-            }
-        )
+        image = spaces.Box(0, 255, (STACK, h, w), np.uint8)
+        # Loose finite bounds; normalisation is the agent's (max-min on data).
+        state = spaces.Box(-STATE_BOUND, STATE_BOUND, (9,), np.float32)
+        self.observation_space = spaces.Dict({"image": image, "state": state})
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         self.camera = make_camera(camera, h, w)
         self._stack = np.zeros((STACK, h, w), dtype=np.uint8)
-        self._viewer: mujoco.Renderer | None = None
+        self._viewer: ChaseCamera | None = None
         self.scene: Scene | None = None
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
@@ -184,16 +176,10 @@ class UavAvoidEnv(gym.Env):
         self._world_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] != drone_body]
         self._lo, self._hi = scene.bounds_min, scene.bounds_max
         self._goal = np.asarray(scene.goal_position)
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
+        self._close_viewer()
 
     def _clearance(self) -> float:
-        m, d, e = self.model, self.data, self._envelope
-        return min(
-            (mujoco.mj_geomDistance(m, d, e, g, CLEARANCE_CAP, None) for g in self._world_geoms),
-            default=CLEARANCE_CAP,
-        )
+        return envelope_clearance(self.model, self.data, self._envelope, self._world_geoms)
 
     # -- gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -202,10 +188,7 @@ class UavAvoidEnv(gym.Env):
         scene = options.pop("scene", None)
         if options:
             raise ConfigError(f"unknown reset option(s): {', '.join(sorted(options))}")
-        if scene is not None and not isinstance(scene, Scene):
-            raise ConfigError(
-                f"options['scene'] must be a toolkit.sim.Scene, got {type(scene).__name__}"
-            )
+        _check_scene(scene, "options['scene']")
         if scene is None:
             scene = self.fixed_scene
         if scene is None:
@@ -270,16 +253,7 @@ class UavAvoidEnv(gym.Env):
         return float(reward), {"r1": r1, "r2": r2}
 
     def _command(self, action) -> tuple[float, float, float]:
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (3,):
-            raise ValueError(f"action must have shape (3,), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        a = np.clip(a, -1.0, 1.0)
-        norm = float(np.linalg.norm(a))
-        if norm > 1.0:
-            a = a / norm
-        vx, vy, vz = (a * self.max_speed).tolist()
+        vx, vy, vz = (clip_action(action) * self.max_speed).tolist()
         return vx, vy, vz
 
     def _obs(self) -> dict[str, np.ndarray]:
@@ -311,20 +285,15 @@ class UavAvoidEnv(gym.Env):
         if self.render_mode != "rgb_array" or self.model is None:
             return None
         if self._viewer is None:
-            self._viewer = mujoco.Renderer(self.model, height=240, width=320)
-            cam = mujoco.MjvCamera()
-            cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-            cam.trackbodyid = self.model.body("drone").id
-            # Behind and above the drone, looking along the course.
-            cam.distance, cam.elevation = 3.5, -18.0
-            cam.azimuth = math.degrees(start_yaw(self.scene))
-            self._view_cam = cam
-        self._viewer.update_scene(self.data, camera=self._view_cam)
-        return self._viewer.render()
+            self._viewer = ChaseCamera(self.model, start_yaw(self.scene))
+        return self._viewer.render(self.data)
 
-    def close(self) -> None:
+    def _close_viewer(self) -> None:
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
+
+    def close(self) -> None:
+        self._close_viewer()
         if self.camera is not None:
             self.camera.close()

@@ -108,3 +108,14 @@ def build_probe_model(scene: Scene, radius: float) -> mujoco.MjModel:
     spec = mujoco.MjSpec.from_string(xml)
     _add_obstacles(spec, scene, None)
     return spec.compile()
+
+
+CLEARANCE_CAP = 10.0  # m; clearances are reported up to this
+
+
+def envelope_clearance(model: mujoco.MjModel, data: mujoco.MjData, envelope: int, geoms) -> float:
+    """Distance from the drone's enclosing geom to the nearest of `geoms`, capped."""
+    return min(
+        (mujoco.mj_geomDistance(model, data, envelope, g, CLEARANCE_CAP, None) for g in geoms),
+        default=CLEARANCE_CAP,
+    )
