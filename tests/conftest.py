@@ -4,6 +4,10 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
+# HF datasets binds its log handler to whatever sys.stderr is when it is first imported
+# (here: the session's capture). Imported first inside a test, it would keep that test's
+# capsys stream and log into a closed file ever after ("--- Logging error ---").
+import datasets  # noqa: E402, F401
 import pytest  # noqa: E402
 
 from toolkit.sim.scene import Obstacle, Scene  # noqa: E402

@@ -12,7 +12,7 @@ def test_demo_writes_plots_and_gifs(tmp_path):
         warmstart_steps=8,
         finetune_steps=20,
         eval_episodes=1,
-        eval_workers=1,
+        workers=1,
         max_episode_steps=15,
     )
     summary = run_demo(tmp_path, seed=0, families=("columns", "walls"), sizes=sizes)

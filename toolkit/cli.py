@@ -35,6 +35,36 @@ ONLINE_FLAGS = (
 )
 ONLINE_DEMO_FLAGS = ("demo_ratio", "actor_warmup")
 BC_FLAGS = ("steps", "batch_size", "lr", "window", "precision", "augment", "schedule", "keep")
+COLLECT_FLAGS = (
+    "family",
+    "workers",
+    "seed",
+    "planner",
+    "camera",
+    "keep_failures",
+    "block_size",
+    "action_noise",
+)
+EVAL_FLAGS = ("workers", "camera", "videos")
+DAGGER_FLAGS = (
+    "iterations",
+    "episodes",
+    "fallback_step",
+    "family",
+    "eval_episodes",
+    "workers",
+    "seed",
+)
+DEMO_FLAGS = (
+    "expert_episodes",
+    "bc_steps",
+    "warmstart_steps",
+    "finetune_steps",
+    "eval_episodes",
+    "max_episode_steps",
+    "workers",
+    "shipped_episodes",
+)
 # Subcommands whose --out is a directory they create and write into.
 DIR_OUT = (
     "collect",
@@ -71,7 +101,7 @@ def flag_message(message: str) -> str:
     def flag(m: re.Match) -> str:
         return FLAG_OF_FIELD.get(m.group(1), "--" + m.group(1).replace("_", "-"))
 
-    return re.sub(r"\b[A-Z]\w*Config\.(\w+)", flag, message)
+    return re.sub(r"\b[A-Z]\w*(?:Config|Sizes)\.(\w+)", flag, message)
 
 
 def _nonneg_int(text: str) -> int:
@@ -95,8 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
     from toolkit.bench import WORKLOADS
     from toolkit.collect.planner import PLANNERS
     from toolkit.eval.suites import SUITES
-    from toolkit.sim.camera import CAMERAS
+    from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA
     from toolkit.sim.families import FAMILIES, TRAIN_FAMILIES
+    from toolkit.utils.backends import BACKENDS, DEFAULT_BACKEND
 
     p = _Parser(prog="toolkit", description="UAV obstacle-avoidance toolkit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -114,8 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
     def backend_args(p) -> None:
         p.add_argument(
             "--backend",
-            default="local",
-            choices=("local", "ray"),
+            default=DEFAULT_BACKEND,
+            choices=BACKENDS,
             help="local processes (default) or Ray tasks: pip install 'uav-toolkit[ray]'",
         )
         p.add_argument(
@@ -123,27 +154,26 @@ def build_parser() -> argparse.ArgumentParser:
         )
 
     collect = sub.add_parser("collect", help="record expert flights as a LeRobot v3 dataset")
-    collect.add_argument("--family", default="columns", choices=FAMILIES)
+    from toolkit.collect.collector import CollectConfig
+
     collect.add_argument("--episodes", required=True, type=int)
     collect.add_argument("--out", required=True, type=Path)
-    collect.add_argument("--workers", type=int, default=1)
-    collect.add_argument("--seed", type=_nonneg_int, default=0)
-    collect.add_argument("--planner", default="rrtconnect", choices=PLANNERS)
-    collect.add_argument("--camera", default="raycast", choices=CAMERAS)
     collect.add_argument(
         "--scenes", type=Path, help="a directory of scene specs instead of --family"
     )
-    collect.add_argument(
-        "--keep-failures", action="store_true", help="keep crashed flights, flagged"
+    add_flags(
+        collect,
+        CollectConfig(episodes=1),
+        COLLECT_FLAGS,
+        choices={"family": FAMILIES, "planner": PLANNERS, "camera": CAMERAS},
+        helps={
+            "keep_failures": "keep crashed flights, flagged",
+            "block_size": "attempts per crash-safe shard",
+            "action_noise": "std of Gaussian noise added to the executed command (DART); "
+            "labels stay clean",
+        },
     )
-    collect.add_argument("--block-size", type=int, default=10, help="attempts per crash-safe shard")
     backend_args(collect)
-    collect.add_argument(
-        "--action-noise",
-        type=float,
-        default=0.0,
-        help="std of Gaussian noise added to the executed command (DART); labels stay clean",
-    )
 
     dataset = sub.add_parser("dataset", help="inspect, check, merge and convert datasets")
     dsub = dataset.add_subparsers(dest="dataset_command", required=True, parser_class=_Parser)
@@ -253,13 +283,13 @@ def build_parser() -> argparse.ArgumentParser:
     dag.add_argument("--init", required=True, type=Path, help="a `toolkit pretrain` run")
     dag.add_argument("--dataset", required=True, type=Path, help="the demos it was trained on")
     dag.add_argument("--out", required=True, type=Path)
-    dag.add_argument("--iterations", type=_positive_int, default=dd.iterations)
-    dag.add_argument("--episodes", type=_positive_int, default=dd.episodes, help="per iteration")
-    dag.add_argument("--fallback-step", type=float, default=dd.fallback_step)
-    dag.add_argument("--family", default=dd.family, choices=TRAIN_FAMILIES)
-    dag.add_argument("--eval-episodes", type=_nonneg_int, default=dd.eval_episodes)
-    dag.add_argument("--workers", type=_positive_int, default=dd.workers)
-    dag.add_argument("--seed", type=_nonneg_int, default=dd.seed)
+    add_flags(
+        dag,
+        dd,
+        DAGGER_FLAGS,
+        choices={"family": TRAIN_FAMILIES},
+        helps={"episodes": "learner flights per iteration"},
+    )
     bc_args(dag, dd.bc)
     backend_args(dag)
 
@@ -272,9 +302,15 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--scenes", type=Path)
     ev.add_argument("--episodes", type=_positive_int, required=True, help="per suite row")
     ev.add_argument("--out", required=True, type=Path)
-    ev.add_argument("--workers", type=_positive_int, default=1)
-    ev.add_argument("--camera", default="raycast", choices=CAMERAS)
-    ev.add_argument("--no-videos", action="store_true")
+    from toolkit.eval.runner import EvalConfig
+
+    add_flags(
+        ev,
+        EvalConfig(policy="straight", episodes=1, suite=SUITES[0]),
+        EVAL_FLAGS,
+        choices={"camera": CAMERAS},
+        helps={"videos": "a GIF of each row's first episode"},
+    )
     backend_args(ev)
 
     rep = sub.add_parser("report", help="markdown + PNG figures from eval and run directories")
@@ -289,16 +325,18 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="run the pipeline at small scale")
     demo.add_argument("--out", type=Path, default=Path("out/demo"))
     demo.add_argument("--seed", type=_nonneg_int, default=0)
-    demo.add_argument("--camera", choices=CAMERAS, default="raycast")
-    demo.add_argument("--expert-episodes", type=_nonneg_int, default=20)
-    demo.add_argument("--bc-steps", type=_nonneg_int, default=300, help="0 skips training")
-    demo.add_argument("--warmstart-steps", type=_positive_int, default=200)
-    demo.add_argument("--finetune-steps", type=_positive_int, default=300)
-    demo.add_argument("--eval-episodes", type=_positive_int, default=2, help="per suite row")
-    demo.add_argument("--max-episode-steps", type=_positive_int, default=300)
-    demo.add_argument("--workers", type=_positive_int, default=2)
-    demo.add_argument(
-        "--shipped-episodes", type=_nonneg_int, default=5, help="per held-out row; 0 skips"
+    demo.add_argument("--camera", choices=CAMERAS, default=DEFAULT_CAMERA)
+    from toolkit.demo import DemoSizes
+
+    add_flags(
+        demo,
+        DemoSizes(),
+        DEMO_FLAGS,
+        helps={
+            "bc_steps": "0 skips training",
+            "eval_episodes": "per suite row",
+            "shipped_episodes": "per held-out row; 0 skips",
+        },
     )
     return p
 
@@ -325,17 +363,12 @@ def _collect(args) -> None:
 
     if args.episodes <= 0:
         raise UsageError(f"--episodes must be a positive integer, got {args.episodes}")
-    cfg = CollectConfig(
+    cfg = from_flags(
+        CollectConfig,
+        args,
+        COLLECT_FLAGS,
         episodes=args.episodes,
-        family=args.family,
-        seed=args.seed,
-        planner=args.planner,
-        camera=args.camera,
         scenes=str(args.scenes) if args.scenes else None,
-        keep_failures=args.keep_failures,
-        block_size=args.block_size,
-        workers=args.workers,
-        action_noise=args.action_noise,
         backend=args.backend,
         ray_address=args.ray_address,
     )
@@ -465,14 +498,10 @@ def _bc_config(args):
 def _dagger(args) -> None:
     from toolkit.agents.dagger import DaggerConfig, dagger
 
-    cfg = DaggerConfig(
-        iterations=args.iterations,
-        episodes=args.episodes,
-        fallback_step=args.fallback_step,
-        family=args.family,
-        workers=args.workers,
-        seed=args.seed,
-        eval_episodes=args.eval_episodes,
+    cfg = from_flags(
+        DaggerConfig,
+        args,
+        DAGGER_FLAGS,
         bc=_bc_config(args),
         backend=args.backend,
         ray_address=args.ray_address,
@@ -489,14 +518,14 @@ def _dagger(args) -> None:
 def _eval(args) -> None:
     from toolkit.eval.runner import EvalConfig, evaluate
 
-    cfg = EvalConfig(
+    cfg = from_flags(
+        EvalConfig,
+        args,
+        EVAL_FLAGS,
         policy=args.policy,
         episodes=args.episodes,
         suite=args.suite,
         scenes=str(args.scenes) if args.scenes else None,
-        workers=args.workers,
-        camera=args.camera,
-        videos=not args.no_videos,
         backend=args.backend,
         ray_address=args.ray_address,
     )
@@ -528,16 +557,7 @@ def _bench(args) -> None:
 def _demo(args) -> None:
     from toolkit.demo import DemoSizes, run_demo
 
-    sizes = DemoSizes(
-        expert_episodes=args.expert_episodes,
-        bc_steps=args.bc_steps,
-        warmstart_steps=args.warmstart_steps,
-        finetune_steps=args.finetune_steps,
-        eval_episodes=args.eval_episodes,
-        eval_workers=args.workers,
-        max_episode_steps=args.max_episode_steps,
-        shipped_episodes=args.shipped_episodes,
-    )
+    sizes = from_flags(DemoSizes, args, DEMO_FLAGS)
     summary = run_demo(args.out, seed=args.seed, camera=args.camera, sizes=sizes)
     expert = summary.pop("expert_dataset", None)
     pipeline = summary.pop("pipeline", None)

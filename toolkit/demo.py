@@ -22,10 +22,12 @@ import numpy as np
 from tqdm import tqdm
 
 from toolkit.collect.scripted import LookaheadPilot
+from toolkit.sim.camera import DEFAULT_CAMERA
 from toolkit.sim.draw import plot_scene
 from toolkit.sim.env import UavAvoidEnv
 from toolkit.sim.families import FAMILIES, sample_scene
 from toolkit.sim.rollout import run_episode
+from toolkit.utils.errors import require_int
 
 
 def fly(env: UavAvoidEnv, scene, pilot) -> dict:
@@ -83,9 +85,16 @@ class DemoSizes:
     warmstart_steps: int = 200
     finetune_steps: int = 300
     eval_episodes: int = 2  # per suite row
-    eval_workers: int = 2
+    workers: int = 2  # evaluation processes
     max_episode_steps: int = 300
     shipped_episodes: int = 5  # per held-out row, for the shipped policy and straight; 0 skips
+
+    def __post_init__(self) -> None:
+        for name in ("expert_episodes", "bc_steps", "shipped_episodes"):
+            require_int(self, name, 0)
+        for name in ("warmstart_steps", "finetune_steps", "eval_episodes", "workers"):
+            require_int(self, name, 1)
+        require_int(self, "max_episode_steps", 1)
 
     @property
     def trains(self) -> bool:
@@ -93,7 +102,7 @@ class DemoSizes:
 
 
 def train_and_evaluate(
-    out: Path, dataset: Path, sizes: DemoSizes, seed: int, camera: str = "raycast"
+    out: Path, dataset: Path, sizes: DemoSizes, seed: int, camera: str = DEFAULT_CAMERA
 ) -> dict:
     from toolkit.agents.bc import BCConfig, pretrain
     from toolkit.agents.configuration import NetworkConfig
@@ -137,7 +146,7 @@ def train_and_evaluate(
                 policy=policy,
                 suite=suite,
                 episodes=sizes.eval_episodes,
-                workers=sizes.eval_workers,
+                workers=sizes.workers,
                 max_episode_steps=sizes.max_episode_steps,
                 camera=camera,
             )
@@ -169,7 +178,7 @@ def shipped_vs_straight(out: Path, sizes: DemoSizes, model: Path = SHIPPED) -> d
             policy=policy,
             suite="heldout",
             episodes=sizes.shipped_episodes,
-            workers=sizes.eval_workers,
+            workers=sizes.workers,
             max_episode_steps=sizes.max_episode_steps,
             videos=False,
         )
@@ -195,7 +204,7 @@ def shipped_vs_straight(out: Path, sizes: DemoSizes, model: Path = SHIPPED) -> d
 def run_demo(
     out: str | Path,
     seed: int = 0,
-    camera: str = "raycast",
+    camera: str = DEFAULT_CAMERA,
     families=FAMILIES,
     sizes: DemoSizes | None = None,
 ) -> dict:

@@ -25,6 +25,7 @@ import numpy as np
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.bc import BCConfig, pretrain
 from toolkit.sim.families import TRAIN_FAMILIES
+from toolkit.utils.backends import DEFAULT_BACKEND
 from toolkit.utils.errors import ConfigError, require_int
 from toolkit.utils.plotting import line_plot
 
@@ -45,7 +46,7 @@ class DaggerConfig:
     bc: BCConfig = field(
         default_factory=lambda: BCConfig(steps=1000, lr=1e-4, schedule="cosine", keep="last")
     )
-    backend: str = "local"
+    backend: str = DEFAULT_BACKEND
     ray_address: str | None = None
 
     def __post_init__(self) -> None:

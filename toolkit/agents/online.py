@@ -31,7 +31,7 @@ from toolkit.agents.replay import DemoMix, FeatureReplay
 from toolkit.agents.warmstart import build_critic, save_run
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer
 from toolkit.datasets.normalize import arena_normalizer
-from toolkit.sim.camera import CAMERAS
+from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA
 from toolkit.sim.families import FAMILIES, seeded_scene
 from toolkit.sim.rollout import run_episode
 from toolkit.utils.errors import ConfigError, require_choice, require_int
@@ -51,7 +51,7 @@ class OnlineConfig:
     actor_warmup: int = 500  # env steps during which only the critic learns
     learning_starts: int = 256  # transitions before updates begin (scratch)
     max_episode_steps: int = 300
-    camera: str = "raycast"  # as the demos were rendered: training and its evaluations
+    camera: str = DEFAULT_CAMERA  # as the demos were rendered: training and its evaluations
     checkpoint_every: int = 1000  # env steps, taken at the next episode end
     end_to_end: bool = False  # train the frame encoders too (frames, not features, in replay)
     seed: int = 0
@@ -92,7 +92,7 @@ def evaluate(
     episodes: int,
     seed: int,
     max_episode_steps: int,
-    camera: str = "raycast",
+    camera: str = DEFAULT_CAMERA,
 ) -> dict:
     """Deterministic policy on fixed held-out scenes (the same at every evaluation)."""
     from toolkit.sim.env import UavAvoidEnv

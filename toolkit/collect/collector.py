@@ -26,10 +26,10 @@ from toolkit.collect.planner import PLANNERS, PlannerConfig
 from toolkit.collect.seeds import digest_scenes
 from toolkit.collect.worker import run_block
 from toolkit.datasets.writer import drop_last_episodes, replace_dataset, write_card
-from toolkit.sim.camera import CAMERAS
+from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA
 from toolkit.sim.families import FAMILIES
 from toolkit.sim.scene import load_scene_dir
-from toolkit.utils.backends import check_backend, make_executor
+from toolkit.utils.backends import DEFAULT_BACKEND, check_backend, make_executor
 from toolkit.utils.errors import ConfigError, require_choice, require_int
 
 STATE_FILE = "collect.json"
@@ -42,7 +42,7 @@ class CollectConfig:
     family: str = "columns"
     seed: int = 0
     planner: str = "rrtconnect"
-    camera: str = "raycast"
+    camera: str = DEFAULT_CAMERA
     scenes: str | None = None  # a directory of scene specs instead of a family
     keep_failures: bool = False
     block_size: int = 10
@@ -50,7 +50,7 @@ class CollectConfig:
     max_attempt_factor: float = 3.0  # give up after this many attempts per wanted episode
     plan_checks: int = 200_000  # validity checks per OMPL attempt (a work bound, not seconds)
     action_noise: float = 0.0  # DART: std of the noise on the executed command
-    backend: str = "local"  # or "ray": blocks become Ray tasks (same seeds, same content)
+    backend: str = DEFAULT_BACKEND  # or "ray": blocks become Ray tasks (same seeds, same content)
     ray_address: str | None = None  # join this cluster; None starts a local Ray
     learner: str | None = None  # DAgger: this run flies, the expert labels every state
     fallback_radius: float = 0.0  # m off the expert's plan beyond which the expert flies

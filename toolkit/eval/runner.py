@@ -16,9 +16,10 @@ import numpy as np
 
 from toolkit.eval.metrics import summarize
 from toolkit.eval.suites import scene_dir_rows, suite_rows
+from toolkit.sim.camera import DEFAULT_CAMERA
 from toolkit.sim.rollout import StraightPolicy, outcome, run_episode
 from toolkit.sim.scene import Scene
-from toolkit.utils.backends import check_backend, make_executor
+from toolkit.utils.backends import DEFAULT_BACKEND, check_backend, make_executor
 from toolkit.utils.errors import ConfigError
 
 BASELINES = ("expert", "straight")  # built-in policies `--policy` accepts besides a run
@@ -31,10 +32,10 @@ class EvalConfig:
     suite: str | None = None
     scenes: str | None = None
     workers: int = 1
-    camera: str = "raycast"
+    camera: str = DEFAULT_CAMERA
     max_episode_steps: int = 300
     videos: bool = True
-    backend: str = "local"  # or "ray": each episode is a Ray task
+    backend: str = DEFAULT_BACKEND  # or "ray": each episode is a Ray task
     ray_address: str | None = None  # join this cluster; None starts a local Ray
 
     def __post_init__(self) -> None:

@@ -15,6 +15,7 @@ from toolkit.sim.world import VIEW_DISTANCE
 from toolkit.utils.errors import ConfigError
 
 CAMERAS = ("gl", "raycast")
+DEFAULT_CAMERA = "raycast"  # needs no OpenGL
 _LUMA = np.array([77, 150, 29], dtype=np.uint16)  # ITU-R 601 weights in 1/256
 
 

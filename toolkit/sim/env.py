@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from toolkit.sim.camera import CAMERAS, ChaseCamera, make_camera
+from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, ChaseCamera, make_camera
 from toolkit.sim.controller import ControllerConfig, VelocityController
 from toolkit.sim.drone import MAX_SPEED, DroneConfig, clip_action
 from toolkit.sim.families import FAMILIES, FamilyConfig, sample_scene
@@ -93,7 +93,7 @@ class UavAvoidEnv(gym.Env):
         scene: Scene | None = None,
         family: str = "columns",
         family_config: FamilyConfig | None = None,
-        camera: str = "raycast",
+        camera: str = DEFAULT_CAMERA,
         fps: int = 10,
         control_hz: int = 100,
         physics_hz: int = 400,

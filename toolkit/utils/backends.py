@@ -10,6 +10,7 @@ from multiprocessing import get_context
 from toolkit.utils.errors import ConfigError
 
 BACKENDS = ("local", "ray")
+DEFAULT_BACKEND = "local"
 RAY_HINT = "--backend ray needs the optional extra: pip install 'uav-toolkit[ray]'"
 
 
