@@ -28,7 +28,7 @@ bench: $(STAMP)
 
 # The results study v2 (about 35 minutes on 2 cores; resumes where it stopped): docs/results.md.
 results: $(STAMP)
-	$(VENV)/bin/python -m experiments.study_v2
+	$(VENV)/bin/python -m experiments.study
 
 # Round-3 probes on the study's seed-0 runs (needs `make results` first): docs/probe_v3.md.
 probe: $(STAMP)

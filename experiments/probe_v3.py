@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.study_v2 import ROOT, SUITES, toolkit
+from experiments.study import ROOT, SUITES, toolkit
 
 ARMS = ("straight", "bc", "dagger", "dagger-fix-it1", "dagger-fix", "retrain-demos", "bc-cosine")
 

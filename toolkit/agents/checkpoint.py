@@ -38,14 +38,18 @@ def save_module(module: torch.nn.Module, path: Path) -> None:
     save_file(state, str(path))
 
 
-def load_module(module: torch.nn.Module, path: Path) -> None:
-    """Load weights exactly; wrong names or shapes are one-line errors."""
+def _read_tensors(path: Path, what: str) -> dict[str, torch.Tensor]:
     if not path.exists():
         raise CheckpointError(f"{path}: missing")
     try:
-        state = load_file(str(path))
+        return load_file(str(path))
     except (SafetensorError, OSError) as e:
-        raise CheckpointError(f"{path}: corrupt weights ({e})") from None
+        raise CheckpointError(f"{path}: corrupt {what} ({e})") from None
+
+
+def load_module(module: torch.nn.Module, path: Path) -> None:
+    """Load weights exactly; wrong names or shapes are one-line errors."""
+    state = _read_tensors(path, "weights")
     own = module.state_dict()
     missing = sorted(set(own) - set(state))
     unexpected = sorted(set(state) - set(own))
@@ -179,13 +183,7 @@ def save_normalizer(run: Path, normalizer: MinMaxNormalizer) -> None:
 
 
 def load_normalizer(run: Path) -> MinMaxNormalizer:
-    path = run / NORMALIZER
-    if not path.exists():
-        raise CheckpointError(f"{path}: missing")
-    try:
-        state = load_file(str(path))
-    except (SafetensorError, OSError) as e:
-        raise CheckpointError(f"{path}: corrupt normaliser ({e})") from None
+    state = _read_tensors(run / NORMALIZER, "normaliser")
     return MinMaxNormalizer.from_state_dict({k: v.numpy() for k, v in state.items()})
 
 

@@ -77,7 +77,7 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines = [
         "# Results study v2",
         "",
-        "Written by `python -m experiments.study_v2` (`make results`) from a real run on a",
+        "Written by `python -m experiments.study` (`make results`) from a real run on a",
         "2-core CPU, no GPU. Scale: "
         + ", ".join(f"{k}={v}" for k, v in asdict(scale).items())
         + ".",

@@ -10,8 +10,8 @@ Arms (keys of docs/results.json -> pooled):
 Every stage is a `toolkit` command and every command resumes, so rerunning after a kill
 continues where it stopped; an evaluation that finished is kept.
 
-    python -m experiments.study_v2              # the study (about an hour on 2 cores)
-    python -m experiments.study_v2 --scale smoke  # minutes: the plumbing only
+    python -m experiments.study              # the study (about an hour on 2 cores)
+    python -m experiments.study --scale smoke  # minutes: the plumbing only
 """
 
 from __future__ import annotations
@@ -121,7 +121,7 @@ def main() -> None:
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     out = args.out or ROOT / "out" / f"study-v2-{args.scale}"
     run_study(out, SCALES[args.scale], args.workers)
-    from experiments.results_v2 import write_results
+    from experiments.results import write_results
 
     print(f"wrote {write_results(out, args.docs, SCALES[args.scale])}")
 
