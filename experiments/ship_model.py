@@ -17,6 +17,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from toolkit.sim.drone import MAX_SPEED
+
 ROOT = Path(__file__).resolve().parents[1]
 # The fixed scenes whose outcomes the card records and tests/test_models.py replays.
 CHECK = {"suite": "heldout", "episodes": 1, "max_episode_steps": 300}
@@ -96,7 +98,7 @@ def ship(
         " --suite heldout --episodes 20 --out eval/shipped` works right after setup.",
         "It takes 4 stacked 72x128 grayscale frames and the 9-d state (position, velocity, goal",
         "offset), max-min normalised with the stats stored here, and outputs a world-frame",
-        "velocity command in [-1, 1]^3 (x 3 m/s).",
+        f"velocity command in [-1, 1]^3 (x {MAX_SPEED:g} m/s).",
         "",
     ]
     rows, straight = _rows(evals), _rows(list(baseline))

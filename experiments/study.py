@@ -119,7 +119,7 @@ def main() -> None:
     args = p.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    out = args.out or ROOT / "out" / f"study-v2-{args.scale}"
+    out = args.out or ROOT / "out" / f"study-{args.scale}"
     run_study(out, SCALES[args.scale], args.workers)
     from experiments.results import write_results
 

@@ -28,6 +28,7 @@ from toolkit.sim.env import UavAvoidEnv
 from toolkit.sim.families import FAMILIES, sample_scene
 from toolkit.sim.rollout import run_episode
 from toolkit.utils.errors import require_int
+from toolkit.utils.plotting import write_gif
 
 
 def fly(env: UavAvoidEnv, scene, pilot) -> dict:
@@ -40,14 +41,6 @@ def fly(env: UavAvoidEnv, scene, pilot) -> dict:
         "return": ep.ret,
         "steps": ep.steps,
     }
-
-
-def write_gif(frames: np.ndarray, path: Path, fps: int, scale: int = 3) -> Path:
-    import imageio.v3 as iio
-
-    big = frames.repeat(scale, axis=1).repeat(scale, axis=2)
-    iio.imwrite(path, big, duration=1000 / fps, loop=0)
-    return path
 
 
 def collect_demo_dataset(out: Path, episodes: int, seed: int, camera: str) -> dict:
@@ -224,7 +217,7 @@ def run_demo(
                 [ep["outcome"]],
                 title=f"{scene.name}: scripted pilot, {ep['outcome']} in {ep['steps']} steps",
             )
-            write_gif(ep["frames"], out / f"{family}_camera.gif", env.fps)
+            write_gif(ep["frames"], out / f"{family}_camera.gif", env.fps, scale=3)
             summary[family] = {k: ep[k] for k in ("outcome", "return", "steps")}
     finally:
         env.close()

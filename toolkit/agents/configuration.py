@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from toolkit.sim.drone import FRAME_STACK
 from toolkit.utils.errors import ConfigError
 
 
@@ -12,7 +13,7 @@ class NetworkConfig:
     """The actor/critic of the paper's Fig. 4: a per-frame CNN, a GRU over the 4 frames,
     the max-min normalised state joined after it, then tanh layers."""
 
-    stack: int = 4
+    stack: int = FRAME_STACK
     height: int = 72
     width: int = 128
     state_dim: int = 9

@@ -12,7 +12,9 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-STACK = 4
+from toolkit.sim.drone import FRAME_STACK
+
+STACK = FRAME_STACK
 
 
 class FeatureBatch(NamedTuple):

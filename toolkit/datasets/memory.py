@@ -18,8 +18,9 @@ import torch
 
 from toolkit.datasets.normalize import MinMaxNormalizer  # noqa: F401 (its old home)
 from toolkit.datasets.schema import EXPERT_ACTION_KEY, IMAGE_KEY, SCENE_KEY, STATE_KEY
+from toolkit.sim.drone import FRAME_STACK
 
-STACK = 4
+STACK = FRAME_STACK
 
 
 class DatasetError(ValueError):

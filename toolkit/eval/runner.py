@@ -21,6 +21,7 @@ from toolkit.sim.rollout import StraightPolicy, outcome, run_episode
 from toolkit.sim.scene import Scene
 from toolkit.utils.backends import DEFAULT_BACKEND, check_backend, make_executor
 from toolkit.utils.errors import ConfigError
+from toolkit.utils.plotting import write_gif
 
 BASELINES = ("expert", "straight")  # built-in policies `--policy` accepts besides a run
 
@@ -211,12 +212,6 @@ def evaluate(cfg: EvalConfig, out: str | Path, progress: bool = True) -> dict:
     )
     plot_trajectories(rows, results, out)
     return report
-
-
-def write_gif(frames: np.ndarray, path: Path, fps: int = 10) -> None:
-    import imageio.v3 as iio
-
-    iio.imwrite(path, frames, duration=1000 / fps, loop=0)
 
 
 def row_outcome(r: dict) -> str:

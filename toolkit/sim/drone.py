@@ -17,6 +17,7 @@ from toolkit.utils.errors import ConfigError
 
 GRAVITY = 9.81
 MAX_SPEED = 3.0  # m/s: an action of norm 1 commands this speed (env, expert, normaliser)
+FRAME_STACK = 4  # camera frames per observation, oldest first (env, networks, datasets)
 
 
 @dataclass(frozen=True)

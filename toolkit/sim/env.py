@@ -12,14 +12,14 @@ from gymnasium import spaces
 
 from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, ChaseCamera, make_camera
 from toolkit.sim.controller import ControllerConfig, VelocityController
-from toolkit.sim.drone import MAX_SPEED, DroneConfig, clip_action
+from toolkit.sim.drone import FRAME_STACK, MAX_SPEED, DroneConfig, clip_action
 from toolkit.sim.families import FAMILIES, FamilyConfig, sample_scene
 from toolkit.sim.reward import flight_terms, paper_reward
 from toolkit.sim.scene import Scene
 from toolkit.sim.world import build_model, envelope_clearance, start_yaw
 from toolkit.utils.errors import ConfigError
 
-STACK = 4
+STACK = FRAME_STACK
 STATE_BOUND = 1e4
 
 

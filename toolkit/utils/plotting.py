@@ -45,3 +45,12 @@ def line_plot(
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def write_gif(frames, path: Path, fps: int = 10, scale: int = 1) -> Path:
+    """uint8 frames (T, H, W[, 3]) as a looping GIF, each pixel `scale` x `scale`."""
+    import imageio.v3 as iio
+
+    big = frames.repeat(scale, axis=1).repeat(scale, axis=2) if scale > 1 else frames
+    iio.imwrite(path, big, duration=1000 / fps, loop=0)
+    return path
