@@ -155,3 +155,29 @@ def test_flag_defaults_are_the_configs_defaults():
 
     assert _online_config(fine, True) == OnlineConfig()
     assert dataclasses.asdict(_online_config(fine, True).ddpg) == dataclasses.asdict(DDPGConfig())
+
+
+def test_collect_eval_dagger_and_demo_flags_come_from_their_configs():
+    from toolkit.agents.dagger import DaggerConfig
+    from toolkit.cli import COLLECT_FLAGS, DAGGER_FLAGS, DEMO_FLAGS, EVAL_FLAGS, build_parser
+    from toolkit.collect.collector import CollectConfig
+    from toolkit.demo import DemoSizes
+    from toolkit.eval.runner import EvalConfig
+
+    parse = build_parser().parse_args
+    cases = [
+        (["collect", "--episodes", "1", "--out", "o"], COLLECT_FLAGS, CollectConfig(episodes=1)),
+        (
+            ["eval", "--policy", "straight", "--suite", "train", "--episodes", "1", "--out", "o"],
+            EVAL_FLAGS,
+            EvalConfig(policy="straight", episodes=1, suite="train"),
+        ),
+        (["dagger", "--init", "i", "--dataset", "d", "--out", "o"], DAGGER_FLAGS, DaggerConfig()),
+        (["demo"], DEMO_FLAGS, DemoSizes()),
+    ]
+    for argv, names, config in cases:
+        args = parse(argv)
+        assert {n: getattr(args, n) for n in names} == {n: getattr(config, n) for n in names}
+    assert parse(["eval", "--policy", "p", "--suite", "train", "--episodes", "1", "--out", "o",
+                  "--no-videos"]).videos is False  # fmt: skip
+    assert parse(["collect", "--episodes", "1", "--out", "o", "--keep-failures"]).keep_failures

@@ -44,6 +44,7 @@ COLLECT_FLAGS = (
     "keep_failures",
     "block_size",
     "action_noise",
+    "image",
 )
 EVAL_FLAGS = ("workers", "camera", "videos")
 DAGGER_FLAGS = (
@@ -125,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     from toolkit.bench import WORKLOADS
     from toolkit.collect.planner import PLANNERS
     from toolkit.eval.suites import SUITES
-    from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA
+    from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, IMAGES
     from toolkit.sim.families import FAMILIES, TRAIN_FAMILIES
     from toolkit.utils.backends import BACKENDS, DEFAULT_BACKEND
 
@@ -165,7 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
         collect,
         CollectConfig(episodes=1),
         COLLECT_FLAGS,
-        choices={"family": FAMILIES, "planner": PLANNERS, "camera": CAMERAS},
+        choices={"family": FAMILIES, "planner": PLANNERS, "camera": CAMERAS, "image": IMAGES},
         helps={
             "keep_failures": "keep crashed flights, flagged",
             "block_size": "attempts per crash-safe shard",

@@ -89,3 +89,32 @@ def test_luma_and_factory():
     assert luma(np.array([[0, 0, 0]], np.uint8))[0] == 0
     with pytest.raises(ValueError, match="camera must be one of"):
         make_camera("lidar", 72, 128)
+
+
+@pytest.mark.parametrize("kind", ["raycast", "gl"])
+def test_depth_is_inverse_distance_along_the_axis(kind):
+    # A wall square to the view: its face is 3 m ahead of the body, the camera 0.07 m in front.
+    scene = make_scene([Obstacle("box", (-4.9, 0.0, 1.5), (0.1, 1.0, 0.5))])
+    m, d = _world(scene)
+    cam = make_camera(kind, 72, 128, image="depth")
+    cam.bind(m, "front")
+    img = cam.render(d)
+    expected = 127.5 / (3.0 - 0.07)  # 43.5: every pixel of a plane square to the axis
+    wall = img[30:42, 54:74].astype(float)
+    assert np.abs(wall - expected).max() <= 1.5
+    assert img[0, 0] == 0  # nothing hit: 0, like the far clip
+    assert img[-1, 64] > expected  # the ground below is nearer than the wall
+    cam.close()
+
+
+def test_depth_differs_from_gray_and_bad_kinds_fail():
+    scene = make_scene([Obstacle("sphere", (-6.0, 0.0, 1.5), (0.8,))])
+    m, d = _world(scene)
+    gray, depth = RaycastCamera(72, 128), RaycastCamera(72, 128, image="depth")
+    gray.bind(m, "front")
+    depth.bind(m, "front")
+    g, z = gray.render(d), depth.render(d)
+    assert ((g > 0) == (z > 0)).all()  # the same pixels hit something
+    assert not np.array_equal(g, z)
+    with pytest.raises(ValueError, match="image must be one of"):
+        make_camera("raycast", 72, 128, image="rgb")

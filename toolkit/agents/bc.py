@@ -122,12 +122,20 @@ def pretrain(
     (DAgger's retraining; `net` is then ignored)."""
     from tqdm import tqdm
 
+    from toolkit.datasets.tools import image_of
+
     out = Path(out)
+    image = image_of(dataset)
     if init is not None:
         from toolkit.agents.policy import load_actor
 
-        init_actor, init_normalizer, _ = load_actor(init)
+        init_actor, init_normalizer, init_config = load_actor(init)
         net = init_actor.cfg
+        if ck.run_image(init_config) != image:
+            raise ConfigError(
+                f"{dataset} holds {image} frames, {init} was trained on "
+                f"{ck.run_image(init_config)} ones"
+            )
     config = {
         "kind": "bc",
         "dataset": str(Path(dataset).resolve()),
@@ -136,6 +144,8 @@ def pretrain(
     }
     if init is not None:
         config["init"] = str(Path(init).resolve())
+    if image != "gray":  # absent for gray, so runs from before depth still resume
+        config["image"] = image
     ck.check_same_config(out, config)
     precision = resolve_precision(cfg.precision)
     store = FrameStore.load(dataset)

@@ -220,6 +220,11 @@ def read_config(run: Path) -> dict:
     return read_json(path, CheckpointError)
 
 
+def run_image(config: dict) -> str:
+    """The kind of frames a run's policy sees: "gray", or "depth" when its config says so."""
+    return config.get("image", "gray")
+
+
 # What each stage may start from: run kinds whose actor it takes over.
 ACTOR_RUNS = ("bc", "dagger")
 

@@ -87,6 +87,11 @@ def dagger(
     ck.require_kind(init, ck.read_config(init), ck.ACTOR_RUNS, "dagger")
     tools.validate(dataset)  # before an iteration's flights, not after
     _, _, init_config = load_actor(init)  # a missing or broken run fails here, in one line
+    image = tools.image_of(dataset)
+    if ck.run_image(init_config) != image:
+        raise ConfigError(
+            f"{dataset} holds {image} frames, {init} sees {ck.run_image(init_config)}"
+        )
     config = {
         "kind": "dagger",
         "init": str(init.resolve()),
@@ -94,6 +99,8 @@ def dagger(
         "dagger": asdict(cfg),
         "network": init_config["network"],
     }
+    if image != "gray":
+        config["image"] = image
     ck.check_same_config(out, config)
     done = {r["iteration"] for r in ck.read_metrics(out)}
     policy, aggregate = init, [Path(dataset)]
@@ -112,6 +119,7 @@ def dagger(
                 block_size=max(1, cfg.episodes // (2 * cfg.workers)),
                 learner=str(Path(policy).resolve()),
                 fallback_radius=radius,
+                image=image,
                 backend=cfg.backend,
                 ray_address=cfg.ray_address,
             ),

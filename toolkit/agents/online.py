@@ -26,12 +26,13 @@ from toolkit.agents.ddpg import DDPGConfig, Learner, demo_replay
 from toolkit.agents.exploration import NOISES, Explorer, Noise
 from toolkit.agents.networks import Actor, Critic
 from toolkit.agents.numerics import flush_denormals
-from toolkit.agents.policy import Policy, load_actor
+from toolkit.agents.online_eval import episode_seed, evaluate
+from toolkit.agents.policy import load_actor
 from toolkit.agents.replay import DemoMix, FeatureReplay
 from toolkit.agents.warmstart import build_critic, save_run
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer
 from toolkit.datasets.normalize import arena_normalizer
-from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA
+from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, DEFAULT_IMAGE, IMAGES
 from toolkit.sim.families import FAMILIES, seeded_scene
 from toolkit.sim.rollout import run_episode
 from toolkit.utils.errors import ConfigError, require_choice, require_int
@@ -52,6 +53,7 @@ class OnlineConfig:
     learning_starts: int = 256  # transitions before updates begin (scratch)
     max_episode_steps: int = 300
     camera: str = DEFAULT_CAMERA  # as the demos were rendered: training and its evaluations
+    image: str = DEFAULT_IMAGE  # the frames the policy sees (finetune takes its init's)
     checkpoint_every: int = 1000  # env steps, taken at the next episode end
     end_to_end: bool = False  # train the frame encoders too (frames, not features, in replay)
     seed: int = 0
@@ -73,46 +75,13 @@ class OnlineConfig:
             raise ConfigError(f"OnlineConfig.demo_ratio must be in [0, 1], got {self.demo_ratio!r}")
         require_choice(self, "noise", NOISES)
         require_choice(self, "camera", CAMERAS)
+        require_choice(self, "image", IMAGES)
         if not (math.isfinite(self.noise_sigma) and self.noise_sigma >= 0):
             raise ConfigError(f"OnlineConfig.noise_sigma must be >= 0, got {self.noise_sigma!r}")
         if self.actor_warmup < 0 or self.learning_starts < 0:
             raise ConfigError(
                 "OnlineConfig.actor_warmup and OnlineConfig.learning_starts must be >= 0"
             )
-
-
-def episode_seed(seed: int, k: int) -> int:
-    return int(np.random.SeedSequence(seed, spawn_key=(k,)).generate_state(1)[0]) & 0x7FFFFFFF
-
-
-def evaluate(
-    actor: Actor,
-    normalizer: MinMaxNormalizer,
-    family: str,
-    episodes: int,
-    seed: int,
-    max_episode_steps: int,
-    camera: str = DEFAULT_CAMERA,
-) -> dict:
-    """Deterministic policy on fixed held-out scenes (the same at every evaluation)."""
-    from toolkit.sim.env import UavAvoidEnv
-
-    was_training = actor.training
-    policy = Policy(actor, normalizer)
-    env = UavAvoidEnv(family=family, max_episode_steps=max_episode_steps, camera=camera)
-    episodes_ = [
-        run_episode(env, policy, seeded_scene(family, episode_seed(seed + 10_007, k)))
-        for k in range(episodes)
-    ]
-    env.close()
-    actor.train(was_training)
-    actor.trunk.encoder.eval()
-    return {
-        "eval_success": float(np.mean([ep.success for ep in episodes_])),
-        "eval_return": float(np.mean([ep.ret for ep in episodes_])),
-        "eval_family": family,
-        "eval_episodes": episodes,
-    }
 
 
 @flush_denormals()
@@ -159,13 +128,19 @@ def train_online(
             cfg.seed,
             cfg.max_episode_steps,
             cfg.camera,
+            cfg.image,
         )
         eval_seconds += time.perf_counter() - start
         return row
 
     if env_steps == 0:
         ck.append_metrics(out, {"step": 0, **held_out()})
-    env = UavAvoidEnv(family=cfg.family, max_episode_steps=cfg.max_episode_steps, camera=cfg.camera)
+    env = UavAvoidEnv(
+        family=cfg.family,
+        max_episode_steps=cfg.max_episode_steps,
+        camera=cfg.camera,
+        image=cfg.image,
+    )
     bar = tqdm(
         total=cfg.env_steps, initial=env_steps, desc=out.name, unit="step", disable=not progress
     )
@@ -239,6 +214,7 @@ def finetune(
     actor, normalizer, init_config = load_actor(init)
     net = NetworkConfig.from_dict(init_config["network"])
     ck.require_kind(init, init_config, ("warmstart", *ck.ACTOR_RUNS), "finetune")
+    cfg = replace(cfg, image=ck.run_image(init_config))
     kind = init_config["kind"]
     config = {
         "kind": "finetune",

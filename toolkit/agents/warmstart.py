@@ -82,6 +82,8 @@ def warmstart(
         "warmstart": {**asdict(cfg), "ddpg": asdict(cfg.ddpg)},
         "network": net.to_dict(),
     }
+    if ck.run_image(init_config) != "gray":  # the policy's frames travel to fine-tuning
+        config["image"] = ck.run_image(init_config)
     ck.check_same_config(out, config)
     torch.manual_seed(cfg.seed)
     critic = build_critic(actor, net)

@@ -26,7 +26,7 @@ from toolkit.collect.planner import PLANNERS, PlannerConfig
 from toolkit.collect.seeds import digest_scenes
 from toolkit.collect.worker import run_block
 from toolkit.datasets.writer import drop_last_episodes, replace_dataset, write_card
-from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA
+from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, DEFAULT_IMAGE, IMAGES
 from toolkit.sim.families import FAMILIES
 from toolkit.sim.scene import load_scene_dir
 from toolkit.utils.backends import DEFAULT_BACKEND, check_backend, make_executor
@@ -43,6 +43,7 @@ class CollectConfig:
     seed: int = 0
     planner: str = "rrtconnect"
     camera: str = DEFAULT_CAMERA
+    image: str = DEFAULT_IMAGE  # or "depth": inverse depth frames
     scenes: str | None = None  # a directory of scene specs instead of a family
     keep_failures: bool = False
     block_size: int = 10
@@ -63,6 +64,7 @@ class CollectConfig:
         require_choice(self, "family", FAMILIES)
         require_choice(self, "planner", PLANNERS)
         require_choice(self, "camera", CAMERAS)
+        require_choice(self, "image", IMAGES)
         check_backend(self.backend, self.ray_address)
         if not (isinstance(self.fallback_radius, int | float) and self.fallback_radius >= 0):
             raise ConfigError(
@@ -79,6 +81,8 @@ class CollectConfig:
         key = {k: getattr(self, k) for k in keys}
         if self.action_noise:  # absent when 0, so older datasets still resume
             key["action_noise"] = self.action_noise
+        if self.image != DEFAULT_IMAGE:
+            key["image"] = self.image
         if self.learner is not None:
             key["learner"] = self.learner
             key["fallback_radius"] = self.fallback_radius
@@ -269,7 +273,8 @@ def _card_rows(cfg: CollectConfig, result: dict) -> dict[str, str]:
         f"{PlannerConfig().margin} m",
         "flown by": pilot
         + (f", executed-command noise {cfg.action_noise}" if cfg.action_noise else ""),
-        "camera": f"`{cfg.camera}`, 72x128 grayscale",
+        "camera": f"`{cfg.camera}`, 72x128 "
+        + ("inverse depth (127.5 / z)" if cfg.image == "depth" else "grayscale"),
         "episodes": f"{result['episodes']} recorded, {result['frames']} frames",
         "attempts": f"{result['attempts']}: {outcomes}",
         "expert success": f"{100 * result['expert_success']:.1f}% of planned flights",

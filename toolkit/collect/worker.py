@@ -21,12 +21,12 @@ from toolkit.utils.quiet import quiet_lerobot
 _ENV = None
 
 
-def _worker_env(camera: str):
+def _worker_env(camera: str, image: str = "gray"):
     global _ENV
-    if _ENV is None or _ENV.camera_kind != camera:
+    if _ENV is None or (_ENV.camera_kind, _ENV.image) != (camera, image):
         from toolkit.sim.env import UavAvoidEnv
 
-        _ENV = UavAvoidEnv(camera=camera)
+        _ENV = UavAvoidEnv(camera=camera, image=image)
     return _ENV
 
 
@@ -54,7 +54,7 @@ def warm_worker(camera: str) -> None:
 def run_block(cfg, block: int, shards: Path, scenes: list[Scene] | None) -> dict:
     """Fly attempts [block * K, (block + 1) * K) of `cfg` (a CollectConfig) into
     `shards/block-XXXXX`."""
-    env = _worker_env(cfg.camera)
+    env = _worker_env(cfg.camera, cfg.image)
     final = shards / f"block-{block:05d}"
     tmp = shards / f"block-{block:05d}.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
@@ -65,7 +65,7 @@ def run_block(cfg, block: int, shards: Path, scenes: list[Scene] | None) -> dict
     for index in range(block * cfg.block_size, (block + 1) * cfg.block_size):
         scene = scene_for(cfg, index, scenes)
         if ds is None:
-            ds = create_dataset(tmp / "data")
+            ds = create_dataset(tmp / "data", image=cfg.image)
         _, _, noise_seed = episode_seeds(cfg.seed, index)
         result = fly_expert(
             env,

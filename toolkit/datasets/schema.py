@@ -22,12 +22,15 @@ EXPERT_ACTION_KEY = "action.expert"
 STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz", "goal_dx", "goal_dy", "goal_dz"]
 
 
-def features(height: int = 72, width: int = 128) -> dict:
+def features(height: int = 72, width: int = 128, image: str = "gray") -> dict:
+    """The features of a dataset whose frames are `image` ("gray" or "depth"). The kind is
+    the image's channel name ("channels", as the first datasets wrote it, for gray), so it
+    travels with lerobot's metadata and two kinds never merge."""
     return {
         IMAGE_KEY: {
             "dtype": "image",
             "shape": (height, width, 1),
-            "names": ["height", "width", "channels"],
+            "names": ["height", "width", "depth" if image == "depth" else "channels"],
         },
         STATE_KEY: {"dtype": "float32", "shape": (9,), "names": STATE_NAMES},
         "action": {"dtype": "float32", "shape": (3,), "names": ["vx", "vy", "vz"]},
@@ -69,3 +72,9 @@ def frame(
         SCENE_KEY: scene_json,
         "task": TASK,
     }
+
+
+def image_kind(info: dict) -> str:
+    """ "gray" or "depth", from a dataset's meta/info.json."""
+    names = info.get("features", {}).get(IMAGE_KEY, {}).get("names") or []
+    return "depth" if "depth" in names else "gray"

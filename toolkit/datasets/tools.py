@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.datasets.memory import DatasetError, FrameStore
-from toolkit.datasets.schema import FPS, IMAGE_KEY, TASK, features
+from toolkit.datasets.schema import FPS, IMAGE_KEY, TASK, features, image_kind
 from toolkit.datasets.writer import aggregate, open_lerobot
 from toolkit.sim.scene import Scene, SceneError
 from toolkit.utils.jsonio import read_json
@@ -20,6 +20,11 @@ def _info_json(root: Path) -> dict:
     if not path.exists():
         raise DatasetError(f"{root}: no meta/info.json; not a LeRobot v3 dataset")
     return read_json(path, DatasetError)
+
+
+def image_of(root: str | Path) -> str:
+    """The kind of frames a dataset holds: "gray" or "depth"."""
+    return image_kind(_info_json(Path(root)))
 
 
 def family_of(scene_json: str) -> str:
@@ -54,6 +59,7 @@ def info(root: str | Path) -> dict:
         families[family_of(s)] = families.get(family_of(s), 0) + 1
     return {
         "root": str(root),
+        "image": image_kind(meta),
         "episodes": store.num_episodes,
         "frames": len(store),
         "fps": meta.get("fps"),
@@ -127,6 +133,9 @@ def merge(out: str | Path, roots: list[str | Path]) -> dict:
         raise DatasetError("merge needs at least one input dataset")
     for r in roots:
         validate(r)
+    kinds = sorted({image_of(r) for r in roots})
+    if len(kinds) > 1:
+        raise DatasetError(f"cannot merge {' and '.join(kinds)} frames into one dataset")
     aggregate(roots, out)
     return validate(out)
 

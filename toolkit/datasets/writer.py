@@ -13,14 +13,14 @@ from toolkit.sim.drone import MAX_SPEED
 from toolkit.utils.quiet import quiet_lerobot
 
 
-def create_dataset(root: Path, height: int = 72, width: int = 128):
+def create_dataset(root: Path, height: int = 72, width: int = 128, image: str = "gray"):
     """An empty dataset of our schema at `root` (frames as PNG images, no video)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     return LeRobotDataset.create(
         REPO_ID,
         fps=FPS,
-        features=features(height, width),
+        features=features(height, width, image),
         root=root,
         use_videos=False,
         image_writer_threads=2,

@@ -72,6 +72,15 @@ class ExpertPolicy:
         return np.zeros(3, np.float32) if self.pilot is None else self.pilot.act(obs)
 
 
+def policy_image(name: str) -> str:
+    """The frames a policy sees: its run's kind; the built-in baselines do not look."""
+    if name in BASELINES:
+        return "gray"
+    from toolkit.agents.checkpoint import read_config, run_image
+
+    return run_image(read_config(Path(name)))
+
+
 def make_policy(name: str, max_speed: float):
     """A run directory, or one of the built-in `BASELINES`."""
     if name == "expert":
@@ -113,7 +122,10 @@ def _worker(cfg: EvalConfig):
             _WORKER["env"].close()
         _WORKER["key"] = key
         _WORKER["env"] = UavAvoidEnv(
-            camera=cfg.camera, max_episode_steps=cfg.max_episode_steps, render_mode="rgb_array"
+            camera=cfg.camera,
+            image=policy_image(cfg.policy),
+            max_episode_steps=cfg.max_episode_steps,
+            render_mode="rgb_array",
         )
         _WORKER["policy"] = make_policy(cfg.policy, _WORKER["env"].max_speed)
     return _WORKER["env"], _WORKER["policy"]

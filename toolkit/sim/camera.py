@@ -3,6 +3,10 @@
 Both share one look so that a policy can train on one and run on the other: flat gray
 materials lit by a headlight along the view axis (ambient + diffuse * max(0, n . l)),
 no shadows, no MSAA, black beyond the far clip. The airframe is hidden from its own camera.
+
+`image="depth"` renders inverse depth instead, in the same uint8 shape: 127.5 / z for a
+surface z metres ahead along the optical axis (255 at 0.5 m and nearer, 13 at 10 m), 0 where
+nothing is hit.
 """
 
 from __future__ import annotations
@@ -16,6 +20,17 @@ from toolkit.utils.errors import ConfigError
 
 CAMERAS = ("gl", "raycast")
 DEFAULT_CAMERA = "raycast"  # needs no OpenGL
+IMAGES = ("gray", "depth")
+DEFAULT_IMAGE = "gray"  # the paper's
+
+
+def inverse_depth(z: np.ndarray) -> np.ndarray:
+    """Depth along the optical axis (m; <= 0 or inf: no hit) -> uint8 127.5 / z."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = np.where((z > 0) & np.isfinite(z), 127.5 / z, 0.0)
+    return (np.minimum(v, 255.0) + 0.5).astype(np.uint8)
+
+
 _LUMA = np.array([77, 150, 29], dtype=np.uint16)  # ITU-R 601 weights in 1/256
 
 
@@ -38,8 +53,8 @@ class RaycastCamera:
     Needs no OpenGL. Rays see the same geoms the GL camera draws (groups 0-1, 3-4).
     """
 
-    def __init__(self, height: int, width: int) -> None:
-        self.height, self.width = height, width
+    def __init__(self, height: int, width: int, image: str = DEFAULT_IMAGE) -> None:
+        self.height, self.width, self.image = height, width, image
         self._n = height * width
         self._geomid = np.empty(self._n, dtype=np.int32)
         self._dist = np.empty(self._n, dtype=np.float64)
@@ -89,6 +104,13 @@ class RaycastCamera:
             self._n,
             VIEW_DISTANCE,
         )
+        if self.image == "depth":  # ray length times cos(angle to the axis) is z
+            z = np.where(self._geomid >= 0, self._dist * -self._dirs_cam[:, 2], 0.0)
+            img = inverse_depth(z).reshape(self.height, self.width)
+            if out is None:
+                return img
+            out[...] = img
+            return out
         # Headlight: light travels along the view axis, so n . l = -n . forward = n . z_cam.
         shade = self._normal.reshape(-1, 3) @ rot[:, 2]
         np.maximum(shade, 0.0, out=shade)
@@ -113,8 +135,8 @@ class GLCamera:
     Set MUJOCO_GL=egl (or osmesa) in the environment before mujoco is first imported.
     """
 
-    def __init__(self, height: int, width: int) -> None:
-        self.height, self.width = height, width
+    def __init__(self, height: int, width: int, image: str = DEFAULT_IMAGE) -> None:
+        self.height, self.width, self.image = height, width, image
         try:
             self._gl = mujoco.GLContext(width, height)
         except Exception as e:  # the backend raises many kinds
@@ -125,6 +147,7 @@ class GLCamera:
         self._gl.make_current()
         self._rect = mujoco.MjrRect(0, 0, width, height)
         self._rgb = np.empty((height, width, 3), dtype=np.uint8)
+        self._depth = np.empty((height, width), dtype=np.float32)
         self._con = None
         self._opt = mujoco.MjvOption()
         self._opt.geomgroup[AIRFRAME_GROUP] = 0
@@ -144,6 +167,8 @@ class GLCamera:
         self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
         self._cam.fixedcamid = model.camera(camera).id
+        extent = model.stat.extent
+        self._near, self._far = model.vis.map.znear * extent, model.vis.map.zfar * extent
 
     def render(self, data: mujoco.MjData, out: np.ndarray | None = None) -> np.ndarray:
         self._gl.make_current()
@@ -151,8 +176,15 @@ class GLCamera:
             self._model, data, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scn
         )
         mujoco.mjr_render(self._rect, self._scn, self._con)
-        mujoco.mjr_readPixels(self._rgb, None, self._rect, self._con)
-        img = luma(self._rgb[::-1])  # OpenGL rows run bottom-up
+        if self.image == "depth":
+            mujoco.mjr_readPixels(None, self._depth, self._rect, self._con)
+            # The depth buffer is nonlinear in z; the far plane means no hit.
+            d = self._depth[::-1].astype(np.float64)  # OpenGL rows run bottom-up
+            z = self._near / (1.0 - d * (1.0 - self._near / self._far))
+            img = inverse_depth(np.where(d >= 1.0, 0.0, z))
+        else:
+            mujoco.mjr_readPixels(self._rgb, None, self._rect, self._con)
+            img = luma(self._rgb[::-1])  # OpenGL rows run bottom-up
         if out is None:
             return img
         out[...] = img
@@ -188,9 +220,13 @@ class ChaseCamera:
         self.renderer.close()
 
 
-def make_camera(kind: str, height: int, width: int) -> RaycastCamera | GLCamera:
+def make_camera(
+    kind: str, height: int, width: int, image: str = DEFAULT_IMAGE
+) -> RaycastCamera | GLCamera:
+    if image not in IMAGES:
+        raise ConfigError(f"image must be one of {', '.join(IMAGES)}, got {image!r}")
     if kind == "raycast":
-        return RaycastCamera(height, width)
+        return RaycastCamera(height, width, image)
     if kind == "gl":
-        return GLCamera(height, width)
+        return GLCamera(height, width, image)
     raise ConfigError(f"camera must be one of {', '.join(CAMERAS)}, got {kind!r}")

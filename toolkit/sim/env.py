@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, ChaseCamera, make_camera
+from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, DEFAULT_IMAGE, ChaseCamera, make_camera
 from toolkit.sim.controller import ControllerConfig, VelocityController
 from toolkit.sim.drone import FRAME_STACK, MAX_SPEED, DroneConfig, clip_action
 from toolkit.sim.families import FAMILIES, FamilyConfig, sample_scene
@@ -47,8 +47,8 @@ class UavAvoidEnv(gym.Env):
 
     ## Observation Space
     `Dict`:
-    - `"image"`: `Box(0, 255, (4, 72, 128), uint8)`, grayscale frames, oldest first. At
-      reset the stack holds the first frame four times.
+    - `"image"`: `Box(0, 255, (4, 72, 128), uint8)`, frames oldest first (the first frame
+      four times at reset): grayscale, or with `image="depth"` inverse depth 127.5 / z.
     - `"state"`: `Box(-1e4, 1e4, (9,), float32)`: position (3), velocity (3) and goal minus
       position (3), in metres and m/s. Normalisation belongs to the agent.
 
@@ -94,6 +94,7 @@ class UavAvoidEnv(gym.Env):
         family: str = "columns",
         family_config: FamilyConfig | None = None,
         camera: str = DEFAULT_CAMERA,
+        image: str = DEFAULT_IMAGE,
         fps: int = 10,
         control_hz: int = 100,
         physics_hz: int = 400,
@@ -152,12 +153,12 @@ class UavAvoidEnv(gym.Env):
             self.drone, controller or ControllerConfig(), 1.0 / control_hz
         )
         h, w = self.drone.image_height, self.drone.image_width
-        image = spaces.Box(0, 255, (STACK, h, w), np.uint8)
+        frames = spaces.Box(0, 255, (STACK, h, w), np.uint8)
         # Loose finite bounds; normalisation is the agent's (max-min on data).
         state = spaces.Box(-STATE_BOUND, STATE_BOUND, (9,), np.float32)
-        self.observation_space = spaces.Dict({"image": image, "state": state})
+        self.observation_space = spaces.Dict({"image": frames, "state": state})
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
-        self.camera = make_camera(camera, h, w)
+        self.camera, self.image = make_camera(camera, h, w, image), image
         self._stack = np.zeros((STACK, h, w), dtype=np.uint8)
         self._viewer: ChaseCamera | None = None
         self.scene: Scene | None = None
