@@ -38,7 +38,7 @@ class Scale:
     eval_episodes: int = 20
     seeds: tuple[int, ...] = (0, 1)
     lr: float = 3e-4
-    schedule: str = "cosine"
+    schedule: str = "constant"
 
 
 SCALES = {
@@ -70,28 +70,11 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
         bc, dg = out / f"bc-s{seed}", out / f"dagger-s{seed}"
         toolkit("pretrain", "--dataset", str(demos), "--out", str(bc),
                 "--steps", str(s.bc_steps), "--seed", str(seed), *train)  # fmt: skip
-        toolkit(
-            "dagger",
-            "--init",
-            str(bc),
-            "--dataset",
-            str(demos),
-            "--out",
-            str(dg),
-            "--iterations",
-            str(s.dagger_iterations),
-            "--episodes",
-            str(s.dagger_episodes),
-            "--steps",
-            str(s.dagger_steps),
-            "--family",
-            "cylinders",
-            "--eval-episodes",
-            "0",
-            "--seed",
-            str(seed),
-            *w,
-        )  # fmt: skip; retraining keeps DaggerConfig's recipe
+        # Study v2's retraining recipe, spelled out (DaggerConfig's defaults changed since).
+        toolkit("dagger", "--init", str(bc), "--dataset", str(demos), "--out", str(dg),
+                "--iterations", str(s.dagger_iterations), "--episodes", str(s.dagger_episodes),
+                "--steps", str(s.dagger_steps), "--family", "cylinders", "--eval-episodes", "0",
+                "--seed", str(seed), "--keep", "best", *train, *w)  # fmt: skip
         runs["bc"].append(str(bc))
         runs["dagger"].append(str(dg))
     # The per-iteration curve: every DAgger iteration's policy on the held-out suite

@@ -45,6 +45,7 @@ COLLECT_FLAGS = (
     "block_size",
     "action_noise",
     "image",
+    "velocity_gain",
 )
 EVAL_FLAGS = ("workers", "camera", "videos")
 DAGGER_FLAGS = (
@@ -55,6 +56,7 @@ DAGGER_FLAGS = (
     "eval_episodes",
     "workers",
     "seed",
+    "velocity_gain",
 )
 DEMO_FLAGS = (
     "expert_episodes",
@@ -172,6 +174,8 @@ def build_parser() -> argparse.ArgumentParser:
             "block_size": "attempts per crash-safe shard",
             "action_noise": "std of Gaussian noise added to the executed command (DART); "
             "labels stay clean",
+            "velocity_gain": "the expert label's velocity-error term: 0.5 suits BC, 0 suits "
+            "DAgger (use the same value for its demos and `toolkit dagger`)",
         },
     )
     backend_args(collect)
@@ -289,7 +293,10 @@ def build_parser() -> argparse.ArgumentParser:
         dd,
         DAGGER_FLAGS,
         choices={"family": TRAIN_FAMILIES},
-        helps={"episodes": "learner flights per iteration"},
+        helps={
+            "episodes": "learner flights per iteration",
+            "velocity_gain": "the relabelling expert's, as the demos were collected with",
+        },
     )
     bc_args(dag, dd.bc)
     backend_args(dag)

@@ -232,3 +232,15 @@ def test_same_seed_same_dataset_while_the_cpu_is_hogged(tiny_dataset, tmp_path):
             h.terminate()
     a, b = FrameStore.load(tiny_dataset), FrameStore.load(out)
     assert _same(a, b, 4) and np.array_equal(a.expert_actions, b.expert_actions)
+
+
+def test_velocity_gain_zero_labels_ignore_velocity(tmp_path, tiny_dataset):
+    cfg = CollectConfig(episodes=1, **{**TINY, "block_size": 1}, velocity_gain=0.0)
+    collect(cfg, tmp_path / "v0", progress=False)
+    labels = FrameStore.load(tmp_path / "v0").expert_actions
+    # speed / max_speed along a unit direction, whatever the velocity
+    assert np.allclose(np.linalg.norm(labels, axis=1), 2.4 / 3.0, atol=1e-5)
+    gained = FrameStore.load(tiny_dataset).expert_actions  # the default gain 0.5
+    assert np.linalg.norm(gained, axis=1).std() > 0.01
+    with pytest.raises(CollectError, match="velocity_gain"):  # not into the same --out
+        collect(CollectConfig(episodes=1, **{**TINY, "block_size": 1}), tmp_path / "v0")

@@ -24,6 +24,7 @@ import numpy as np
 
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.bc import BCConfig, pretrain
+from toolkit.collect.expert import ExpertConfig
 from toolkit.sim.families import TRAIN_FAMILIES
 from toolkit.utils.backends import DEFAULT_BACKEND
 from toolkit.utils.errors import ConfigError, require_int
@@ -47,6 +48,7 @@ class DaggerConfig:
         default_factory=lambda: BCConfig(steps=1000, lr=1e-4, schedule="cosine", keep="last")
     )
     backend: str = DEFAULT_BACKEND
+    velocity_gain: float = ExpertConfig.velocity_gain  # the relabelling expert's: as the demos'
     ray_address: str | None = None
 
     def __post_init__(self) -> None:
@@ -120,6 +122,7 @@ def dagger(
                 learner=str(Path(policy).resolve()),
                 fallback_radius=radius,
                 image=image,
+                velocity_gain=cfg.velocity_gain,
                 backend=cfg.backend,
                 ray_address=cfg.ray_address,
             ),

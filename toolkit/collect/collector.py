@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from toolkit.collect.expert import ExpertConfig
 from toolkit.collect.planner import PLANNERS, PlannerConfig
 from toolkit.collect.seeds import digest_scenes
 from toolkit.collect.worker import run_block
@@ -44,6 +45,9 @@ class CollectConfig:
     planner: str = "rrtconnect"
     camera: str = DEFAULT_CAMERA
     image: str = DEFAULT_IMAGE  # or "depth": inverse depth frames
+    # The expert's velocity-error term: 0.5 suits BC, 0 (labels from position alone) DAgger;
+    # demos and DAgger flights must use the same (docs/probe_v4.md).
+    velocity_gain: float = ExpertConfig.velocity_gain
     scenes: str | None = None  # a directory of scene specs instead of a family
     keep_failures: bool = False
     block_size: int = 10
@@ -65,6 +69,10 @@ class CollectConfig:
         require_choice(self, "planner", PLANNERS)
         require_choice(self, "camera", CAMERAS)
         require_choice(self, "image", IMAGES)
+        if not (isinstance(self.velocity_gain, int | float) and self.velocity_gain >= 0):
+            raise ConfigError(
+                f"CollectConfig.velocity_gain must be >= 0, got {self.velocity_gain!r}"
+            )
         check_backend(self.backend, self.ray_address)
         if not (isinstance(self.fallback_radius, int | float) and self.fallback_radius >= 0):
             raise ConfigError(
@@ -83,6 +91,8 @@ class CollectConfig:
             key["action_noise"] = self.action_noise
         if self.image != DEFAULT_IMAGE:
             key["image"] = self.image
+        if self.velocity_gain != ExpertConfig.velocity_gain:
+            key["velocity_gain"] = self.velocity_gain
         if self.learner is not None:
             key["learner"] = self.learner
             key["fallback_radius"] = self.fallback_radius
@@ -273,6 +283,7 @@ def _card_rows(cfg: CollectConfig, result: dict) -> dict[str, str]:
         f"{PlannerConfig().margin} m",
         "flown by": pilot
         + (f", executed-command noise {cfg.action_noise}" if cfg.action_noise else ""),
+        "expert labels": f"velocity-error gain {cfg.velocity_gain}",
         "camera": f"`{cfg.camera}`, 72x128 "
         + ("inverse depth (127.5 / z)" if cfg.image == "depth" else "grayscale"),
         "episodes": f"{result['episodes']} recorded, {result['frames']} frames",

@@ -7,10 +7,11 @@ loaded machine.
 
 The command at a state (position p, velocity v) is a pure function of that state and
 the scene: aim at the farthest point of the plan, up to `lookahead` metres ahead of the
-point nearest p, that p can see with `sight_margin` to spare; fly there at `speed`. The
-default label ignores v (`velocity_gain` 0): a label that subtracts the velocity error
-ties the command to v, so BC on demos learns to copy its own velocity (label ~ v/3) and
-DAgger's relabels, where v and the label disagree, pull the other way. A state that sees
+point nearest p, that p can see with `sight_margin` to spare; fly there at `speed`, with
+a velocity-error term (`velocity_gain`) that covers the inner loop's lag. That term is
+also what a BC policy learns its velocity feedback from: with `velocity_gain=0` (labels a
+function of position alone) BC on the same 200 flights fell from 64% to 24% held-out
+success (docs/probe_v4.md), so it stays on by default. A state that sees
 no point of the plan (DAgger visits such states) gets a short OMPL replan that rejoins
 it; one inside the planning margin is pushed straight away from the nearest surface.
 There is no path clock, so two visits to the same state get the same label, which is
@@ -36,10 +37,10 @@ SPACING = 0.1  # m between the plan's dense points
 
 @dataclass(frozen=True)
 class ExpertConfig:
-    speed: float = 2.4  # m/s cruise, below max_speed
+    speed: float = 2.4  # m/s cruise, below max_speed to leave room for the lag term
     lookahead: float = 2.0  # m along the plan
     sight_margin: float = 0.12  # m beyond the drone's radius that a line of sight keeps
-    velocity_gain: float = 0.0  # extra command per unit of velocity error (see above)
+    velocity_gain: float = 0.5  # extra command per unit of velocity error (see above)
     candidates: int = 16  # OMPL plans per scene, the global plan is chosen among them
     tie: float = 0.01  # plans within this fraction of the shortest count as equally short
     rejoin_checks: int = 20_000  # validity-check budget of a rejoining replan

@@ -58,7 +58,8 @@ def run_block(cfg, block: int, shards: Path, scenes: list[Scene] | None) -> dict
     final = shards / f"block-{block:05d}"
     tmp = shards / f"block-{block:05d}.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
-    planner, expert = PlannerConfig(planner=cfg.planner, max_checks=cfg.plan_checks), ExpertConfig()
+    planner = PlannerConfig(planner=cfg.planner, max_checks=cfg.plan_checks)
+    expert = ExpertConfig(velocity_gain=cfg.velocity_gain)
     ds = None
     rows = []
     start = time.perf_counter()
