@@ -22,6 +22,7 @@ from toolkit.agents.losses import bc_loss, window_targets, windowed_bc_loss
 from toolkit.agents.networks import Actor
 from toolkit.agents.numerics import flush_denormals
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
+from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.utils.errors import ConfigError, require_choice, require_int
 from toolkit.utils.plotting import line_plot
 
@@ -144,7 +145,7 @@ def pretrain(
     }
     if init is not None:
         config["init"] = str(Path(init).resolve())
-    if image != "gray":  # absent for gray, so runs from before depth still resume
+    if image != DEFAULT_IMAGE:  # absent for gray, so runs from before depth still resume
         config["image"] = image
     ck.check_same_config(out, config)
     precision = resolve_precision(cfg.precision)

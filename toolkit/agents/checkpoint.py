@@ -21,6 +21,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from toolkit.datasets.normalize import MinMaxNormalizer
+from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.utils.jsonio import read_json
 
 CONFIG = "config.json"
@@ -222,7 +223,7 @@ def read_config(run: Path) -> dict:
 
 def run_image(config: dict) -> str:
     """The kind of frames a run's policy sees: "gray", or "depth" when its config says so."""
-    return config.get("image", "gray")
+    return config.get("image", DEFAULT_IMAGE)
 
 
 # What each stage may start from: run kinds whose actor it takes over.

@@ -25,6 +25,7 @@ import numpy as np
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.bc import BCConfig, pretrain
 from toolkit.collect.expert import ExpertConfig
+from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.sim.families import TRAIN_FAMILIES
 from toolkit.utils.backends import DEFAULT_BACKEND
 from toolkit.utils.errors import ConfigError, require_int
@@ -101,7 +102,7 @@ def dagger(
         "dagger": asdict(cfg),
         "network": init_config["network"],
     }
-    if image != "gray":
+    if image != DEFAULT_IMAGE:
         config["image"] = image
     ck.check_same_config(out, config)
     done = {r["iteration"] for r in ck.read_metrics(out)}

@@ -20,6 +20,7 @@ from toolkit.agents.networks import Critic
 from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.policy import load_actor
 from toolkit.datasets.memory import FrameStore
+from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.utils.errors import ConfigError, require_int
 from toolkit.utils.plotting import line_plot
 
@@ -82,7 +83,7 @@ def warmstart(
         "warmstart": {**asdict(cfg), "ddpg": asdict(cfg.ddpg)},
         "network": net.to_dict(),
     }
-    if ck.run_image(init_config) != "gray":  # the policy's frames travel to fine-tuning
+    if ck.run_image(init_config) != DEFAULT_IMAGE:  # the policy's frames travel to fine-tuning
         config["image"] = ck.run_image(init_config)
     ck.check_same_config(out, config)
     torch.manual_seed(cfg.seed)

@@ -15,13 +15,14 @@ from toolkit.collect.planner import PlannerConfig
 from toolkit.collect.rollout import fly_expert
 from toolkit.collect.seeds import episode_seeds, scene_for
 from toolkit.datasets.writer import create_dataset
+from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.sim.scene import Scene
 from toolkit.utils.quiet import quiet_lerobot
 
 _ENV = None
 
 
-def _worker_env(camera: str, image: str = "gray"):
+def _worker_env(camera: str, image: str = DEFAULT_IMAGE):
     global _ENV
     if _ENV is None or (_ENV.camera_kind, _ENV.image) != (camera, image):
         from toolkit.sim.env import UavAvoidEnv

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from toolkit.sim.drone import DEFAULT_IMAGE
+
 FPS = 10
 REPO_ID = "local/uav-expert"  # lerobot wants one; our datasets live on disk, never on the Hub
 TASK = "fly to the goal and avoid obstacles"
@@ -22,7 +24,7 @@ EXPERT_ACTION_KEY = "action.expert"
 STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz", "goal_dx", "goal_dy", "goal_dz"]
 
 
-def features(height: int = 72, width: int = 128, image: str = "gray") -> dict:
+def features(height: int = 72, width: int = 128, image: str = DEFAULT_IMAGE) -> dict:
     """The features of a dataset whose frames are `image` ("gray" or "depth"). The kind is
     the image's channel name ("channels", as the first datasets wrote it, for gray), so it
     travels with lerobot's metadata and two kinds never merge."""
@@ -77,4 +79,4 @@ def frame(
 def image_kind(info: dict) -> str:
     """ "gray" or "depth", from a dataset's meta/info.json."""
     names = info.get("features", {}).get(IMAGE_KEY, {}).get("names") or []
-    return "depth" if "depth" in names else "gray"
+    return "depth" if "depth" in names else DEFAULT_IMAGE

@@ -9,11 +9,11 @@ from pathlib import Path
 
 from toolkit.datasets.memory import DatasetError
 from toolkit.datasets.schema import FPS, REPO_ID, features
-from toolkit.sim.drone import MAX_SPEED
+from toolkit.sim.drone import DEFAULT_IMAGE, MAX_SPEED
 from toolkit.utils.quiet import quiet_lerobot
 
 
-def create_dataset(root: Path, height: int = 72, width: int = 128, image: str = "gray"):
+def create_dataset(root: Path, height: int = 72, width: int = 128, image: str = DEFAULT_IMAGE):
     """An empty dataset of our schema at `root` (frames as PNG images, no video)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 

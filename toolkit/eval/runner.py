@@ -16,7 +16,7 @@ import numpy as np
 
 from toolkit.eval.metrics import summarize
 from toolkit.eval.suites import scene_dir_rows, suite_rows
-from toolkit.sim.camera import DEFAULT_CAMERA
+from toolkit.sim.camera import DEFAULT_CAMERA, DEFAULT_IMAGE
 from toolkit.sim.rollout import StraightPolicy, outcome, run_episode
 from toolkit.sim.scene import Scene
 from toolkit.utils.backends import DEFAULT_BACKEND, check_backend, make_executor
@@ -75,7 +75,7 @@ class ExpertPolicy:
 def policy_image(name: str) -> str:
     """The frames a policy sees: its run's kind; the built-in baselines do not look."""
     if name in BASELINES:
-        return "gray"
+        return DEFAULT_IMAGE
     from toolkit.agents.checkpoint import read_config, run_image
 
     return run_image(read_config(Path(name)))

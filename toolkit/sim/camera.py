@@ -14,14 +14,12 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from toolkit.sim.drone import AIRFRAME_GROUP, HELPER_GROUP
+from toolkit.sim.drone import AIRFRAME_GROUP, DEFAULT_IMAGE, HELPER_GROUP, IMAGES
 from toolkit.sim.world import VIEW_DISTANCE
 from toolkit.utils.errors import ConfigError
 
 CAMERAS = ("gl", "raycast")
 DEFAULT_CAMERA = "raycast"  # needs no OpenGL
-IMAGES = ("gray", "depth")
-DEFAULT_IMAGE = "gray"  # the paper's
 
 
 def inverse_depth(z: np.ndarray) -> np.ndarray:

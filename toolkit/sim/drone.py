@@ -17,6 +17,8 @@ from toolkit.utils.errors import ConfigError
 
 GRAVITY = 9.81
 MAX_SPEED = 3.0  # m/s: an action of norm 1 commands this speed (env, expert, normaliser)
+IMAGES = ("gray", "depth")  # what the camera renders: intensity, or inverse depth
+DEFAULT_IMAGE = "gray"  # the paper's
 FRAME_STACK = 4  # camera frames per observation, oldest first (env, networks, datasets)
 
 
