@@ -26,11 +26,11 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/toolkit bench
 
-# The results study v2 (about 35 minutes on 2 cores; resumes where it stopped): docs/results.md.
+# The results study v3 (about an hour per seed on 2 cores; resumes where it stopped): docs/results.md.
 results: $(STAMP)
 	$(VENV)/bin/python -m experiments.study
 
-# Round-3 probes on the study's seed-0 runs (needs `make results` first): docs/probe_v3.md.
+# Round-3 probes on study v2's seed-0 runs (out/study-v2-full): docs/probe_v3.md.
 probe: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v3
 

@@ -1,4 +1,4 @@
-"""docs/results.md and docs/results.json from the v2 study's evaluations.
+"""docs/results.md and docs/results.json from the v3 study's evaluations.
 
 Every arm faces the same scenes (the suites' fixed seeds). Success is pooled over seeds
 with a Wilson 95% interval; the IQM is over seeds x held-out rows (rliable, bootstrap CI).
@@ -22,9 +22,11 @@ from toolkit.utils.plotting import line_plot
 ARMS = {
     "straight": "obstacle-blind straight line",
     "expert": "OMPL expert (plan follower)",
-    "bc": "BC (consistent expert, DART, widened cylinders)",
+    "bc": "BC (consistent velocity-free expert, DART, widened cylinders)",
     "dagger": "BC + DAgger",
+    "shipped": "the policy in models/ (BC with the velocity term, probe v3)",
 }
+LEARNED = ("bc", "dagger", "shipped")
 ROW_ORDER = ["train/columns", "heldout/boxes", "heldout/spheres", "heldout/capsules",
              "heldout/walls", "heldout/mixed", "moved-start"]  # fmt: skip
 
@@ -65,6 +67,31 @@ def pool(seeds: list[list[dict]]) -> dict:
     return {"rows": rows, "seeds": len(seeds), "heldout_iqm": iqm, "heldout_iqm_ci": list(ci)}
 
 
+def targets(dagger: dict, straight: dict) -> list[str]:
+    """The issue's targets for the `dagger` arm, each with what was measured."""
+
+    def rate(row: str) -> float:
+        return dagger[row]["success_rate"]
+
+    held = [r for r in ROW_ORDER if r.startswith("heldout/") and r in dagger]
+    margins = {r: rate(r) - straight[r]["success_rate"] for r in dagger if r in straight}
+    checks = [
+        (">= 90% on train/columns", rate("train/columns") >= 0.9, _pct(rate("train/columns"))),
+        (
+            ">= 80% on every held-out row",
+            all(rate(r) >= 0.8 for r in held),
+            ", ".join(f"{r.split('/')[1]} {_pct(rate(r))}" for r in held),
+        ),
+        (">= 90% on moved-start", rate("moved-start") >= 0.9, _pct(rate("moved-start"))),
+        (
+            ">= 20 points above straight on every row",
+            all(m >= 0.2 for m in margins.values()),
+            ", ".join(f"{r} {100 * m:+.0f}" for r, m in margins.items()),
+        ),
+    ]
+    return [f"- {'met' if ok else '**missed**'}: {name} ({got})" for name, ok, got in checks]
+
+
 def _pct(x: float) -> str:
     return f"{100 * x:.0f}%"
 
@@ -72,14 +99,20 @@ def _pct(x: float) -> str:
 def write_results(out: Path, docs: Path, scale) -> Path:
     docs.mkdir(parents=True, exist_ok=True)
     (docs / "figures").mkdir(exist_ok=True)
-    pooled = {arm: pool(_episodes(out, arm)) for arm in ARMS}
+    pooled = {arm: pool(seeds) for arm in ARMS if (seeds := _episodes(out, arm))}
     straight = pooled["straight"]["rows"]
     lines = [
-        "# Results study v2",
+        "# Results study v3",
         "",
         "Written by `python -m experiments.study` (`make results`) from a real run on a",
         "2-core CPU, no GPU. Scale: "
-        + ", ".join(f"{k}={v}" for k, v in asdict(scale).items())
+        + ", ".join(f"{k}={v}" for k, v in asdict(scale).items() if k != "rounds")
+        + "; DAgger rounds: "
+        + "; ".join(
+            f"{r.iterations} iterations at +{r.fallback_step:g} m fallback radius each,"
+            f" {r.steps} updates"
+            for r in scale.rounds
+        )
         + ".",
         "",
         "Success pooled over seeds (Wilson 95% interval). **Bold**: a learned arm beats the",
@@ -89,8 +122,8 @@ def write_results(out: Path, docs: Path, scale) -> Path:
         "| arm | seeds | " + " | ".join(ROW_ORDER) + " | held-out IQM |",
         "|---|---|" + "---|" * len(ROW_ORDER) + "---|",
     ]
-    for arm, label in ARMS.items():
-        p = pooled[arm]
+    for arm, p in pooled.items():
+        label = ARMS[arm]
         cells = []
         for row in ROW_ORDER:
             r = p["rows"].get(row)
@@ -98,7 +131,7 @@ def write_results(out: Path, docs: Path, scale) -> Path:
                 cells.append("-")
                 continue
             text = rate_cell(r)
-            if arm in ("bc", "dagger") and row in straight:
+            if arm in LEARNED and row in straight:
                 beats = r["success_rate"] > straight[row]["success_rate"]
                 text = f"**{text}**" if beats else f"{text} *(≤ straight)*"
             cells.append(text)
@@ -106,12 +139,19 @@ def write_results(out: Path, docs: Path, scale) -> Path:
         iqm = f"{_pct(p['heldout_iqm'])} [{100 * lo:.0f}, {100 * hi:.0f}]"
         lines.append(f"| {arm}: {label} | {p['seeds']} | " + " | ".join(cells) + f" | {iqm} |")
     curves = {}
-    for run in sorted(out.glob("dagger-s*")):
-        curves[run.name] = read_metrics(run)
-    # Iteration 0 is BC, the last the dagger arm; the ones between when they were evaluated.
-    stages = {0: pooled["bc"], scale.dagger_iterations: pooled["dagger"]}
-    for i in range(1, scale.dagger_iterations):
-        stages[i] = pool(_episodes(out, f"dagger-it{i}"))
+    for seed in scale.seeds:
+        # One seed's rounds read as one run: iterations count on across rounds.
+        rows, n = [], 0
+        for k, r in enumerate(scale.rounds, start=1):
+            for row in read_metrics(out / f"dagger-s{seed}-r{k}"):
+                rows.append({**row, "iteration": n + row["iteration"]})
+            n += r.iterations
+        curves[f"dagger-s{seed}"] = rows
+    # Iteration 0 is BC, the last the dagger arm; the ends of the rounds between.
+    ends = scale.round_ends()
+    stages = {0: pooled["bc"], ends[-1]: pooled["dagger"]}
+    for n in ends[:-1]:
+        stages[n] = pool(_episodes(out, f"dagger-it{n}"))
     held = [r for r in ROW_ORDER if r.startswith("heldout/")]
     curve = {
         i: float(np.mean([p["rows"][r]["success_rate"] for r in held]))
@@ -119,7 +159,7 @@ def write_results(out: Path, docs: Path, scale) -> Path:
         if all(r in p["rows"] for r in held)
     }
     figure = line_plot(
-        docs / "figures" / "dagger_curve_v2.png",
+        docs / "figures" / "dagger_curve.png",
         [(list(curve), [100 * c for c in curve.values()], "held-out success (mean of rows)")],
         "DAgger iteration (0 = BC)",
         "success (%)",
@@ -127,10 +167,11 @@ def write_results(out: Path, docs: Path, scale) -> Path:
         hline=(100 * float(np.mean([straight[r]["success_rate"] for r in held])), "straight"),
         ylim=(0, 100),
     )
+    lines += ["", "## Targets", "", *targets(pooled["dagger"]["rows"], straight)]
     lines += ["", "## DAgger iterations", ""]
     lines.append(
-        "Held-out success (mean of the five rows, pooled over seeds) per iteration, 0 being"
-        " BC: " + ", ".join(f"{i}: {_pct(c)}" for i, c in curve.items()) + "."
+        "Held-out success (mean of the five rows, pooled over seeds) at the end of each DAgger"
+        " round, 0 being BC: " + ", ".join(f"{i}: {_pct(c)}" for i, c in curve.items()) + "."
     )
     lines += ["", f"![DAgger curve]({figure.relative_to(docs)})", ""]
     for name, rows in curves.items():
@@ -140,19 +181,18 @@ def write_results(out: Path, docs: Path, scale) -> Path:
                 f"training-flight success {_pct(r['learner_success'])}, "
                 f"{r['aggregate_frames']} frames aggregated"
             )
-    evals = [(arm, {"suites": pooled[arm]["rows"]}) for arm in ARMS if pooled[arm]["rows"]]
-    chart = bar_chart(evals, docs / "figures" / "success_v2.png")
+    evals = [(arm, {"suites": p["rows"]}) for arm, p in pooled.items()]
+    chart = bar_chart(evals, docs / "figures" / "success.png")
     lines += ["", f"![success per row]({chart.relative_to(docs)})", ""]
-    if (docs / "probe_v3.md").exists():
-        lines += [
-            "## Round-3 probes",
-            "",
-            "Why DAgger lowered success, and what a longer or continued BC schedule buys:",
-            "[`probe_v3.md`](probe_v3.md) (`python -m experiments.probe_v3`, seed 0, the same",
-            "scenes). The drop comes with the DAgger flights, not the retraining recipe; the",
-            "shipped model is that probe's `retrain-demos` arm.",
-            "",
-        ]
+    lines += [
+        "## Probes",
+        "",
+        "- [`probe_v4.md`](probe_v4.md): why the labels are velocity-free here. With the",
+        "  expert's velocity-error term, BC flies better but DAgger collapses: the learner",
+        "  copies its own velocity and ignores labels that say turn.",
+        "- [`probe_v3.md`](probe_v3.md): study v2's DAgger drop and longer BC schedules.",
+        "",
+    ]
     (docs / "results.json").write_text(
         json.dumps(
             {

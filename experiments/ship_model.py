@@ -50,6 +50,30 @@ def check_episodes(policy: Path) -> list[dict]:
     ]
 
 
+def training_data(run: Path, config: dict) -> Path:
+    """The dataset the run's weights were last trained on: a DAgger run's final aggregate."""
+    if config["kind"] == "dagger":
+        return run / f"iter-{config['dagger']['iterations']}" / "aggregate"
+    return Path(config["dataset"])
+
+
+def lineage(run: Path) -> list[dict]:
+    """The chain of runs that the weights come from, first to last, following `init`."""
+    from toolkit.agents.checkpoint import read_config
+
+    chain = []
+    while run is not None and (run / "config.json").exists():
+        config = read_config(run)
+        step = {"run": run.name, "kind": config["kind"], "dataset": Path(config["dataset"]).name}
+        if config["kind"] == "dagger":
+            d = config["dagger"]
+            step.update({k: d[k] for k in ("iterations", "episodes", "fallback_step")})
+            step["velocity_gain"] = d.get("velocity_gain")
+        chain.append(step)
+        run = Path(config["init"]) if "init" in config else None
+    return chain[::-1]
+
+
 def _rows(evals: list[Path]) -> dict:
     rows = {}
     for d in evals:
@@ -82,11 +106,14 @@ def ship(
         },
     }
     (dest / "config.json").write_text(json.dumps(shipped, indent=2) + "\n")
+    data = training_data(run, config)
+    chain = lineage(run)
     provenance = {
         "run": run.name,
         "run_config_sha256": config_sha256(config),
-        "dataset": Path(config["dataset"]).name,
-        "dataset_sha256": dataset_sha256(Path(config["dataset"])),
+        "dataset": data.name if data.name != "aggregate" else str(data.relative_to(run.parent)),
+        "dataset_sha256": dataset_sha256(data),
+        "lineage": chain,
         "check": {"eval": CHECK, "episodes": check_episodes(dest)},
     }
     (dest / "provenance.json").write_text(json.dumps(provenance, indent=2) + "\n")
@@ -101,6 +128,18 @@ def ship(
         f"velocity command in [-1, 1]^3 (x {MAX_SPEED:g} m/s).",
         "",
     ]
+    if len(chain) > 1:
+        lines += ["How it was trained, first to last:", ""]
+        for step in chain:
+            extra = ""
+            if step["kind"] == "dagger":
+                extra = (
+                    f": {step['iterations']} iterations of {step['episodes']} learner flights,"
+                    f" fallback radius +{step['fallback_step']:g} m per iteration, expert"
+                    f" velocity gain {step['velocity_gain']}"
+                )
+            lines.append(f"- `{step['run']}` ({step['kind']} on `{step['dataset']}`){extra}")
+        lines.append("")
     rows, straight = _rows(evals), _rows(list(baseline))
     if rows:
         lines += [

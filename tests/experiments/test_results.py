@@ -1,0 +1,72 @@
+"""The study's results writer on hand-made evaluations: pooling, the straight-line mark,
+and a DAgger curve that counts iterations on across rounds."""
+
+import json
+
+import pytest
+
+from experiments.results import ROW_ORDER, write_results
+from experiments.study import Round, Scale
+
+SCALE = Scale(rounds=(Round(2, 1.0, 10), Round(1, 2.0, 10)), seeds=(0,))
+# Successes out of 4 episodes per row, per arm (and per curve stage).
+WINS = {"straight": 2, "expert": 4, "bc": 1, "dagger": 3, "dagger-it2": 2, "shipped": 2}
+
+
+def _eval(out, arm, wins):
+    for suite, rows in (("train", ROW_ORDER[:1]), ("heldout", ROW_ORDER[1:6]),
+                        ("moved-start", ROW_ORDER[6:])):  # fmt: skip
+        where = out / "eval" / f"{arm}-0" / suite
+        where.mkdir(parents=True)
+        episodes = [
+            {"row": row, "success": k < wins, "collision": k >= wins}
+            for row in rows
+            for k in range(4)
+        ]
+        (where / "results.json").write_text(json.dumps({"episodes": episodes}))
+
+
+@pytest.fixture
+def study(tmp_path):
+    out = tmp_path / "out"
+    for arm, wins in WINS.items():
+        _eval(out, arm, wins)
+    for k, n in ((1, 2), (2, 1)):
+        run = out / f"dagger-s0-r{k}"
+        run.mkdir(parents=True)
+        rows = [
+            {
+                "iteration": i,
+                "fallback_radius": i * k,
+                "learner_success": 0.5,
+                "aggregate_frames": 100 * i,
+            }  # fmt: skip
+            for i in range(1, n + 1)
+        ]
+        (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    docs = tmp_path / "docs"
+    write_results(out, docs, SCALE)
+    return docs
+
+
+def test_pooled_rates_and_curve(study):
+    results = json.loads((study / "results.json").read_text())
+    pooled = results["pooled"]
+    assert set(pooled) == {"straight", "expert", "bc", "dagger", "shipped"}
+    for arm in pooled:
+        assert [r["success_rate"] for r in pooled[arm]["rows"].values()] == [WINS[arm] / 4] * 7
+    # 0 is BC, 2 the end of round 1 (its own eval), 3 the dagger arm.
+    assert results["dagger_heldout_curve"] == {"0": 0.25, "2": 0.5, "3": 0.75}
+    # Round 2's iteration 1 is iteration 3 of the whole run.
+    assert [r["iteration"] for r in results["dagger"]["dagger-s0"]] == [1, 2, 3]
+    assert (study / "figures" / "dagger_curve.png").stat().st_size > 0
+
+
+def test_rows_at_or_below_straight_are_marked(study):
+    table = (study / "results.md").read_text()
+    bc = next(line for line in table.splitlines() if line.startswith("| bc:"))
+    dagger = next(line for line in table.splitlines() if line.startswith("| dagger:"))
+    assert bc.count("*(≤ straight)*") == 7
+    assert dagger.count("**") == 14 and "≤ straight" not in dagger
+    shipped = next(line for line in table.splitlines() if line.startswith("| shipped:"))
+    assert shipped.count("*(≤ straight)*") == 7  # level is not better
