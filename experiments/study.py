@@ -72,7 +72,14 @@ class Scale:
 
 SCALES = {
     "full": Scale(),
-    "smoke": Scale(4, 0.15, 0.0, 20, 3e-4, (Round(1, 1.0, 10), Round(1, 2.0, 10)), 2, 1e-4, 1),
+    "smoke": Scale(
+        demos_per_family=4,
+        bc_steps=20,
+        rounds=(Round(1, 1.0, 10), Round(1, 2.0, 10)),
+        dagger_episodes=2,
+        eval_episodes=1,
+        seeds=(0,),
+    ),
 }
 
 
@@ -115,23 +122,25 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
     # Seed by seed, each evaluated as soon as it is trained, so a stopped study has whole
     # seeds. The curve: each round's policy but the last (that is the dagger arm; iteration
     # 0 is the BC arm), on the held-out suite.
-    for k, seed in enumerate(s.seeds):
+    for seed in s.seeds:
         bc = out / f"bc-s{seed}"
         toolkit("pretrain", "--dataset", str(demos), "--out", str(bc), "--steps",
                 str(s.bc_steps), "--seed", str(seed), "--lr", str(s.bc_lr),
                 "--schedule", "cosine")  # fmt: skip
         dagger = dagger_rounds(out, bc, demos, s, seed, w)
-        evaluate(out, "bc", k, str(bc), SUITES, s, w)
-        evaluate(out, "dagger", k, str(dagger), SUITES, s, w)
+        evaluate(out, "bc", seed, str(bc), SUITES, s, w)
+        evaluate(out, "dagger", seed, str(dagger), SUITES, s, w)
         for r, n in enumerate(s.round_ends()[:-1], start=1):
-            evaluate(out, f"dagger-it{n}", k, str(out / f"dagger-s{seed}-r{r}"), ("heldout",), s, w)
+            evaluate(
+                out, f"dagger-it{n}", seed, str(out / f"dagger-s{seed}-r{r}"), ("heldout",), s, w
+            )
 
 
 def evaluate(
-    out: Path, arm: str, k: int, policy: str, suites: tuple[str, ...], s: Scale, w: list[str]
+    out: Path, arm: str, seed: int, policy: str, suites: tuple[str, ...], s: Scale, w: list[str]
 ) -> None:
     for suite in suites:
-        where = out / "eval" / f"{arm}-{k}" / suite
+        where = out / "eval" / f"{arm}-{seed}" / suite
         if not (where / "results.json").exists():
             toolkit("eval", "--policy", policy, "--suite", suite, "--episodes",
                     str(s.eval_episodes), "--out", str(where), "--no-videos", *w)  # fmt: skip

@@ -1,0 +1,43 @@
+"""The results study end to end at its smoke scale: every arm evaluated on the same suites,
+DAgger rounds chained on the previous round's policy and aggregate, and a rerun that
+redoes nothing."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _study(out: Path, docs: Path) -> str:
+    cmd = [sys.executable, "-m", "experiments.study", "--scale", "smoke"]
+    cmd += ["--out", str(out), "--docs", str(docs), "--workers", "1"]
+    env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1"}
+    done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return done.stdout
+
+
+def test_smoke_study_chains_rounds_and_resumes(tmp_path):
+    out, docs = tmp_path / "out", tmp_path / "docs"
+    first = _study(out, docs)
+    results = json.loads((docs / "results.json").read_text())
+    assert set(results["pooled"]) == {"straight", "expert", "bc", "dagger", "shipped"}
+    for arm, pooled in results["pooled"].items():
+        assert len(pooled["rows"]) == 7, arm  # train, five held-out families, moved-start
+    assert list(results["dagger_heldout_curve"]) == ["0", "1", "2"]
+    r1, r2 = (json.loads((out / f"dagger-s0-r{k}" / "config.json").read_text()) for k in (1, 2))
+    assert r1["init"] == str((out / "bc-s0").resolve())
+    assert r2["init"] == str((out / "dagger-s0-r1").resolve())
+    assert r2["dataset"] == str((out / "dagger-s0-r1" / "iter-1" / "aggregate").resolve())
+    assert r1["dagger"]["velocity_gain"] == r2["dagger"]["velocity_gain"] == 0.0
+    assert (r1["dagger"]["fallback_step"], r2["dagger"]["fallback_step"]) == (1.0, 2.0)
+    for part in ("demos-columns", "demos-cylinders"):
+        key = json.loads((out / part / "collect.json").read_text())["config"]
+        assert key["velocity_gain"] == 0.0
+    assert "toolkit eval" in first
+    again = _study(out, docs)
+    assert "toolkit eval" not in again and "toolkit collect" not in again
+    assert json.loads((docs / "results.json").read_text())["pooled"] == results["pooled"]
