@@ -27,6 +27,7 @@ import os
 import subprocess
 import sys
 from dataclasses import dataclass, replace
+from itertools import accumulate
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,17 +58,9 @@ class Scale:
     eval_episodes: int = 20
     seeds: tuple[int, ...] = (0, 1, 2)
 
-    @property
-    def dagger_iterations(self) -> int:
-        return sum(r.iterations for r in self.rounds)
-
     def round_ends(self) -> list[int]:
         """The cumulative DAgger iteration at the end of each round."""
-        ends, n = [], 0
-        for r in self.rounds:
-            n += r.iterations
-            ends.append(n)
-        return ends
+        return list(accumulate(r.iterations for r in self.rounds))
 
 
 SCALES = {
