@@ -69,10 +69,7 @@ class CollectConfig:
         require_choice(self, "planner", PLANNERS)
         require_choice(self, "camera", CAMERAS)
         require_choice(self, "image", IMAGES)
-        if not (isinstance(self.velocity_gain, int | float) and self.velocity_gain >= 0):
-            raise ConfigError(
-                f"CollectConfig.velocity_gain must be >= 0, got {self.velocity_gain!r}"
-            )
+        ExpertConfig(velocity_gain=self.velocity_gain)  # the expert checks its own gain
         check_backend(self.backend, self.ray_address)
         if not (isinstance(self.fallback_radius, int | float) and self.fallback_radius >= 0):
             raise ConfigError(

@@ -50,7 +50,8 @@ class ExpertConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"ExpertConfig.{name} must be positive, got {value!r}")
-        if not (math.isfinite(self.velocity_gain) and self.velocity_gain >= 0):
+        gain = self.velocity_gain
+        if not (isinstance(gain, int | float) and math.isfinite(gain) and gain >= 0):
             raise ConfigError(
                 f"ExpertConfig.velocity_gain must be >= 0, got {self.velocity_gain!r}"
             )
