@@ -24,9 +24,12 @@ ARMS = {
     "expert": "OMPL expert (plan follower)",
     "bc": "BC (consistent velocity-free expert, DART, widened cylinders)",
     "dagger": "BC + DAgger",
+    "ours": "BC + DAgger + critic warm-start + DDPG fine-tune",
     "shipped": "the policy in models/ (BC with the velocity term, probe v3)",
+    "bc-narrow": "ablation: BC on as many upright `columns` flights, no widened family",
+    "scratch": "the paper's DDPG from random initialisation, fine-tuning's env steps",
 }
-LEARNED = ("bc", "dagger", "shipped")
+LEARNED = ("bc", "dagger", "ours", "shipped", "bc-narrow", "scratch")
 ROW_ORDER = ["train/columns", "heldout/boxes", "heldout/spheres", "heldout/capsules",
              "heldout/walls", "heldout/mixed", "moved-start"]  # fmt: skip
 
@@ -90,6 +93,54 @@ def targets(dagger: dict, straight: dict) -> list[str]:
         ),
     ]
     return [f"- {'met' if ok else '**missed**'}: {name} ({got})" for name, ok, got in checks]
+
+
+def fine_tune_dips(out: Path, seeds) -> dict[str, dict]:
+    """Per seed: held-out success at each evaluation during fine-tuning, and its largest
+    drop below the starting level (the first evaluation, before any update)."""
+    dips = {}
+    for seed in seeds:
+        rows = [r for r in read_metrics(out / f"ours-s{seed}") if "eval_success" in r]
+        if rows:
+            curve = [(r["step"], r["eval_success"]) for r in rows]
+            start = curve[0][1]
+            dips[f"ours-s{seed}"] = {
+                "curve": curve,
+                "start": start,
+                "dip": max(0.0, start - min(v for _, v in curve)),
+            }
+    return dips
+
+
+def ours_targets(ours: dict, dagger: dict, dips: dict) -> list[str]:
+    """The issue's targets for `ours`: dagger's held-out IQM at least, and no evaluation
+    during fine-tuning more than 5 points below where it started."""
+    worst = max((d["dip"] for d in dips.values()), default=float("nan"))
+    checks = [
+        (
+            ">= dagger's held-out IQM",
+            ours["heldout_iqm"] >= dagger["heldout_iqm"],
+            f"{_pct(ours['heldout_iqm'])} against {_pct(dagger['heldout_iqm'])}",
+        ),
+        (
+            "no fine-tuning evaluation > 5 points below its start",
+            worst <= 0.05,
+            f"largest dip {100 * worst:.0f} points",
+        ),  # fmt: skip
+    ]
+    return [f"- {'met' if ok else '**missed**'}: `ours` {name} ({got})" for name, ok, got in checks]
+
+
+def compute_spent(out: Path) -> dict[str, float]:
+    """Wall-clock minutes per kind of command, from the study's out/compute.jsonl."""
+    path = out / "compute.jsonl"
+    if not path.exists():
+        return {}
+    minutes: dict[str, float] = {}
+    for line in path.read_text().splitlines():
+        row = json.loads(line)
+        minutes[row["command"]] = minutes.get(row["command"], 0.0) + row["seconds"] / 60
+    return minutes
 
 
 def _pct(x: float) -> str:
@@ -168,6 +219,9 @@ def write_results(out: Path, docs: Path, scale) -> Path:
         ylim=(0, 100),
     )
     lines += ["", "## Targets", "", *targets(pooled["dagger"]["rows"], straight)]
+    dips = fine_tune_dips(out, scale.seeds)
+    if "ours" in pooled:
+        lines += ours_targets(pooled["ours"], pooled["dagger"], dips)
     lines += ["", "## DAgger iterations", ""]
     lines.append(
         "Held-out success (mean of the five rows, pooled over seeds) at the end of each DAgger"
@@ -181,6 +235,39 @@ def write_results(out: Path, docs: Path, scale) -> Path:
                 f"training-flight success {_pct(r['learner_success'])}, "
                 f"{r['aggregate_frames']} frames aggregated"
             )
+    if dips:
+        lines += ["", "## Fine-tuning", ""]
+        lines.append(
+            f"`ours` fine-tunes each seed's dagger policy with DDPG for {scale.finetune_env_steps}"
+            f" env steps on `cylinders`, evaluated on {scale.finetune_eval_episodes} held-out"
+            " `boxes` scenes every"
+            f" {scale.finetune_eval_every} steps (the first before any update):"
+        )
+        lines.append("")
+        for name, d in dips.items():
+            points = ", ".join(f"{step}: {_pct(v)}" for step, v in d["curve"])
+            lines.append(f"- {name}: {points}; largest dip {100 * d['dip']:.0f} points")
+        figure = line_plot(
+            docs / "figures" / "finetune_dip.png",
+            [
+                ([step for step, _ in d["curve"]], [100 * v for _, v in d["curve"]], name)
+                for name, d in dips.items()
+            ],  # fmt: skip
+            "env steps",
+            "held-out boxes success (%)",
+            "Fine-tuning from the dagger policy",
+            ylim=(0, 100),
+        )
+        lines += ["", f"![fine-tuning]({figure.relative_to(docs)})"]
+    minutes = compute_spent(out)
+    if minutes:
+        lines += ["", "## Compute", ""]
+        lines.append(
+            "Wall-clock minutes on the 2-core CPU per kind of command, summed over the commands"
+            " this study's `out/compute.jsonl` logged (resumed and skipped calls included): "
+            + ", ".join(f"{k} {v:.1f}" for k, v in minutes.items())
+            + f"; {sum(minutes.values()):.0f} in all."
+        )
     evals = [(arm, {"suites": p["rows"]}) for arm, p in pooled.items()]
     chart = bar_chart(evals, docs / "figures" / "success.png")
     lines += ["", f"![success per row]({chart.relative_to(docs)})", ""]
@@ -200,6 +287,8 @@ def write_results(out: Path, docs: Path, scale) -> Path:
                 "pooled": pooled,
                 "dagger": curves,
                 "dagger_heldout_curve": curve,
+                "finetune": dips,
+                "compute_minutes": minutes,
             },
             indent=2,
         )

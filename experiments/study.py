@@ -6,7 +6,10 @@ Arms (keys of docs/results.json -> pooled):
   expert    the OMPL plan follower (the labels' source; the ceiling)
   bc        BC on DART demos from `columns` + `cylinders` (the widened training family)
   dagger    bc + DAgger (the learner flies on new `cylinders` scenes, the expert relabels)
+  ours      dagger -> critic warm-start -> DDPG fine-tune with the paper's reward
   shipped   the policy in models/ (evaluated as it is, like `straight`)
+  bc-narrow ablation: bc on as many flights of upright `columns` only (no widened family)
+  scratch   the paper's DDPG from random initialisation, with fine-tuning's env steps
 
 The expert's labels are velocity-free (`--velocity-gain 0`): with the velocity term the
 learner copies its own velocity and DAgger collapses (docs/probe_v4.md). DAgger runs in
@@ -23,9 +26,11 @@ continues where it stopped; an evaluation that finished is kept.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
+import time
 from dataclasses import dataclass, replace
 from itertools import accumulate
 from pathlib import Path
@@ -56,7 +61,14 @@ class Scale:
     dagger_episodes: int = 30
     dagger_lr: float = 1e-4
     eval_episodes: int = 20
+    warmstart_steps: int = 1000
+    finetune_env_steps: int = 3000
+    finetune_batch_size: int = 64
+    finetune_bc_weight: float = 0.4  # TD3+BC's alpha 2.5: keeps the actor near the demos
+    finetune_eval_every: int = 1000
+    finetune_eval_episodes: int = 20  # on held-out boxes: fine-tuning's dip
     seeds: tuple[int, ...] = (0, 1, 2)
+    ablation_seeds: tuple[int, ...] = (0,)
 
     def round_ends(self) -> list[int]:
         """The cumulative DAgger iteration at the end of each round."""
@@ -71,15 +83,26 @@ SCALES = {
         rounds=(Round(1, 1.0, 10), Round(1, 2.0, 10)),
         dagger_episodes=2,
         eval_episodes=1,
+        warmstart_steps=10,
+        finetune_env_steps=30,
+        finetune_eval_every=15,
+        finetune_eval_episodes=1,
         seeds=(0,),
     ),
 }
 
 
-def toolkit(*args: str) -> None:
+def toolkit(out: Path, *args: str) -> None:
+    """Run one `toolkit` command; its wall time goes to out/compute.jsonl (resumes too)."""
     cmd = [str(Path(sys.executable).parent / "toolkit"), *args]
     print("+", " ".join(cmd), flush=True)
+    start = time.perf_counter()
     subprocess.run(cmd, check=True, cwd=ROOT)
+    row = {"command": args[0], "out": args[args.index("--out") + 1] if "--out" in args else None,
+           "seconds": round(time.perf_counter() - start, 1)}  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "compute.jsonl", "a") as f:
+        f.write(json.dumps(row) + "\n")
 
 
 def dagger_rounds(out: Path, bc: Path, demos: Path, s: Scale, seed: int, w: list[str]) -> Path:
@@ -87,7 +110,7 @@ def dagger_rounds(out: Path, bc: Path, demos: Path, s: Scale, seed: int, w: list
     policy, data = bc, demos
     for k, r in enumerate(s.rounds, start=1):
         run = out / f"dagger-s{seed}-r{k}"
-        toolkit("dagger", "--init", str(policy), "--dataset", str(data), "--out", str(run),
+        toolkit(out, "dagger", "--init", str(policy), "--dataset", str(data), "--out", str(run),
                 "--iterations", str(r.iterations), "--episodes", str(s.dagger_episodes),
                 "--fallback-step", str(r.fallback_step), "--steps", str(r.steps),
                 "--lr", str(s.dagger_lr), "--schedule", "cosine", "--keep", "last",
@@ -97,18 +120,51 @@ def dagger_rounds(out: Path, bc: Path, demos: Path, s: Scale, seed: int, w: list
     return policy
 
 
+def online_flags(s: Scale, seed: int) -> list[str]:
+    """DDPG with the paper's reward on `cylinders`, evaluated on held-out boxes as it goes."""
+    return ["--env-steps", str(s.finetune_env_steps), "--family", "cylinders",
+            "--eval-family", "boxes", "--eval-every", str(s.finetune_eval_every),
+            "--eval-episodes", str(s.finetune_eval_episodes), "--seed", str(seed),
+            "--batch-size", str(s.finetune_batch_size)]  # fmt: skip
+
+
+def fine_tune(out: Path, dagger: Path, demos: Path, s: Scale, seed: int) -> Path:
+    """The `ours` arm: warm-start a critic on the demos under the DAgger policy, then DDPG."""
+    ws, ft = out / f"warmstart-s{seed}", out / f"ours-s{seed}"
+    toolkit(out, "warmstart", "--dataset", str(demos), "--init", str(dagger), "--out", str(ws),
+            "--steps", str(s.warmstart_steps), "--seed", str(seed))  # fmt: skip
+    toolkit(out, "finetune", "--init", str(ws), "--dataset", str(demos), "--out", str(ft),
+            *online_flags(s, seed), "--bc-weight", str(s.finetune_bc_weight))  # fmt: skip
+    return ft
+
+
+def collect_demos(
+    out: Path, name: str, parts: tuple[tuple[str, int], ...], s: Scale, w: list[str]
+) -> Path:
+    """DART flights, one `collect` per (family, collect seed), merged into out/name."""
+    merged = out / name
+    if not (merged / "meta" / "info.json").exists():
+        paths = []
+        for family, seed in parts:
+            part = out / (f"demos-{family}" if seed == 0 else f"demos-{family}-seed{seed}")
+            toolkit(out, "collect", "--family", family, "--episodes", str(s.demos_per_family),
+                    "--out", str(part), "--action-noise", str(s.noise), "--seed", str(seed),
+                    "--velocity-gain", str(s.velocity_gain), *w)  # fmt: skip
+            paths.append(str(part))
+        toolkit(out, "dataset", "merge", str(merged), *paths)
+    return merged
+
+
+def pretrain(out: Path, run: Path, demos: Path, s: Scale, seed: int) -> Path:
+    toolkit(out, "pretrain", "--dataset", str(demos), "--out", str(run), "--steps",
+            str(s.bc_steps), "--seed", str(seed), "--lr", str(s.bc_lr),
+            "--schedule", "cosine")  # fmt: skip
+    return run
+
+
 def run_study(out: Path, s: Scale, workers: int) -> None:
     w = ["--workers", str(workers)]
-    demos = out / "demos"
-    if not (demos / "meta" / "info.json").exists():
-        parts = []
-        for family in ("columns", "cylinders"):
-            part = out / f"demos-{family}"
-            toolkit("collect", "--family", family, "--episodes", str(s.demos_per_family),
-                    "--out", str(part), "--action-noise", str(s.noise),
-                    "--velocity-gain", str(s.velocity_gain), *w)  # fmt: skip
-            parts.append(str(part))
-        toolkit("dataset", "merge", str(demos), *parts)
+    demos = collect_demos(out, "demos", (("columns", 0), ("cylinders", 0)), s, w)
     evaluate(out, "straight", 0, "straight", SUITES, s, w)
     evaluate(out, "expert", 0, "expert", SUITES, s, w)
     evaluate(out, "shipped", 0, str(SHIPPED), SUITES, s, w)
@@ -116,17 +172,26 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
     # seeds. The curve: each round's policy but the last (that is the dagger arm; iteration
     # 0 is the BC arm), on the held-out suite.
     for seed in s.seeds:
-        bc = out / f"bc-s{seed}"
-        toolkit("pretrain", "--dataset", str(demos), "--out", str(bc), "--steps",
-                str(s.bc_steps), "--seed", str(seed), "--lr", str(s.bc_lr),
-                "--schedule", "cosine")  # fmt: skip
+        bc = pretrain(out, out / f"bc-s{seed}", demos, s, seed)
         dagger = dagger_rounds(out, bc, demos, s, seed, w)
         evaluate(out, "bc", seed, str(bc), SUITES, s, w)
         evaluate(out, "dagger", seed, str(dagger), SUITES, s, w)
+        evaluate(out, "ours", seed, str(fine_tune(out, dagger, demos, s, seed)), SUITES, s, w)
         for r, n in enumerate(s.round_ends()[:-1], start=1):
             evaluate(
                 out, f"dagger-it{n}", seed, str(out / f"dagger-s{seed}-r{r}"), ("heldout",), s, w
             )
+    # The widening ablation: as many flights, all upright `columns` (no tilted, lying or
+    # floating cylinders), BC only.
+    narrow = collect_demos(out, "demos-narrow", (("columns", 0), ("columns", 1)), s, w)
+    for seed in s.ablation_seeds:
+        bc = pretrain(out, out / f"bc-narrow-s{seed}", narrow, s, seed)
+        evaluate(out, "bc-narrow", seed, str(bc), SUITES, s, w)
+    # The paper's DDPG from random initialisation, with fine-tuning's budget.
+    for seed in s.ablation_seeds:
+        run = out / f"scratch-s{seed}"
+        toolkit(out, "scratch", "--out", str(run), *online_flags(s, seed))
+        evaluate(out, "scratch", seed, str(run), SUITES, s, w)
 
 
 def evaluate(
@@ -135,7 +200,7 @@ def evaluate(
     for suite in suites:
         where = out / "eval" / f"{arm}-{seed}" / suite
         if not (where / "results.json").exists():
-            toolkit("eval", "--policy", policy, "--suite", suite, "--episodes",
+            toolkit(out, "eval", "--policy", policy, "--suite", suite, "--episodes",
                     str(s.eval_episodes), "--out", str(where), "--no-videos", *w)  # fmt: skip
 
 

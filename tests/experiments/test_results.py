@@ -1,5 +1,5 @@
 """The study's results writer on hand-made evaluations: pooling, the straight-line mark,
-and a DAgger curve that counts iterations on across rounds."""
+a DAgger curve that counts iterations on across rounds, fine-tuning's dip and compute."""
 
 import json
 
@@ -10,7 +10,9 @@ from experiments.study import Round, Scale
 
 SCALE = Scale(rounds=(Round(2, 1.0, 10), Round(1, 2.0, 10)), seeds=(0,))
 # Successes out of 4 episodes per row, per arm (and per curve stage).
-WINS = {"straight": 2, "expert": 4, "bc": 1, "dagger": 3, "dagger-it2": 2, "shipped": 2}
+WINS = {"straight": 2, "expert": 4, "bc": 1, "dagger": 3, "dagger-it2": 2, "ours": 3, "shipped": 2}
+# Held-out success during fine-tuning: starts at 0.6, dips to 0.4, recovers.
+FINETUNE = [(0, 0.6), (1000, 0.4), (2000, 0.7)]
 
 
 def _eval(out, arm, wins):
@@ -44,6 +46,14 @@ def study(tmp_path):
             for i in range(1, n + 1)
         ]
         (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    ours = out / "ours-s0"
+    ours.mkdir()
+    rows = [{"step": step, "eval_success": v} for step, v in FINETUNE]
+    rows.insert(1, {"step": 500, "episode": 0, "return": 1.0, "success": False, "length": 9})
+    (ours / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    log = [{"command": "eval", "out": "a", "seconds": 60}, {"command": "eval", "out": "b",
+           "seconds": 30}, {"command": "pretrain", "out": "c", "seconds": 120}]  # fmt: skip
+    (out / "compute.jsonl").write_text("".join(json.dumps(r) + "\n" for r in log))
     docs = tmp_path / "docs"
     write_results(out, docs, SCALE)
     return docs
@@ -52,7 +62,7 @@ def study(tmp_path):
 def test_pooled_rates_and_curve(study):
     results = json.loads((study / "results.json").read_text())
     pooled = results["pooled"]
-    assert set(pooled) == {"straight", "expert", "bc", "dagger", "shipped"}
+    assert set(pooled) == {"straight", "expert", "bc", "dagger", "ours", "shipped"}
     for arm in pooled:
         assert [r["success_rate"] for r in pooled[arm]["rows"].values()] == [WINS[arm] / 4] * 7
     # 0 is BC, 2 the end of round 1 (its own eval), 3 the dagger arm.
@@ -70,3 +80,17 @@ def test_rows_at_or_below_straight_are_marked(study):
     assert dagger.count("**") == 14 and "≤ straight" not in dagger
     shipped = next(line for line in table.splitlines() if line.startswith("| shipped:"))
     assert shipped.count("*(≤ straight)*") == 7  # level is not better
+
+
+def test_finetune_dip_targets_and_compute(study):
+    results = json.loads((study / "results.json").read_text())
+    dip = results["finetune"]["ours-s0"]
+    assert dip["start"] == 0.6 and dip["dip"] == pytest.approx(0.2)  # episode rows ignored
+    assert [tuple(p) for p in dip["curve"]] == FINETUNE
+    assert results["compute_minutes"] == {"eval": 1.5, "pretrain": 2.0}
+    table = (study / "results.md").read_text()
+    # ours ties dagger's IQM (met), and dips 20 points (missed).
+    assert "- met: `ours` >= dagger's held-out IQM" in table
+    assert "- **missed**: `ours` no fine-tuning evaluation > 5 points below" in table
+    assert "largest dip 20 points" in table
+    assert (study / "figures" / "finetune_dip.png").stat().st_size > 0

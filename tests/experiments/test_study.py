@@ -24,7 +24,16 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
     out, docs = tmp_path / "out", tmp_path / "docs"
     first = _study(out, docs)
     results = json.loads((docs / "results.json").read_text())
-    assert set(results["pooled"]) == {"straight", "expert", "bc", "dagger", "shipped"}
+    assert set(results["pooled"]) == {
+        "straight",
+        "expert",
+        "bc",
+        "dagger",
+        "ours",
+        "shipped",
+        "bc-narrow",
+        "scratch",
+    }
     for arm, pooled in results["pooled"].items():
         assert len(pooled["rows"]) == 7, arm  # train, five held-out families, moved-start
     assert list(results["dagger_heldout_curve"]) == ["0", "1", "2"]
@@ -37,6 +46,15 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
     for part in ("demos-columns", "demos-cylinders"):
         key = json.loads((out / part / "collect.json").read_text())["config"]
         assert key["velocity_gain"] == 0.0
+    ws = json.loads((out / "warmstart-s0" / "config.json").read_text())
+    assert ws["init"] == str((out / "dagger-s0-r2").resolve())  # ours starts from dagger
+    assert len(results["finetune"]["ours-s0"]["curve"]) >= 2  # before any update, and after
+    # The widening ablation: the same number of flights, all upright columns, new scenes.
+    b = json.loads((out / "demos-columns-seed1" / "collect.json").read_text())["config"]
+    assert (b["family"], b["seed"]) == ("columns", 1)
+    narrow = json.loads((out / "demos-narrow" / "meta" / "info.json").read_text())
+    demos = json.loads((out / "demos" / "meta" / "info.json").read_text())
+    assert narrow["total_episodes"] == demos["total_episodes"] == 8
     assert "toolkit eval" in first
     again = _study(out, docs)
     assert "toolkit eval" not in again and "toolkit collect" not in again
