@@ -126,7 +126,7 @@ def ours_targets(ours: dict, dagger: dict, dips: dict) -> list[str]:
             "no fine-tuning evaluation > 5 points below its start",
             worst <= 0.05,
             f"largest dip {100 * worst:.0f} points",
-        ),  # fmt: skip
+        ),
     ]
     return [f"- {'met' if ok else '**missed**'}: `ours` {name} ({got})" for name, ok, got in checks]
 
@@ -252,7 +252,7 @@ def write_results(out: Path, docs: Path, scale) -> Path:
             [
                 ([step for step, _ in d["curve"]], [100 * v for _, v in d["curve"]], name)
                 for name, d in dips.items()
-            ],  # fmt: skip
+            ],
             "env steps",
             "held-out boxes success (%)",
             "Fine-tuning from the dagger policy",

@@ -19,7 +19,7 @@ wider fallback radius; the curve is evaluated after every round.
 Every stage is a `toolkit` command and every command resumes, so rerunning after a kill
 continues where it stopped; an evaluation that finished is kept.
 
-    python -m experiments.study              # the study (about an hour per seed, 2 cores)
+    python -m experiments.study              # the study (about 70 min per seed, 2 cores)
     python -m experiments.study --scale smoke  # minutes: the plumbing only
 """
 
