@@ -95,7 +95,7 @@ def targets(dagger: dict, straight: dict) -> list[str]:
     return [f"- {'met' if ok else '**missed**'}: {name} ({got})" for name, ok, got in checks]
 
 
-def fine_tune_dips(out: Path, seeds) -> dict[str, dict]:
+def fine_tune_dips(out: Path, seeds: tuple[int, ...]) -> dict[str, dict]:
     """Per seed: held-out success at each evaluation during fine-tuning, and its largest
     drop below the starting level (the first evaluation, before any update)."""
     dips = {}

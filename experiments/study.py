@@ -98,8 +98,8 @@ def toolkit(out: Path, *args: str) -> None:
     print("+", " ".join(cmd), flush=True)
     start = time.perf_counter()
     subprocess.run(cmd, check=True, cwd=ROOT)
-    row = {"command": args[0], "out": args[args.index("--out") + 1] if "--out" in args else None,
-           "seconds": round(time.perf_counter() - start, 1)}  # fmt: skip
+    where = args[args.index("--out") + 1] if "--out" in args else None
+    row = {"command": args[0], "out": where, "seconds": round(time.perf_counter() - start, 1)}
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "compute.jsonl", "a") as f:
         f.write(json.dumps(row) + "\n")
@@ -187,8 +187,7 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
     for seed in s.ablation_seeds:
         bc = pretrain(out, out / f"bc-narrow-s{seed}", narrow, s, seed)
         evaluate(out, "bc-narrow", seed, str(bc), SUITES, s, w)
-    # The paper's DDPG from random initialisation, with fine-tuning's budget.
-    for seed in s.ablation_seeds:
+        # The paper's DDPG from random initialisation, with fine-tuning's budget.
         run = out / f"scratch-s{seed}"
         toolkit(out, "scratch", "--out", str(run), *online_flags(s, seed))
         evaluate(out, "scratch", seed, str(run), SUITES, s, w)
