@@ -239,8 +239,9 @@ def write_results(out: Path, docs: Path, scale) -> Path:
         lines += ["", "## Fine-tuning", ""]
         lines.append(
             f"`ours` fine-tunes each seed's dagger policy with DDPG for {scale.finetune_env_steps}"
-            f" env steps on `cylinders`, evaluated on {scale.finetune_eval_episodes} held-out"
-            " `boxes` scenes every"
+            f" env steps on `cylinders` (TD3+BC weight {scale.finetune_bc_weight}, anchor to the"
+            f" starting policy weight {scale.finetune_anchor_weight}), evaluated on"
+            f" {scale.finetune_eval_episodes} held-out `boxes` scenes every"
             f" {scale.finetune_eval_every} steps (the first before any update):"
         )
         lines.append("")
@@ -264,7 +265,7 @@ def write_results(out: Path, docs: Path, scale) -> Path:
         lines += ["", "## Compute", ""]
         lines.append(
             "Wall-clock minutes on the 2-core CPU per kind of command, summed over the commands"
-            " this study's `out/compute.jsonl` logged (resumed and skipped calls included): "
+            " this study's `out/compute.jsonl` logged (a resumed command's calls all count): "
             + ", ".join(f"{k} {v:.1f}" for k, v in minutes.items())
             + f"; {sum(minutes.values()):.0f} in all."
         )

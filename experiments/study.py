@@ -6,7 +6,8 @@ Arms (keys of docs/results.json -> pooled):
   expert    the OMPL plan follower (the labels' source; the ceiling)
   bc        BC on DART demos from `columns` + `cylinders` (the widened training family)
   dagger    bc + DAgger (the learner flies on new `cylinders` scenes, the expert relabels)
-  ours      dagger -> critic warm-start -> DDPG fine-tune with the paper's reward
+  ours      dagger -> critic warm-start -> DDPG fine-tune with the paper's reward, held
+            near the dagger policy (TD3+BC term on demos, anchor term on every state)
   shipped   the policy in models/ (evaluated as it is, like `straight`)
   bc-narrow ablation: bc on as many flights of upright `columns` only (no widened family)
   scratch   the paper's DDPG from random initialisation, with fine-tuning's env steps
@@ -16,8 +17,9 @@ learner copies its own velocity and DAgger collapses (docs/probe_v4.md). DAgger 
 rounds, each a `toolkit dagger --init` on the previous round's policy and aggregate with a
 wider fallback radius; the curve is evaluated after every round.
 
-Every stage is a `toolkit` command and every command resumes, so rerunning after a kill
-continues where it stopped; an evaluation that finished is kept.
+Every training stage is a `toolkit` command and every command resumes, so rerunning after a
+kill continues where it stopped; an evaluation that finished is kept. Evaluations run in
+this process (what `toolkit eval` runs, without a fresh interpreter per suite).
 
     python -m experiments.study              # the study (about 70 min per seed, 2 cores)
     python -m experiments.study --scale smoke  # minutes: the plumbing only
@@ -61,10 +63,12 @@ class Scale:
     dagger_episodes: int = 30
     dagger_lr: float = 1e-4
     eval_episodes: int = 20
+    max_episode_steps: int = 300  # evaluations' and fine-tuning's episode cap
     warmstart_steps: int = 1000
     finetune_env_steps: int = 3000
     finetune_batch_size: int = 64
     finetune_bc_weight: float = 0.4  # TD3+BC's alpha 2.5: keeps the actor near the demos
+    finetune_anchor_weight: float = 10.0  # ... and near the DAgger policy where it flies
     finetune_eval_every: int = 1000
     finetune_eval_episodes: int = 20  # on held-out boxes: fine-tuning's dip
     seeds: tuple[int, ...] = (0, 1, 2)
@@ -78,11 +82,12 @@ class Scale:
 SCALES = {
     "full": Scale(),
     "smoke": Scale(
-        demos_per_family=4,
+        demos_per_family=2,
         bc_steps=20,
         rounds=(Round(1, 1.0, 10), Round(1, 2.0, 10)),
         dagger_episodes=2,
         eval_episodes=1,
+        max_episode_steps=40,
         warmstart_steps=10,
         finetune_env_steps=30,
         finetune_eval_every=15,
@@ -92,17 +97,35 @@ SCALES = {
 }
 
 
-def toolkit(out: Path, *args: str) -> None:
-    """Run one `toolkit` command; its wall time goes to out/compute.jsonl (resumes too)."""
-    cmd = [str(Path(sys.executable).parent / "toolkit"), *args]
-    print("+", " ".join(cmd), flush=True)
-    start = time.perf_counter()
-    subprocess.run(cmd, check=True, cwd=ROOT)
-    where = args[args.index("--out") + 1] if "--out" in args else None
-    row = {"command": args[0], "out": where, "seconds": round(time.perf_counter() - start, 1)}
+def log_compute(out: Path, command: str, where: Path | str | None, start: float, **extra) -> None:
+    """One row of out/compute.jsonl: a command's wall time since `start`."""
+    row = {"command": command, "out": where and str(where), **extra}
+    row["seconds"] = round(time.perf_counter() - start, 1)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "compute.jsonl", "a") as f:
         f.write(json.dumps(row) + "\n")
+
+
+def finished(out: Path) -> set[tuple[str, ...]]:
+    """The `toolkit` argument lists that this study has run to completion."""
+    path = out / "compute.jsonl"
+    rows = map(json.loads, path.read_text().splitlines()) if path.exists() else ()
+    return {tuple(r["args"]) for r in rows if "args" in r}
+
+
+def toolkit(out: Path, *args: str) -> None:
+    """Run one `toolkit` command, logging its wall time; one that finished with the same
+    arguments, its output still there, is not started again (each command resumes by
+    itself too, but a fresh interpreter per stage makes a rerun slow)."""
+    cmd = [str(Path(sys.executable).parent / "toolkit"), *args]
+    where = args[args.index("--out") + 1] if "--out" in args else None
+    if args in finished(out) and (where is None or Path(where).exists()):
+        print(f"= done: toolkit {args[0]} {where or ''}", flush=True)
+        return
+    print("+", " ".join(cmd), flush=True)
+    start = time.perf_counter()
+    subprocess.run(cmd, check=True, cwd=ROOT)
+    log_compute(out, args[0], where, start, args=list(args))
 
 
 def dagger_rounds(out: Path, bc: Path, demos: Path, s: Scale, seed: int, w: list[str]) -> Path:
@@ -125,7 +148,8 @@ def online_flags(s: Scale, seed: int) -> list[str]:
     return ["--env-steps", str(s.finetune_env_steps), "--family", "cylinders",
             "--eval-family", "boxes", "--eval-every", str(s.finetune_eval_every),
             "--eval-episodes", str(s.finetune_eval_episodes), "--seed", str(seed),
-            "--batch-size", str(s.finetune_batch_size)]  # fmt: skip
+            "--batch-size", str(s.finetune_batch_size),
+            "--max-episode-steps", str(s.max_episode_steps)]  # fmt: skip
 
 
 def fine_tune(out: Path, dagger: Path, demos: Path, s: Scale, seed: int) -> Path:
@@ -134,7 +158,8 @@ def fine_tune(out: Path, dagger: Path, demos: Path, s: Scale, seed: int) -> Path
     toolkit(out, "warmstart", "--dataset", str(demos), "--init", str(dagger), "--out", str(ws),
             "--steps", str(s.warmstart_steps), "--seed", str(seed))  # fmt: skip
     toolkit(out, "finetune", "--init", str(ws), "--dataset", str(demos), "--out", str(ft),
-            *online_flags(s, seed), "--bc-weight", str(s.finetune_bc_weight))  # fmt: skip
+            *online_flags(s, seed), "--bc-weight", str(s.finetune_bc_weight),
+            "--anchor-weight", str(s.finetune_anchor_weight))  # fmt: skip
     return ft
 
 
@@ -196,11 +221,26 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
 def evaluate(
     out: Path, arm: str, seed: int, policy: str, suites: tuple[str, ...], s: Scale, w: list[str]
 ) -> None:
+    from toolkit.eval.runner import EvalConfig
+    from toolkit.eval.runner import evaluate as run_eval
+
+    workers = int(w[w.index("--workers") + 1])
     for suite in suites:
         where = out / "eval" / f"{arm}-{seed}" / suite
         if not (where / "results.json").exists():
-            toolkit(out, "eval", "--policy", policy, "--suite", suite, "--episodes",
-                    str(s.eval_episodes), "--out", str(where), "--no-videos", *w)  # fmt: skip
+            print(f"+ eval {arm}-{seed} on {suite} (toolkit eval --policy {policy} "
+                  f"--suite {suite} --episodes {s.eval_episodes})", flush=True)  # fmt: skip
+            start = time.perf_counter()
+            cfg = EvalConfig(
+                policy=policy,
+                episodes=s.eval_episodes,
+                suite=suite,
+                workers=workers,
+                max_episode_steps=s.max_episode_steps,
+                videos=False,
+            )
+            run_eval(cfg, where)
+            log_compute(out, "eval", where, start)
 
 
 def main() -> None:

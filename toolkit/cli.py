@@ -30,10 +30,12 @@ ONLINE_FLAGS = (
     "noise",
     "noise_sigma",
     "camera",
+    "max_episode_steps",
     "seed",
     "end_to_end",
 )
 ONLINE_DEMO_FLAGS = ("demo_ratio", "actor_warmup")
+DDPG_DEMO_FLAGS = ("batch_size", "actor_lr", "bc_weight", "anchor_weight")
 BC_FLAGS = ("steps", "batch_size", "lr", "window", "precision", "augment", "schedule", "keep")
 COLLECT_FLAGS = (
     "family",
@@ -47,7 +49,7 @@ COLLECT_FLAGS = (
     "image",
     "velocity_gain",
 )
-EVAL_FLAGS = ("workers", "camera", "videos")
+EVAL_FLAGS = ("workers", "camera", "max_episode_steps", "videos")
 DAGGER_FLAGS = (
     "iterations",
     "episodes",
@@ -263,7 +265,7 @@ def build_parser() -> argparse.ArgumentParser:
                 "end_to_end": "train the frame encoders too (slow on a CPU; frames in replay)",
             },
         )
-        add_flags(p, DDPGConfig(), ("batch_size", "bc_weight") if with_demos else ("batch_size",))
+        add_flags(p, DDPGConfig(), DDPG_DEMO_FLAGS if with_demos else ("batch_size", "actor_lr"))
 
     fine = sub.add_parser("finetune", help="online DDPG from a warm-started run, with demos")
     fine.add_argument(
@@ -468,7 +470,7 @@ def _online_config(args, with_demos: bool):
     from toolkit.agents.online import OnlineConfig
 
     ddpg = from_flags(
-        DDPGConfig, args, ("batch_size", "bc_weight") if with_demos else ("batch_size",)
+        DDPGConfig, args, DDPG_DEMO_FLAGS if with_demos else ("batch_size", "actor_lr")
     )
     names = ONLINE_FLAGS + (ONLINE_DEMO_FLAGS if with_demos else ())
     return from_flags(OnlineConfig, args, names, ddpg=ddpg)

@@ -325,6 +325,31 @@ def test_bc_term_pulls_the_actor_toward_the_demos(tiny_dataset):
     assert mse() < 0.5 * before
 
 
+def test_anchor_holds_the_actor_near_its_start_on_the_states_it_learns_on(tiny_dataset):
+    store = FrameStore.load(tiny_dataset)
+    rng = np.random.default_rng(0)
+    drift = {}
+    for weight in (0.0, 100.0):
+        cfg = DDPGConfig(batch_size=64, actor_lr=1e-3, anchor_weight=weight)
+        learner, demos = _learner(store, cfg=cfg)
+        start = {k: v.clone() for k, v in learner.actor.state_dict().items()}
+        batch = demos.sample(rng, 64)
+        s = learner.normalizer(batch.state)
+        with torch.no_grad():
+            a0 = act_from_rows(learner.actor, batch.feats, s)
+        for _ in range(40):
+            learner.update(batch)
+        with torch.no_grad():
+            drift[weight] = float(
+                torch.mean((act_from_rows(learner.actor, batch.feats, s) - a0) ** 2)
+            )
+        # The anchor is the starting actor and stays it: a resumed run rebuilds the same one.
+        assert (learner.anchor is None) == (weight == 0)
+        for k, v in learner.anchor.state_dict().items() if learner.anchor else ():
+            assert torch.equal(v, start[k]), k
+    assert drift[100.0] < 0.2 * drift[0.0]
+
+
 def test_finetune_from_a_pretrain_run_starts_a_fresh_critic(tiny_dataset, bc_run, tmp_path):
     cfg = OnlineConfig(env_steps=20, eval_every=20, eval_episodes=1, actor_warmup=0, ddpg=FAST)
     finetune(bc_run, tiny_dataset, tmp_path / "naive", cfg, progress=False)

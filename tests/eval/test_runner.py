@@ -71,6 +71,16 @@ def test_worker_count_does_not_change_results(tmp_path):
     assert a["episodes"] == b["episodes"]
 
 
+def test_episode_cap_truncates_from_the_cli(tmp_path):
+    from toolkit.cli import main
+
+    out = tmp_path / "capped"
+    main(["eval", "--policy", "expert", "--suite", "moved-start", "--episodes", "2",
+          "--max-episode-steps", "5", "--no-videos", "--out", str(out)])  # fmt: skip
+    episodes = json.loads((out / "results.json").read_text())["episodes"]
+    assert [(e["steps"], e["timeout"]) for e in episodes] == [(5, True), (5, True)]
+
+
 def test_bad_inputs(tmp_path, cli_error):
     out = str(tmp_path / "o")
     assert "no such run directory" in cli_error(

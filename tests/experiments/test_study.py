@@ -15,7 +15,7 @@ def _study(out: Path, docs: Path) -> str:
     cmd = [sys.executable, "-m", "experiments.study", "--scale", "smoke"]
     cmd += ["--out", str(out), "--docs", str(docs), "--workers", "1"]
     env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1"}
-    done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
+    done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=2400)
     assert done.returncode == 0, done.stderr[-2000:]
     return done.stdout
 
@@ -48,14 +48,19 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
         assert key["velocity_gain"] == 0.0
     ws = json.loads((out / "warmstart-s0" / "config.json").read_text())
     assert ws["init"] == str((out / "dagger-s0-r2").resolve())  # ours starts from dagger
+    ft = json.loads((out / "ours-s0" / "config.json").read_text())["online"]["ddpg"]
+    assert (ft["bc_weight"], ft["anchor_weight"]) == (0.4, 10.0)  # held near the dagger policy
     assert len(results["finetune"]["ours-s0"]["curve"]) >= 2  # before any update, and after
     # The widening ablation: the same number of flights, all upright columns, new scenes.
     b = json.loads((out / "demos-columns-seed1" / "collect.json").read_text())["config"]
     assert (b["family"], b["seed"]) == ("columns", 1)
     narrow = json.loads((out / "demos-narrow" / "meta" / "info.json").read_text())
     demos = json.loads((out / "demos" / "meta" / "info.json").read_text())
-    assert narrow["total_episodes"] == demos["total_episodes"] == 8
-    assert "toolkit eval" in first
+    assert narrow["total_episodes"] == demos["total_episodes"] == 4
+    assert "+ eval straight-0 on heldout" in first
+    rows = [json.loads(line) for line in (out / "compute.jsonl").read_text().splitlines()]
+    assert {"collect", "pretrain", "dagger", "eval"} <= {r["command"] for r in rows}
     again = _study(out, docs)
-    assert "toolkit eval" not in again and "toolkit collect" not in again
+    assert not [line for line in again.splitlines() if line.startswith("+ ")]  # nothing ran
+    assert f"= done: toolkit dagger {out / 'dagger-s0-r2'}" in again
     assert json.loads((docs / "results.json").read_text())["pooled"] == results["pooled"]

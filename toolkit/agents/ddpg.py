@@ -37,6 +37,9 @@ class DDPGConfig:
     batch_size: int = 256
     mc_lower_bound: bool = True  # Cal-QL-style: TD targets never below the demo's MC return
     bc_weight: float = 0.0  # TD3+BC term on demo batches (1/alpha; 0.4 is alpha 2.5); 0: DDPG
+    # Trust region on the states fine-tuning visits: squared distance to the initial actor's
+    # action on every batch state (online and demo); 0: none.
+    anchor_weight: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0 < self.gamma <= 1:
@@ -48,8 +51,10 @@ class DDPGConfig:
                 raise ConfigError(
                     f"DDPGConfig.{name} must be positive, got {getattr(self, name)!r}"
                 )
-        if not (math.isfinite(self.bc_weight) and self.bc_weight >= 0):
-            raise ConfigError(f"DDPGConfig.bc_weight must be >= 0, got {self.bc_weight!r}")
+        for name in ("bc_weight", "anchor_weight"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f"DDPGConfig.{name} must be >= 0, got {value!r}")
         if self.critic_l2 < 0:
             raise ConfigError(f"critic_l2 must be >= 0, got {self.critic_l2!r}")
         if not isinstance(self.batch_size, int) or self.batch_size <= 0:
@@ -134,6 +139,8 @@ class Learner:
         for m in (actor.trunk.encoder, critic.trunk.encoder):
             m.eval().requires_grad_(end_to_end)
         self.actor_target = copy.deepcopy(actor).requires_grad_(False)
+        # The policy fine-tuning starts from, fixed: a run resumes to the same anchor.
+        self.anchor = copy.deepcopy(actor).requires_grad_(False) if cfg.anchor_weight else None
         self.critic_target = copy.deepcopy(critic).requires_grad_(False)
         trainable = lambda m: [p for p in m.parameters() if p.requires_grad]  # noqa: E731
         self.actor_opt = torch.optim.Adam(trainable(actor), lr=cfg.actor_lr)
@@ -190,14 +197,22 @@ class Learner:
         if update_actor:
             s = self.normalizer(b.state)
             q = q_from_rows(self.critic, b.feats, s, act_from_rows(self.actor, b.feats, s))
+            a = act_from_rows(self.actor, b.feats, s)
+            q = q_from_rows(self.critic, b.feats, s, a)
             actor_loss = -q.mean()
-            bc_weight = self.cfg.bc_weight
-            if bc_weight > 0 and bc_batch is not None:
-                # TD3+BC: Q scaled by its mean magnitude, so `bc_weight` is 1/alpha whatever
-                # the reward scale (TD3+BC's alpha = 2.5 is bc_weight 0.4).
-                a = act_from_rows(self.actor, bc_batch.feats, self.normalizer(bc_batch.state))
+            bc = self.cfg.bc_weight > 0 and bc_batch is not None
+            if bc or self.anchor is not None:
+                # TD3+BC: Q scaled by its mean magnitude, so the weights are 1/alpha whatever
+                # the reward scale (TD3+BC's alpha = 2.5 is a weight of 0.4).
                 actor_loss = actor_loss / q.abs().mean().detach().clamp_min(1e-6)
-                actor_loss = actor_loss + bc_weight * torch.mean((a - bc_batch.action) ** 2)
+            if bc:
+                a_demo = act_from_rows(self.actor, bc_batch.feats, self.normalizer(bc_batch.state))
+                bc_loss = torch.mean((a_demo - bc_batch.action) ** 2)
+                actor_loss = actor_loss + self.cfg.bc_weight * bc_loss
+            if self.anchor is not None:
+                with torch.no_grad():
+                    a0 = act_from_rows(self.anchor, b.feats, s)
+                actor_loss = actor_loss + self.cfg.anchor_weight * torch.mean((a - a0) ** 2)
             self.actor_opt.zero_grad(set_to_none=True)
             actor_loss.backward()
             self.actor_opt.step()

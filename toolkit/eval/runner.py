@@ -47,10 +47,10 @@ class EvalConfig:
             raise ConfigError(
                 f"EvalConfig.episodes must be a positive integer, got {self.episodes!r}"
             )
-        if not isinstance(self.workers, int) or self.workers <= 0:
-            raise ConfigError(
-                f"EvalConfig.workers must be a positive integer, got {self.workers!r}"
-            )
+        for name in ("workers", "max_episode_steps"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value <= 0:
+                raise ConfigError(f"EvalConfig.{name} must be a positive integer, got {value!r}")
         if self.policy not in BASELINES:
             from toolkit.agents.checkpoint import read_config
 
