@@ -196,7 +196,6 @@ class Learner:
         out = {"critic_loss": critic_loss.detach()}
         if update_actor:
             s = self.normalizer(b.state)
-            q = q_from_rows(self.critic, b.feats, s, act_from_rows(self.actor, b.feats, s))
             a = act_from_rows(self.actor, b.feats, s)
             q = q_from_rows(self.critic, b.feats, s, a)
             actor_loss = -q.mean()
