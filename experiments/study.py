@@ -190,41 +190,39 @@ def pretrain(out: Path, run: Path, demos: Path, s: Scale, seed: int) -> Path:
 def run_study(out: Path, s: Scale, workers: int) -> None:
     w = ["--workers", str(workers)]
     demos = collect_demos(out, "demos", (("columns", 0), ("cylinders", 0)), s, w)
-    evaluate(out, "straight", 0, "straight", SUITES, s, w)
-    evaluate(out, "expert", 0, "expert", SUITES, s, w)
-    evaluate(out, "shipped", 0, str(SHIPPED), SUITES, s, w)
+    evaluate(out, "straight", 0, "straight", SUITES, s, workers)
+    evaluate(out, "expert", 0, "expert", SUITES, s, workers)
+    evaluate(out, "shipped", 0, str(SHIPPED), SUITES, s, workers)
     # Seed by seed, each evaluated as soon as it is trained, so a stopped study has whole
     # seeds. The curve: each round's policy but the last (that is the dagger arm; iteration
     # 0 is the BC arm), on the held-out suite.
     for seed in s.seeds:
         bc = pretrain(out, out / f"bc-s{seed}", demos, s, seed)
         dagger = dagger_rounds(out, bc, demos, s, seed, w)
-        evaluate(out, "bc", seed, str(bc), SUITES, s, w)
-        evaluate(out, "dagger", seed, str(dagger), SUITES, s, w)
-        evaluate(out, "ours", seed, str(fine_tune(out, dagger, demos, s, seed)), SUITES, s, w)
+        evaluate(out, "bc", seed, str(bc), SUITES, s, workers)
+        evaluate(out, "dagger", seed, str(dagger), SUITES, s, workers)
+        evaluate(out, "ours", seed, str(fine_tune(out, dagger, demos, s, seed)), SUITES, s, workers)
         for r, n in enumerate(s.round_ends()[:-1], start=1):
-            evaluate(
-                out, f"dagger-it{n}", seed, str(out / f"dagger-s{seed}-r{r}"), ("heldout",), s, w
-            )
+            round_run = str(out / f"dagger-s{seed}-r{r}")
+            evaluate(out, f"dagger-it{n}", seed, round_run, ("heldout",), s, workers)
     # The widening ablation: as many flights, all upright `columns` (no tilted, lying or
     # floating cylinders), BC only.
     narrow = collect_demos(out, "demos-narrow", (("columns", 0), ("columns", 1)), s, w)
     for seed in s.ablation_seeds:
         bc = pretrain(out, out / f"bc-narrow-s{seed}", narrow, s, seed)
-        evaluate(out, "bc-narrow", seed, str(bc), SUITES, s, w)
+        evaluate(out, "bc-narrow", seed, str(bc), SUITES, s, workers)
         # The paper's DDPG from random initialisation, with fine-tuning's budget.
         run = out / f"scratch-s{seed}"
         toolkit(out, "scratch", "--out", str(run), *online_flags(s, seed))
-        evaluate(out, "scratch", seed, str(run), SUITES, s, w)
+        evaluate(out, "scratch", seed, str(run), SUITES, s, workers)
 
 
 def evaluate(
-    out: Path, arm: str, seed: int, policy: str, suites: tuple[str, ...], s: Scale, w: list[str]
+    out: Path, arm: str, seed: int, policy: str, suites: tuple[str, ...], s: Scale, workers: int
 ) -> None:
     from toolkit.eval.runner import EvalConfig
     from toolkit.eval.runner import evaluate as run_eval
 
-    workers = int(w[w.index("--workers") + 1])
     for suite in suites:
         where = out / "eval" / f"{arm}-{seed}" / suite
         if not (where / "results.json").exists():
