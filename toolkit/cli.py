@@ -35,7 +35,8 @@ ONLINE_FLAGS = (
     "end_to_end",
 )
 ONLINE_DEMO_FLAGS = ("demo_ratio", "actor_warmup")
-DDPG_DEMO_FLAGS = ("batch_size", "actor_lr", "bc_weight", "anchor_weight")
+DDPG_FLAGS = ("batch_size", "actor_lr")
+DDPG_DEMO_FLAGS = (*DDPG_FLAGS, "bc_weight", "anchor_weight")
 BC_FLAGS = ("steps", "batch_size", "lr", "window", "precision", "augment", "schedule", "keep")
 COLLECT_FLAGS = (
     "family",
@@ -265,7 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
                 "end_to_end": "train the frame encoders too (slow on a CPU; frames in replay)",
             },
         )
-        add_flags(p, DDPGConfig(), DDPG_DEMO_FLAGS if with_demos else ("batch_size", "actor_lr"))
+        add_flags(p, DDPGConfig(), DDPG_DEMO_FLAGS if with_demos else DDPG_FLAGS)
 
     fine = sub.add_parser("finetune", help="online DDPG from a warm-started run, with demos")
     fine.add_argument(
@@ -469,9 +470,7 @@ def _online_config(args, with_demos: bool):
     from toolkit.agents.ddpg import DDPGConfig
     from toolkit.agents.online import OnlineConfig
 
-    ddpg = from_flags(
-        DDPGConfig, args, DDPG_DEMO_FLAGS if with_demos else ("batch_size", "actor_lr")
-    )
+    ddpg = from_flags(DDPGConfig, args, DDPG_DEMO_FLAGS if with_demos else DDPG_FLAGS)
     names = ONLINE_FLAGS + (ONLINE_DEMO_FLAGS if with_demos else ())
     return from_flags(OnlineConfig, args, names, ddpg=ddpg)
 
