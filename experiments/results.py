@@ -28,25 +28,54 @@ ARMS = {
     "shipped": "the policy in models/ (BC with the velocity term, probe v3)",
     "bc-narrow": "ablation: BC on as many upright `columns` flights, no widened family",
     "scratch": "the paper's DDPG from random initialisation, fine-tuning's env steps",
+    "nogru": "ablation: BC + DAgger as `dagger`, frames as channels, no GRU",
+    "depth": "ablation: BC + DAgger as `dagger`, inverse-depth frames instead of gray",
 }
-LEARNED = ("bc", "dagger", "ours", "shipped", "bc-narrow", "scratch")
+LEARNED = ("bc", "dagger", "ours", "shipped", "bc-narrow", "scratch", "nogru", "depth")
+# Each ablation against the arm it changes one thing of, on the seeds both ran.
+ABLATIONS = {"bc-narrow": "bc", "nogru": "dagger", "depth": "dagger"}
 ROW_ORDER = ["train/columns", "heldout/boxes", "heldout/spheres", "heldout/capsules",
              "heldout/walls", "heldout/mixed", "moved-start"]  # fmt: skip
 
 
-def _episodes(out: Path, arm: str) -> list[list[dict]]:
-    """Per seed: every episode row of the arm's three suite evaluations."""
-    seeds = []
+def _seed_episodes(out: Path, arm: str) -> dict[int, list[dict]]:
+    """Seed -> every episode row of the arm's three suite evaluations."""
+    seeds = {}
     # "dagger-0", not "dagger-it1-0": an arm's seeds are its name and a number.
-    for run in sorted(
-        p for p in (out / "eval").glob(f"{arm}-*") if p.name[len(arm) + 1 :].isdigit()
-    ):
+    for run in (out / "eval").glob(f"{arm}-*"):
+        if not run.name[len(arm) + 1 :].isdigit():
+            continue
         rows = []
         for f in sorted(run.glob("*/results.json")):
             rows += json.loads(f.read_text())["episodes"]
         if rows:
-            seeds.append(rows)
-    return seeds
+            seeds[int(run.name[len(arm) + 1 :])] = rows
+    return dict(sorted(seeds.items()))
+
+
+def _episodes(out: Path, arm: str) -> list[list[dict]]:
+    return list(_seed_episodes(out, arm).values())
+
+
+def ablations(out: Path) -> dict[str, dict]:
+    """Each ablation and its reference arm pooled over the seeds both have."""
+    found = {}
+    for arm, reference in ABLATIONS.items():
+        a, ref = _seed_episodes(out, arm), _seed_episodes(out, reference)
+        seeds = sorted(set(a) & set(ref))
+        if seeds:
+            found[arm] = {
+                "reference": reference,
+                "seeds": seeds,
+                "arm": pool([a[s] for s in seeds]),
+                "ref": pool([ref[s] for s in seeds]),
+            }
+    return found
+
+
+def _heldout_mean(p: dict) -> float:
+    held = [r for r in ROW_ORDER if r.startswith("heldout/")]
+    return float(np.mean([p["rows"][r]["success_rate"] for r in held if r in p["rows"]]))
 
 
 def pool(seeds: list[list[dict]]) -> dict:
@@ -141,6 +170,19 @@ def compute_spent(out: Path) -> dict[str, float]:
         row = json.loads(line)
         minutes[row["command"]] = minutes.get(row["command"], 0.0) + row["seconds"] / 60
     return minutes
+
+
+def chain_minutes(out: Path, arm: str) -> float:
+    """Minutes of the commands whose output is one of the arm's runs or evaluations
+    (`nogru-bc-s0`, `nogru-s0-r1`, `eval/nogru-0/...`): a whole chain when the study
+    logged all of it."""
+    path = out / "compute.jsonl"
+    rows = map(json.loads, path.read_text().splitlines()) if path.exists() else ()
+    return sum(
+        r["seconds"] / 60
+        for r in rows
+        if r.get("out") and any(part.startswith(f"{arm}-") for part in Path(r["out"]).parts)
+    )
 
 
 def _pct(x: float) -> str:
@@ -260,7 +302,25 @@ def write_results(out: Path, docs: Path, scale) -> Path:
             ylim=(0, 100),
         )
         lines += ["", f"![fine-tuning]({figure.relative_to(docs)})"]
+    found = ablations(out)
+    if found:
+        lines += ["", "## Ablations", ""]
+        lines.append(
+            "Each ablation beside the arm it changes one thing of, pooled over the seeds both"
+            " ran (held-out: mean of the five rows):"
+        )
+        lines += ["", "| ablation | seeds | " + " | ".join(ROW_ORDER) + " | held-out mean |"]
+        lines.append("|---|---|" + "---|" * len(ROW_ORDER) + "---|")
+        for arm, d in found.items():
+            for name, p in ((arm, d["arm"]), (d["reference"], d["ref"])):
+                cells = [_pct(p["rows"][r]["success_rate"]) if r in p["rows"] else "-"
+                         for r in ROW_ORDER]  # fmt: skip
+                seeds = ", ".join(map(str, d["seeds"]))
+                lines.append(
+                    f"| {name} | {seeds} | " + " | ".join(cells) + f" | {_pct(_heldout_mean(p))} |"
+                )
     minutes = compute_spent(out)
+    chains = {arm: m for arm in ("nogru", "depth") if (m := chain_minutes(out, arm))}
     if minutes:
         lines += ["", "## Compute", ""]
         lines.append(
@@ -268,6 +328,13 @@ def write_results(out: Path, docs: Path, scale) -> Path:
             " this study's `out/compute.jsonl` logged (a resumed command's calls all count): "
             + ", ".join(f"{k} {v:.1f}" for k, v in minutes.items())
             + f"; {sum(minutes.values()):.0f} in all."
+        )
+    if chains:
+        lines.append("")
+        lines.append(
+            "One whole BC + DAgger chain and its evaluations, every call logged: "
+            + ", ".join(f"{arm} {m:.0f} min" for arm, m in chains.items())
+            + " (the gray arms' early BC and DAgger calls predate the log, so it undercounts them)."
         )
     evals = [(arm, {"suites": p["rows"]}) for arm, p in pooled.items()]
     chart = bar_chart(evals, docs / "figures" / "success.png")
@@ -290,6 +357,8 @@ def write_results(out: Path, docs: Path, scale) -> Path:
                 "dagger_heldout_curve": curve,
                 "finetune": dips,
                 "compute_minutes": minutes,
+                "chain_minutes": chains,
+                "ablations": found,
             },
             indent=2,
         )

@@ -11,6 +11,8 @@ Arms (keys of docs/results.json -> pooled):
   shipped   the policy in models/ (evaluated as it is, like `straight`)
   bc-narrow ablation: bc on as many flights of upright `columns` only (no widened family)
   scratch   the paper's DDPG from random initialisation, with fine-tuning's env steps
+  nogru     ablation: bc + DAgger as `dagger`, frames as channels instead of the GRU
+  depth     ablation: bc + DAgger as `dagger`, on inverse-depth frames of the same flights
 
 The expert's labels are velocity-free (`--velocity-gain 0`): with the velocity term the
 learner copies its own velocity and DAgger collapses (docs/probe_v4.md). DAgger runs in
@@ -128,11 +130,13 @@ def toolkit(out: Path, *args: str) -> None:
     log_compute(out, args[0], where, start, args=list(args))
 
 
-def dagger_rounds(out: Path, bc: Path, demos: Path, s: Scale, seed: int, w: list[str]) -> Path:
-    """Chain the rounds; returns the last round's run (its weights are the dagger arm)."""
+def dagger_rounds(
+    out: Path, bc: Path, demos: Path, s: Scale, seed: int, w: list[str], name: str = "dagger"
+) -> Path:
+    """Chain the rounds; returns the last round's run (its weights are the arm's)."""
     policy, data = bc, demos
     for k, r in enumerate(s.rounds, start=1):
-        run = out / f"dagger-s{seed}-r{k}"
+        run = out / f"{name}-s{seed}-r{k}"
         toolkit(out, "dagger", "--init", str(policy), "--dataset", str(data), "--out", str(run),
                 "--iterations", str(r.iterations), "--episodes", str(s.dagger_episodes),
                 "--fallback-step", str(r.fallback_step), "--steps", str(r.steps),
@@ -164,26 +168,33 @@ def fine_tune(out: Path, dagger: Path, demos: Path, s: Scale, seed: int) -> Path
 
 
 def collect_demos(
-    out: Path, name: str, parts: tuple[tuple[str, int], ...], s: Scale, w: list[str]
+    out: Path,
+    name: str,
+    parts: tuple[tuple[str, int], ...],
+    s: Scale,
+    w: list[str],
+    image: str = "gray",
 ) -> Path:
-    """DART flights, one `collect` per (family, collect seed), merged into out/name."""
+    """DART flights, one `collect` per (family, collect seed), merged into out/name. The
+    same collect seed flies the same scenes and flights whatever `image` is."""
     merged = out / name
     if not (merged / "meta" / "info.json").exists():
         paths = []
+        prefix = "demos" if image == "gray" else f"demos-{image}"
         for family, seed in parts:
-            part = out / (f"demos-{family}" if seed == 0 else f"demos-{family}-seed{seed}")
+            part = out / (f"{prefix}-{family}" if seed == 0 else f"{prefix}-{family}-seed{seed}")
             toolkit(out, "collect", "--family", family, "--episodes", str(s.demos_per_family),
                     "--out", str(part), "--action-noise", str(s.noise), "--seed", str(seed),
-                    "--velocity-gain", str(s.velocity_gain), *w)  # fmt: skip
+                    "--velocity-gain", str(s.velocity_gain), "--image", image, *w)  # fmt: skip
             paths.append(str(part))
         toolkit(out, "dataset", "merge", str(merged), *paths)
     return merged
 
 
-def pretrain(out: Path, run: Path, demos: Path, s: Scale, seed: int) -> Path:
+def pretrain(out: Path, run: Path, demos: Path, s: Scale, seed: int, *extra: str) -> Path:
     toolkit(out, "pretrain", "--dataset", str(demos), "--out", str(run), "--steps",
             str(s.bc_steps), "--seed", str(seed), "--lr", str(s.bc_lr),
-            "--schedule", "cosine")  # fmt: skip
+            "--schedule", "cosine", *extra)  # fmt: skip
     return run
 
 
@@ -215,6 +226,14 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
         run = out / f"scratch-s{seed}"
         toolkit(out, "scratch", "--out", str(run), *online_flags(s, seed))
         evaluate(out, "scratch", seed, str(run), SUITES, s, workers)
+    # What the GRU and the image buy: the dagger arm's whole chain with one thing changed.
+    depth_demos = collect_demos(out, "demos-depth", (("columns", 0), ("cylinders", 0)), s, w,
+                                image="depth")  # fmt: skip
+    for seed in s.ablation_seeds:
+        for arm, data, extra in (("nogru", demos, ("--no-gru",)), ("depth", depth_demos, ())):
+            bc = pretrain(out, out / f"{arm}-bc-s{seed}", data, s, seed, *extra)
+            run = dagger_rounds(out, bc, data, s, seed, w, name=arm)
+            evaluate(out, arm, seed, str(run), SUITES, s, workers)
 
 
 def evaluate(

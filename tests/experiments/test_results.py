@@ -15,10 +15,10 @@ WINS = {"straight": 2, "expert": 4, "bc": 1, "dagger": 3, "dagger-it2": 2, "ours
 FINETUNE = [(0, 0.6), (1000, 0.4), (2000, 0.7)]
 
 
-def _eval(out, arm, wins):
+def _eval(out, arm, wins, seed=0):
     for suite, rows in (("train", ROW_ORDER[:1]), ("heldout", ROW_ORDER[1:6]),
                         ("moved-start", ROW_ORDER[6:])):  # fmt: skip
-        where = out / "eval" / f"{arm}-0" / suite
+        where = out / "eval" / f"{arm}-{seed}" / suite
         where.mkdir(parents=True)
         episodes = [
             {"row": row, "success": k < wins, "collision": k >= wins}
@@ -94,3 +94,33 @@ def test_finetune_dip_targets_and_compute(study):
     assert "- **missed**: `ours` no fine-tuning evaluation > 5 points below" in table
     assert "largest dip 20 points" in table
     assert (study / "figures" / "finetune_dip.png").stat().st_size > 0
+
+
+def test_ablations_pool_the_seeds_both_ran_and_chains_are_timed(tmp_path):
+    out, docs = tmp_path / "out", tmp_path / "docs"
+    for arm, wins in (("straight", 2), ("bc", 1), ("dagger", 3)):
+        _eval(out, arm, wins)
+    _eval(out, "dagger", 1, seed=1)  # no nogru seed 1: left out of the comparison
+    _eval(out, "nogru", 2)
+    _eval(out, "depth", 4, seed=1)  # against dagger seed 1 only
+    log = [
+        {"command": "pretrain", "out": "out/study/nogru-bc-s0", "seconds": 60},
+        {"command": "dagger", "out": "out/study/nogru-s0-r1", "seconds": 120},
+        {"command": "eval", "out": "out/study/eval/nogru-0/train", "seconds": 30},
+        {"command": "eval", "out": "out/study/eval/dagger-0/train", "seconds": 600},
+        {"command": "collect", "out": "out/study/demos-depth-columns", "seconds": 600},
+    ]
+    (out / "compute.jsonl").write_text("".join(json.dumps(r) + "\n" for r in log))
+    write_results(out, docs, SCALE)
+    results = json.loads((docs / "results.json").read_text())
+    nogru, depth = results["ablations"]["nogru"], results["ablations"]["depth"]
+    assert nogru["reference"] == "dagger" and nogru["seeds"] == [0]
+    assert nogru["ref"]["rows"]["heldout/boxes"]["success_rate"] == 0.75  # seed 0's dagger
+    assert nogru["arm"]["rows"]["heldout/boxes"]["success_rate"] == 0.5
+    assert depth["seeds"] == [1] and depth["ref"]["rows"]["heldout/walls"]["success_rate"] == 0.25
+    assert "bc-narrow" not in results["ablations"]  # never evaluated
+    assert results["chain_minutes"] == {"nogru": 3.5}  # nothing of dagger's or the collect
+    table = (docs / "results.md").read_text()
+    assert "| nogru | 0 | 50% |" in table and "| dagger | 0 | 75% |" in table
+    assert "| depth | 1 | 100% |" in table and "| dagger | 1 | 25% |" in table
+    assert "nogru 4 min" in table

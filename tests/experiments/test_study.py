@@ -33,6 +33,8 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
         "shipped",
         "bc-narrow",
         "scratch",
+        "nogru",
+        "depth",
     }
     for arm, pooled in results["pooled"].items():
         assert len(pooled["rows"]) == 7, arm  # train, five held-out families, moved-start
@@ -57,6 +59,13 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
     narrow = json.loads((out / "demos-narrow" / "meta" / "info.json").read_text())
     demos = json.loads((out / "demos" / "meta" / "info.json").read_text())
     assert narrow["total_episodes"] == demos["total_episodes"] == 4
+    # The GRU and image ablations: the dagger chain with one thing changed.
+    nogru = json.loads((out / "nogru-s0-r2" / "config.json").read_text())
+    assert nogru["network"]["use_gru"] is False
+    assert nogru["init"] == str((out / "nogru-s0-r1").resolve())
+    depth = json.loads((out / "depth-s0-r2" / "config.json").read_text())
+    assert depth["image"] == "depth" and depth["network"]["use_gru"] is True
+    assert "ablations" in results and set(results["ablations"]) >= {"nogru", "depth"}
     assert "+ eval straight-0 on heldout" in first
     rows = [json.loads(line) for line in (out / "compute.jsonl").read_text().splitlines()]
     assert {"collect", "pretrain", "dagger", "eval"} <= {r["command"] for r in rows}
