@@ -65,6 +65,9 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
     assert nogru["init"] == str((out / "nogru-s0-r1").resolve())
     depth = json.loads((out / "depth-s0-r2" / "config.json").read_text())
     assert depth["image"] == "depth" and depth["network"]["use_gru"] is True
+    gray_info = json.loads((out / "demos" / "meta" / "info.json").read_text())
+    depth_info = json.loads((out / "demos-depth" / "meta" / "info.json").read_text())
+    assert depth_info["total_frames"] == gray_info["total_frames"]  # the same flights
     assert "ablations" in results and set(results["ablations"]) >= {"nogru", "depth"}
     assert "+ eval straight-0 on heldout" in first
     rows = [json.loads(line) for line in (out / "compute.jsonl").read_text().splitlines()]
