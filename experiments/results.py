@@ -247,9 +247,7 @@ def write_results(out: Path, docs: Path, scale) -> Path:
         stages[n] = pool(_episodes(out, f"dagger-it{n}"))
     held = [r for r in ROW_ORDER if r.startswith("heldout/")]
     curve = {
-        i: float(np.mean([p["rows"][r]["success_rate"] for r in held]))
-        for i, p in sorted(stages.items())
-        if all(r in p["rows"] for r in held)
+        i: _heldout_mean(p) for i, p in sorted(stages.items()) if all(r in p["rows"] for r in held)
     }
     figure = line_plot(
         docs / "figures" / "dagger_curve.png",
@@ -257,7 +255,7 @@ def write_results(out: Path, docs: Path, scale) -> Path:
         "DAgger iteration (0 = BC)",
         "success (%)",
         "DAgger, pooled over seeds",
-        hline=(100 * float(np.mean([straight[r]["success_rate"] for r in held])), "straight"),
+        hline=(100 * _heldout_mean(pooled["straight"]), "straight"),
         ylim=(0, 100),
     )
     lines += ["", "## Targets", "", *targets(pooled["dagger"]["rows"], straight)]
