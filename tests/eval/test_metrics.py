@@ -59,4 +59,14 @@ def test_iqm_with_bootstrap_ci():
     iqm, (lo, hi) = iqm_with_ci(scores, reps=500)
     assert iqm == pytest.approx(0.5)
     assert lo <= iqm <= hi
-    assert iqm_with_ci(scores, reps=500) == iqm_with_ci(scores, reps=500)  # seeded
+
+
+def test_iqm_ci_is_seeded_and_leaves_the_global_rng_alone():
+    scores = np.random.default_rng(0).random((3, 5))  # several runs: resamples differ
+    np.random.seed(123)  # noqa: NPY002
+    before = np.random.get_state()[1].copy()  # noqa: NPY002
+    first = iqm_with_ci(scores, reps=500)
+    assert (np.random.get_state()[1] == before).all()  # noqa: NPY002
+    np.random.random()  # noqa: NPY002 (the global stream moves on; the interval must not)
+    assert iqm_with_ci(scores, reps=500) == first
+    assert iqm_with_ci(scores, reps=500, seed=1) != first

@@ -59,12 +59,19 @@ def iqm_with_ci(
     from rliable import metrics
 
     scores = np.atleast_2d(np.asarray(scores, dtype=float))
-    with warnings.catch_warnings():  # arch's notice about rliable's random_state argument
-        warnings.simplefilter("ignore", FutureWarning)
-        est, cis = rly.get_interval_estimates(
-            {"x": scores},
-            lambda x: np.array([metrics.aggregate_iqm(x)]),
-            reps=reps,
-            random_state=np.random.RandomState(seed),
-        )
+    # rliable's StratifiedBootstrap draws its resamples from numpy's global RNG, whatever
+    # random_state says: seed it for the call and put the caller's state back.
+    outer = np.random.get_state()  # noqa: NPY002
+    np.random.seed(seed)  # noqa: NPY002
+    try:
+        with warnings.catch_warnings():  # arch's notice about rliable's random_state argument
+            warnings.simplefilter("ignore", FutureWarning)
+            est, cis = rly.get_interval_estimates(
+                {"x": scores},
+                lambda x: np.array([metrics.aggregate_iqm(x)]),
+                reps=reps,
+                random_state=np.random.RandomState(seed),
+            )
+    finally:
+        np.random.set_state(outer)  # noqa: NPY002
     return float(est["x"][0]), (float(cis["x"][0, 0]), float(cis["x"][1, 0]))
