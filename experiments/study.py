@@ -9,8 +9,8 @@ Arms (keys of docs/results.json -> pooled):
   ours      dagger -> critic warm-start -> DDPG fine-tune with the paper's reward, held
             near the dagger policy (TD3+BC term on demos, anchor term on every state)
   shipped   the policy in models/ (evaluated as it is, like `straight`)
-  bc-narrow ablation: bc on as many flights of upright `columns` only (no widened family)
-  scratch   the paper's DDPG from random initialisation, with fine-tuning's env steps
+  bc-narrow ablation (ablation_seeds): bc on as many flights of upright `columns` only
+  scratch   ablation (ablation_seeds): the paper's DDPG from random init, fine-tuning's steps
   nogru     ablation: bc + DAgger as `dagger`, frames as channels instead of the GRU
   depth     ablation: bc + DAgger as `dagger`, on inverse-depth frames of the same flights
 
@@ -226,11 +226,13 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
         run = out / f"scratch-s{seed}"
         toolkit(out, "scratch", "--out", str(run), *online_flags(s, seed))
         evaluate(out, "scratch", seed, str(run), SUITES, s, workers)
-    # What the GRU and the image buy: the dagger arm's whole chain with one thing changed.
+    # What the GRU and the image buy: the dagger arm's whole chain with one thing changed,
+    # on the dagger arm's seeds (one seed's 10-point gap is about 1.5 standard errors).
+    # Arm by arm, so a stopped study has one ablation on every seed before the next starts.
     depth_demos = collect_demos(out, "demos-depth", (("columns", 0), ("cylinders", 0)), s, w,
                                 image="depth")  # fmt: skip
-    for seed in s.ablation_seeds:
-        for arm, data, extra in (("nogru", demos, ("--no-gru",)), ("depth", depth_demos, ())):
+    for arm, data, extra in (("nogru", demos, ("--no-gru",)), ("depth", depth_demos, ())):
+        for seed in s.seeds:
             bc = pretrain(out, out / f"{arm}-bc-s{seed}", data, s, seed, *extra)
             run = dagger_rounds(out, bc, data, s, seed, w, name=arm)
             evaluate(out, arm, seed, str(run), SUITES, s, workers)

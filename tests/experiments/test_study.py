@@ -76,3 +76,27 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
     assert not [line for line in again.splitlines() if line.startswith("+ ")]  # nothing ran
     assert f"= done: toolkit dagger {out / 'dagger-s0-r2'}" in again
     assert json.loads((docs / "results.json").read_text())["pooled"] == results["pooled"]
+
+
+def test_arms_run_on_their_seeds_and_ablations_go_arm_by_arm(tmp_path, monkeypatch):
+    """The GRU and image ablations run on the dagger arm's seeds, one arm on every seed
+    before the next (a stopped study has whole ablations); bc-narrow and scratch run on
+    `ablation_seeds` only. The `toolkit` calls are recorded, not run."""
+    from dataclasses import replace
+
+    from experiments import study
+
+    calls, evals = [], []
+    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
+    monkeypatch.setattr(study, "evaluate", lambda out, arm, seed, *_: evals.append((arm, seed)))
+    scale = replace(study.SCALES["smoke"], seeds=(0, 1), ablation_seeds=(0,))
+    study.run_study(tmp_path, scale, workers=1)
+    assert [(a, s) for a, s in evals if a in ("nogru", "depth")] == [
+        ("nogru", 0), ("nogru", 1), ("depth", 0), ("depth", 1)
+    ]  # fmt: skip
+    assert [s for a, s in evals if a in ("bc-narrow", "scratch")] == [0, 0]
+    assert sorted(s for a, s in evals if a == "dagger") == [0, 1]
+    nogru_bc = [c for c in calls if c[0] == "pretrain" and "--no-gru" in c]
+    assert [c[c.index("--seed") + 1] for c in nogru_bc] == ["0", "1"]
+    depth_data = {c[c.index("--dataset") + 1] for c in calls if "depth-bc-s1" in " ".join(c)}
+    assert depth_data == {str(tmp_path / "demos-depth")}
