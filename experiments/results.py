@@ -9,6 +9,7 @@ not learned to avoid obstacles.
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import asdict
 from pathlib import Path
 
@@ -172,17 +173,19 @@ def compute_spent(out: Path) -> dict[str, float]:
     return minutes
 
 
-def chain_minutes(out: Path, arm: str) -> float:
-    """Minutes of the commands whose output is one of the arm's runs or evaluations
-    (`nogru-bc-s0`, `nogru-s0-r1`, `eval/nogru-0/...`): a whole chain when the study
-    logged all of it."""
+def chain_minutes(out: Path, arm: str) -> dict[str, float]:
+    """Minutes per seed of the commands whose output is one of the arm's runs or
+    evaluations (`nogru-bc-s0`, `nogru-s0-r1`, `eval/nogru-0/...`): a whole chain when the
+    study logged all of it."""
     path = out / "compute.jsonl"
     rows = map(json.loads, path.read_text().splitlines()) if path.exists() else ()
-    return sum(
-        r["seconds"] / 60
-        for r in rows
-        if r.get("out") and any(part.startswith(f"{arm}-") for part in Path(r["out"]).parts)
-    )
+    name = re.compile(rf"{re.escape(arm)}-(?:bc-)?s?(\d+)(?:-r\d+)?")
+    minutes: dict[str, float] = {}
+    for r in rows:
+        seeds = [m[1] for part in Path(r.get("out") or "").parts if (m := name.fullmatch(part))]
+        if seeds:
+            minutes[seeds[0]] = minutes.get(seeds[0], 0.0) + r["seconds"] / 60
+    return dict(sorted(minutes.items()))
 
 
 def _pct(x: float) -> str:
@@ -330,8 +333,11 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     if chains:
         lines.append("")
         lines.append(
-            "One whole BC + DAgger chain and its evaluations, every call logged: "
-            + ", ".join(f"{arm} {m:.0f} min" for arm, m in chains.items())
+            "One whole BC + DAgger chain and its evaluations per seed, every call logged: "
+            + "; ".join(
+                f"{arm} " + ", ".join(f"{m:.0f} min (seed {s})" for s, m in per_seed.items())
+                for arm, per_seed in chains.items()
+            )
             + " (the gray arms' early BC and DAgger calls predate the log, so it undercounts them)."
         )
     evals = [(arm, {"suites": p["rows"]}) for arm, p in pooled.items()]

@@ -108,6 +108,7 @@ def test_ablations_pool_the_seeds_both_ran_and_chains_are_timed(tmp_path):
         {"command": "dagger", "out": "out/study/nogru-s0-r1", "seconds": 120},
         {"command": "eval", "out": "out/study/eval/nogru-0/train", "seconds": 30},
         {"command": "eval", "out": "out/study/eval/dagger-0/train", "seconds": 600},
+        {"command": "dagger", "out": "out/study/nogru-s1-r3", "seconds": 90},
         {"command": "collect", "out": "out/study/demos-depth-columns", "seconds": 600},
     ]
     (out / "compute.jsonl").write_text("".join(json.dumps(r) + "\n" for r in log))
@@ -119,7 +120,8 @@ def test_ablations_pool_the_seeds_both_ran_and_chains_are_timed(tmp_path):
     assert nogru["arm"]["rows"]["heldout/boxes"]["success_rate"] == 0.5
     assert depth["seeds"] == [1] and depth["ref"]["rows"]["heldout/walls"]["success_rate"] == 0.25
     assert "bc-narrow" not in results["ablations"]  # never evaluated
-    assert results["chain_minutes"] == {"nogru": 3.5}  # nothing of dagger's or the collect
+    # per seed, and nothing of dagger's or the depth collect's
+    assert results["chain_minutes"] == {"nogru": {"0": 3.5, "1": 1.5}}
     table = (docs / "results.md").read_text()
     assert "| nogru | 0 | 50% |" in table and "| dagger | 0 | 75% |" in table
     assert "| depth | 1 | 100% |" in table and "| dagger | 1 | 25% |" in table
