@@ -23,7 +23,7 @@ Every training stage is a `toolkit` command and every command resumes, so rerunn
 kill continues where it stopped; an evaluation that finished is kept. Evaluations run in
 this process (what `toolkit eval` runs, without a fresh interpreter per suite).
 
-    python -m experiments.study              # the study (about 70 min per seed, 2 cores)
+    python -m experiments.study  # about 70 min per seed, and 35-50 per ablation chain (2 cores)
     python -m experiments.study --scale smoke  # minutes: the plumbing only
 """
 
