@@ -30,9 +30,10 @@ bench: $(STAMP)
 results: $(STAMP)
 	$(VENV)/bin/python -m experiments.study
 
-# Round-3 probes on study v2's seed-0 runs (out/study-v2-full): docs/probe_v3.md.
+# Probe v5 on study v3's seed-0 chain (out/probe-v5, about 75 min; resumes): more DAgger
+# flights, or more updates? docs/probe_v5.md. (probe_v3 needs study v2's runs.)
 probe: $(STAMP)
-	$(VENV)/bin/python -m experiments.probe_v3
+	$(VENV)/bin/python -m experiments.probe_v5
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

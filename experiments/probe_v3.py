@@ -29,12 +29,13 @@ def run_probes(study: Path, out: Path, episodes: int, workers: int) -> dict[str,
     w = ["--workers", str(workers)]
     demos, bc = study / "demos", study / "bc-s0"
     retrain = ["--steps", "1000", "--lr", "1e-4", "--schedule", "cosine", "--keep", "last"]
-    toolkit("dagger", "--init", str(bc), "--dataset", str(demos), "--out", str(out / "dagger-fix"),
+    toolkit(out, "dagger", "--init", str(bc), "--dataset", str(demos),
+            "--out", str(out / "dagger-fix"),
             "--iterations", "2", "--episodes", "30", "--family", "cylinders",
             "--eval-episodes", "0", "--seed", "0", *retrain, *w)  # fmt: skip
-    toolkit("pretrain", "--dataset", str(demos), "--init", str(bc), "--seed", "1",
+    toolkit(out, "pretrain", "--dataset", str(demos), "--init", str(bc), "--seed", "1",
             "--out", str(out / "retrain-demos"), *retrain)  # fmt: skip
-    toolkit("pretrain", "--dataset", str(demos), "--out", str(out / "bc-cosine"), "--steps",
+    toolkit(out, "pretrain", "--dataset", str(demos), "--out", str(out / "bc-cosine"), "--steps",
             "6000", "--lr", "3e-4", "--schedule", "cosine", "--seed", "0")  # fmt: skip
     policies = {
         "straight": "straight",
@@ -49,8 +50,9 @@ def run_probes(study: Path, out: Path, episodes: int, workers: int) -> dict[str,
         for suite in ("heldout",) if arm.endswith("-it1") else SUITES:
             where = out / "eval" / arm / suite
             if not (where / "results.json").exists():
-                toolkit("eval", "--policy", policy, "--suite", suite, "--episodes", str(episodes),
-                        "--out", str(where), "--no-videos", *w)  # fmt: skip
+                toolkit(out, "eval", "--policy", policy, "--suite", suite,
+                        "--episodes", str(episodes), "--out", str(where),
+                        "--no-videos", *w)  # fmt: skip
     return policies
 
 

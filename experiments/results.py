@@ -182,9 +182,10 @@ def chain_minutes(out: Path, arm: str) -> dict[str, float]:
     name = re.compile(rf"{re.escape(arm)}-(?:bc-)?s?(\d+)(?:-r\d+)?")
     minutes: dict[str, float] = {}
     for r in rows:
-        seeds = [m[1] for part in Path(r.get("out") or "").parts if (m := name.fullmatch(part))]
-        if seeds:
-            minutes[seeds[0]] = minutes.get(seeds[0], 0.0) + r["seconds"] / 60
+        parts = Path(r.get("out") or "").parts
+        seed = next((m[1] for part in parts if (m := name.fullmatch(part))), None)
+        if seed is not None:
+            minutes[seed] = minutes.get(seed, 0.0) + r["seconds"] / 60
     return dict(sorted(minutes.items()))
 
 

@@ -1,0 +1,149 @@
+"""Probe v5 (issue 13): is the dagger arm held back by too few DAgger flights or by too few
+updates? On seed 0, study v3's chain is rebuilt with the same commands, then extended one
+way at a time. Both extensions add the same 6000 updates; only `dagger-more` adds flights.
+Every arm flies the same suite scenes as the study's.
+
+Arms (seed 0):
+  straight     the obstacle-blind line: the floor on these scenes
+  dagger       study v3's seed-0 chain, rebuilt: BC, then three DAgger rounds (6 iterations)
+  dagger-long  dagger's weights retrained on dagger's own aggregate, 6000 more updates
+  dagger-more  dagger, then two more rounds like the last (4 iterations, 1500 updates each,
+               120 more learner flights on new scenes); -half: after the first of them,
+               held-out suite only
+
+    python -m experiments.probe_v5   # about 75 min on 2 cores; resumes where it stopped
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from dataclasses import replace
+from pathlib import Path
+
+from experiments.results import ROW_ORDER, _heldout_mean, _seed_episodes, compute_spent, pool
+from experiments.study import (
+    ROOT,
+    SCALES,
+    SUITES,
+    Round,
+    Scale,
+    collect_demos,
+    dagger_rounds,
+    evaluate,
+    pretrain,
+    toolkit,
+)
+from toolkit.agents.checkpoint import read_metrics
+
+SEED = 0
+ARMS = ("straight", "dagger", "dagger-long", "dagger-more-half", "dagger-more")
+
+
+def more_rounds(s: Scale) -> tuple[Round, ...]:
+    """dagger-more's extra rounds: two more like the study's last."""
+    return (s.rounds[-1],) * 2
+
+
+def extra_updates(s: Scale) -> int:
+    """dagger-long's updates: as many as dagger-more adds."""
+    return sum(r.iterations * r.steps for r in more_rounds(s))
+
+
+def run_probe(out: Path, s: Scale, workers: int) -> None:
+    w = ["--workers", str(workers)]
+    demos = collect_demos(out, "demos", (("columns", 0), ("cylinders", 0)), s, w)
+    evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
+    bc = pretrain(out, out / f"bc-s{SEED}", demos, s, SEED)
+    dagger = dagger_rounds(out, bc, demos, s, SEED, w)
+    evaluate(out, "dagger", SEED, str(dagger), SUITES, s, workers)
+    # More updates on the same data: dagger's last retrain, continued.
+    aggregate = dagger / f"iter-{s.rounds[-1].iterations}" / "aggregate"
+    long = out / f"dagger-long-s{SEED}"
+    toolkit(out, "pretrain", "--init", str(dagger), "--dataset", str(aggregate),
+            "--out", str(long), "--steps", str(extra_updates(s)), "--lr", str(s.dagger_lr),
+            "--schedule", "cosine", "--keep", "last", "--seed", str(SEED))  # fmt: skip
+    evaluate(out, "dagger-long", SEED, str(long), SUITES, s, workers)
+    # More flights and as many updates: the study's rounds 1-3 are done, so this runs 4-5.
+    more = dagger_rounds(out, bc, demos, replace(s, rounds=s.rounds + more_rounds(s)), SEED, w)
+    half = str(out / f"dagger-s{SEED}-r{len(s.rounds) + 1}")
+    evaluate(out, "dagger-more-half", SEED, half, ("heldout",), s, workers)
+    evaluate(out, "dagger-more", SEED, str(more), SUITES, s, workers)
+
+
+def write_probe(out: Path, docs: Path, s: Scale) -> Path:
+    more, updates = more_rounds(s), extra_updates(s)
+    arms = {a: pool(list(_seed_episodes(out, a).values())) for a in ARMS}
+    arms = {a: p for a, p in arms.items() if p["rows"]}
+    straight = arms["straight"]["rows"]
+    lines = [
+        "# Probe v5: more DAgger flights, or more updates?",
+        "",
+        "Written by `python -m experiments.probe_v5` from a real run on a 2-core CPU, seed "
+        f"{SEED}, {s.eval_episodes} episodes per row (Wilson 95% interval). `dagger` is study "
+        "v3's seed-0 chain rebuilt with the same commands. `dagger-long` retrains its weights "
+        f"on its own aggregate for {updates} more updates; `dagger-more` flies "
+        f"{len(more)} more rounds like the last ({sum(r.iterations for r in more)} "
+        f"iterations, {s.dagger_episodes} flights each, the same {updates} updates in "
+        "all). *(≤ straight)*: no better than the obstacle-blind line on that row.",
+        "",
+        "| arm | " + " | ".join(ROW_ORDER) + " | held-out mean |",
+        "|---|" + "---|" * (len(ROW_ORDER) + 1),
+    ]
+    for arm, p in arms.items():
+        cells = []
+        for r in ROW_ORDER:
+            row = p["rows"].get(r)
+            if row is None:
+                cells.append("")
+                continue
+            lo, hi = row["success_ci"]
+            blind = arm != "straight" and row["success_rate"] <= straight[r]["success_rate"]
+            cells.append(
+                f"{100 * row['success_rate']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}]"
+                + (" *(≤ straight)*" if blind else "")
+            )
+        lines.append(f"| {arm} | " + " | ".join(cells) + f" | {100 * _heldout_mean(p):.0f}% |")
+    flights = {}
+    for k in range(1, len(s.rounds) + len(more) + 1):
+        run = out / f"dagger-s{SEED}-r{k}"
+        if (run / "metrics.jsonl").exists():
+            flights[k] = [m["learner_success"] for m in read_metrics(run) if "learner_success" in m]
+    lines += [
+        "",
+        "Learner-flight success on new `cylinders` training scenes, per DAgger iteration, "
+        "round by round (the expert takes over beyond the fallback radius):",
+        "",
+        *(f"- round {k}: " + ", ".join(f"{100 * x:.0f}%" for x in v) for k, v in flights.items()),
+    ]
+    minutes = compute_spent(out)
+    lines += [
+        "",
+        "Wall-clock minutes per kind of command: "
+        + ", ".join(f"{k} {v:.1f}" for k, v in minutes.items())
+        + f"; {sum(minutes.values()):.0f} in all.",
+    ]
+    data = {"arms": arms, "learner_success": flights, "minutes": minutes}
+    (docs / "probe_v5.json").write_text(json.dumps(data, indent=1, default=float))
+    path = docs / "probe_v5.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--scale", choices=tuple(SCALES), default="full")
+    p.add_argument("--out", type=Path, default=ROOT / "out" / "probe-v5")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--docs", type=Path, default=ROOT / "docs")
+    args = p.parse_args()
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    scale = SCALES[args.scale]
+    run_probe(args.out, scale, args.workers)
+    print(f"wrote {write_probe(args.out, args.docs, scale)}")
+
+
+if __name__ == "__main__":
+    main()
