@@ -117,6 +117,16 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "",
         *(f"- round {k}: " + ", ".join(f"{100 * x:.0f}%" for x in v) for k, v in flights.items()),
     ]
+    losses = [m for m in read_metrics(out / f"dagger-long-s{SEED}") if "val_loss" in m]
+    if losses:
+        first, last = losses[0], losses[-1]
+        lines += [
+            "",
+            f"dagger-long's BC loss (MSE to the expert's label) from step {first['step']} to "
+            f"{last['step']}: training batches {first['train_loss']:.4f} -> "
+            f"{last['train_loss']:.4f}, held-out episodes of the aggregate "
+            f"{first['val_loss']:.4f} -> {last['val_loss']:.4f}.",
+        ]
     minutes = compute_spent(out)
     lines += [
         "",
@@ -124,7 +134,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         + ", ".join(f"{k} {v:.1f}" for k, v in minutes.items())
         + f"; {sum(minutes.values()):.0f} in all.",
     ]
-    data = {"arms": arms, "learner_success": flights, "minutes": minutes}
+    data = {"arms": arms, "learner_success": flights, "long_losses": losses, "minutes": minutes}
     (docs / "probe_v5.json").write_text(json.dumps(data, indent=1, default=float))
     path = docs / "probe_v5.md"
     path.write_text("\n".join(lines) + "\n")

@@ -347,6 +347,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v5.md`](probe_v5.md): on seed 0, more DAgger flights (4 more iterations)",
+        "  or as many more updates on the same aggregate: neither lifts held-out success",
+        "  (59% and 64% against 64%). More flights lift train/columns and moved-start only;",
+        "  more updates halve the training loss and leave the validation loss flat.",
         "- [`probe_v4.md`](probe_v4.md): why the labels are velocity-free here. With the",
         "  expert's velocity-error term, BC flies better but DAgger collapses: the learner",
         "  copies its own velocity and ignores labels that say turn.",

@@ -74,6 +74,11 @@ def test_probe_table_marks_rows_no_better_than_straight(tmp_path):
             json.dumps({"iteration": k, "learner_success": x}) for k, x in ((1, 0.5), (2, 0.75))
         )
     )
+    long = tmp_path / "dagger-long-s0"
+    long.mkdir()
+    losses = [{"step": 100, "train_loss": 0.02, "val_loss": 0.018}, {"step": 200}]
+    losses.append({"step": 300, "train_loss": 0.005, "val_loss": 0.017})
+    (long / "metrics.jsonl").write_text("\n".join(map(json.dumps, losses)))
     rows = [{"command": "eval", "seconds": 120.0}, {"command": "dagger", "seconds": 60.0}]
     (tmp_path / "compute.jsonl").write_text("\n".join(map(json.dumps, rows)))
     text = probe_v5.write_probe(tmp_path, tmp_path, SCALE).read_text()
@@ -85,5 +90,7 @@ def test_probe_table_marks_rows_no_better_than_straight(tmp_path):
     assert table["dagger-more"].endswith("| 100% |")
     assert "- round 1: 50%, 75%" in text
     assert "eval 2.0, dagger 1.0; 3 in all" in text
+    assert "step 100 to 300: training batches 0.0200 -> 0.0050" in text
+    assert "aggregate 0.0180 -> 0.0170." in text
     data = json.loads((tmp_path / "probe_v5.json").read_text())
     assert data["arms"]["dagger-more"]["rows"]["moved-start"]["success_rate"] == 1.0
