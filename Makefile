@@ -30,7 +30,7 @@ bench: $(STAMP)
 results: $(STAMP)
 	$(VENV)/bin/python -m experiments.study
 
-# Probe v5 on study v3's seed-0 chain (out/probe-v5, about 75 min; resumes): more DAgger
+# Probe v5 on study v3's seed-0 chain (out/probe-v5, about 90 min; resumes): more DAgger
 # flights, or more updates? docs/probe_v5.md. (probe_v3 needs study v2's runs.)
 probe: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v5

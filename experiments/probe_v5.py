@@ -11,7 +11,7 @@ Arms (seed 0):
                120 more learner flights on new scenes); -half: after the first of them,
                held-out suite only
 
-    python -m experiments.probe_v5   # about 75 min on 2 cores; resumes where it stopped
+    python -m experiments.probe_v5   # about 90 min on 2 cores; resumes where it stopped
 """
 
 from __future__ import annotations
