@@ -22,7 +22,14 @@ import os
 from dataclasses import replace
 from pathlib import Path
 
-from experiments.results import ROW_ORDER, _heldout_mean, _seed_episodes, compute_spent, pool
+from experiments.results import (
+    ROW_ORDER,
+    _heldout_mean,
+    _seed_episodes,
+    compute_spent,
+    marked_cell,
+    pool,
+)
 from experiments.study import (
     ROOT,
     SCALES,
@@ -86,24 +93,18 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         f"on its own aggregate for {updates} more updates; `dagger-more` flies "
         f"{len(more)} more rounds like the last ({sum(r.iterations for r in more)} "
         f"iterations, {s.dagger_episodes} flights each, the same {updates} updates in "
-        "all). *(≤ straight)*: no better than the obstacle-blind line on that row.",
+        "all). **Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
         "| arm | " + " | ".join(ROW_ORDER) + " | held-out mean |",
         "|---|" + "---|" * (len(ROW_ORDER) + 1),
     ]
     for arm, p in arms.items():
-        cells = []
-        for r in ROW_ORDER:
-            row = p["rows"].get(r)
-            if row is None:
-                cells.append("")
-                continue
-            lo, hi = row["success_ci"]
-            blind = arm != "straight" and row["success_rate"] <= straight[r]["success_rate"]
-            cells.append(
-                f"{100 * row['success_rate']:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}]"
-                + (" *(≤ straight)*" if blind else "")
-            )
+        cells = [
+            marked_cell(p["rows"][r], None if arm == "straight" else straight[r])
+            if r in p["rows"]
+            else ""
+            for r in ROW_ORDER
+        ]
         lines.append(f"| {arm} | " + " | ".join(cells) + f" | {100 * _heldout_mean(p):.0f}% |")
     flights = {}
     for k in range(1, len(s.rounds) + len(more) + 1):

@@ -189,6 +189,19 @@ def chain_minutes(out: Path, arm: str) -> dict[str, float]:
     return dict(sorted(minutes.items()))
 
 
+def marked_cell(row: dict, straight: dict | None) -> str:
+    """A learned arm's rate and interval: bold where it beats the straight line's row,
+    marked where it does not (no mark without a straight row)."""
+    text = rate_cell(row)
+    if straight is None:
+        return text
+    return (
+        f"**{text}**"
+        if row["success_rate"] > straight["success_rate"]
+        else f"{text} *(≤ straight)*"
+    )
+
+
 def _pct(x: float) -> str:
     return f"{100 * x:.0f}%"
 
@@ -227,11 +240,7 @@ def write_results(out: Path, docs: Path, scale) -> Path:
             if r is None:
                 cells.append("-")
                 continue
-            text = rate_cell(r)
-            if arm in LEARNED and row in straight:
-                beats = r["success_rate"] > straight[row]["success_rate"]
-                text = f"**{text}**" if beats else f"{text} *(≤ straight)*"
-            cells.append(text)
+            cells.append(marked_cell(r, straight.get(row) if arm in LEARNED else None))
         lo, hi = p["heldout_iqm_ci"]
         iqm = f"{_pct(p['heldout_iqm'])} [{100 * lo:.0f}, {100 * hi:.0f}]"
         lines.append(f"| {arm}: {label} | {p['seeds']} | " + " | ".join(cells) + f" | {iqm} |")
