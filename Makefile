@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe lint clean
+.PHONY: venv test demo bench results probe probe-v6 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -34,6 +34,11 @@ results: $(STAMP)
 # flights, or more updates? docs/probe_v5.md. (probe_v3 needs study v2's runs.)
 probe: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v5
+
+# Probe v6 in the same directory (about 65 min after probe v5; resumes): the same chain with
+# every `cylinders` training scene a `forest` scene. docs/probe_v6.md.
+probe-v6: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v6
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -22,14 +22,8 @@ import os
 from dataclasses import replace
 from pathlib import Path
 
-from experiments.results import (
-    ROW_ORDER,
-    _heldout_mean,
-    _seed_episodes,
-    compute_spent,
-    marked_cell,
-    pool,
-)
+from experiments import probe_v6
+from experiments.results import compute_spent, learner_success, probe_table
 from experiments.study import (
     ROOT,
     SCALES,
@@ -81,9 +75,7 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     more, updates = more_rounds(s), extra_updates(s)
-    arms = {a: pool(list(_seed_episodes(out, a).values())) for a in ARMS}
-    arms = {a: p for a, p in arms.items() if p["rows"]}
-    straight = arms["straight"]["rows"]
+    arms, table = probe_table(out, ARMS)
     lines = [
         "# Probe v5: more DAgger flights, or more updates?",
         "",
@@ -95,22 +87,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         f"iterations, {s.dagger_episodes} flights each, the same {updates} updates in "
         "all). **Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
-        "| arm | " + " | ".join(ROW_ORDER) + " | held-out mean |",
-        "|---|" + "---|" * (len(ROW_ORDER) + 1),
+        *table,
     ]
-    for arm, p in arms.items():
-        cells = [
-            marked_cell(p["rows"][r], None if arm == "straight" else straight[r])
-            if r in p["rows"]
-            else ""
-            for r in ROW_ORDER
-        ]
-        lines.append(f"| {arm} | " + " | ".join(cells) + f" | {100 * _heldout_mean(p):.0f}% |")
-    flights = {}
-    for k in range(1, len(s.rounds) + len(more) + 1):
-        run = out / f"dagger-s{SEED}-r{k}"
-        if (run / "metrics.jsonl").exists():
-            flights[k] = [m["learner_success"] for m in read_metrics(run) if "learner_success" in m]
+    flights = learner_success(out, "dagger", SEED, len(s.rounds) + len(more))
     lines += [
         "",
         "Learner-flight success on new `cylinders` training scenes, per DAgger iteration, "
@@ -128,7 +107,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             f"{last['train_loss']:.4f}, held-out episodes of the aggregate "
             f"{first['val_loss']:.4f} -> {last['val_loss']:.4f}.",
         ]
-    minutes = compute_spent(out)
+    minutes = compute_spent(out, lambda row: not probe_v6.owns(row))  # they share `out`
     lines += [
         "",
         "Wall-clock minutes per kind of command: "

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
@@ -161,14 +162,17 @@ def ours_targets(ours: dict, dagger: dict, dips: dict) -> list[str]:
     return [f"- {'met' if ok else '**missed**'}: `ours` {name} ({got})" for name, ok, got in checks]
 
 
-def compute_spent(out: Path) -> dict[str, float]:
-    """Wall-clock minutes per kind of command, from the study's out/compute.jsonl."""
+def compute_spent(out: Path, select: Callable[[dict], bool] | None = None) -> dict[str, float]:
+    """Wall-clock minutes per kind of command, from the study's out/compute.jsonl; only the
+    rows that `select` keeps, if given (probes that share a run directory)."""
     path = out / "compute.jsonl"
     if not path.exists():
         return {}
     minutes: dict[str, float] = {}
     for line in path.read_text().splitlines():
         row = json.loads(line)
+        if select is not None and not select(row):
+            continue
         minutes[row["command"]] = minutes.get(row["command"], 0.0) + row["seconds"] / 60
     return minutes
 
@@ -200,6 +204,37 @@ def marked_cell(row: dict, straight: dict | None) -> str:
         if row["success_rate"] > straight["success_rate"]
         else f"{text} *(≤ straight)*"
     )
+
+
+def probe_table(out: Path, arms: tuple[str, ...]) -> tuple[dict[str, dict], list[str]]:
+    """A probe's arms pooled over their seeds, and their markdown table with the held-out
+    mean of rows; every row but `straight`'s is marked against `straight`."""
+    pooled = {a: pool(list(_seed_episodes(out, a).values())) for a in arms}
+    pooled = {a: p for a, p in pooled.items() if p["rows"]}
+    straight = pooled["straight"]["rows"]
+    lines = [
+        "| arm | " + " | ".join(ROW_ORDER) + " | held-out mean |",
+        "|---|" + "---|" * (len(ROW_ORDER) + 1),
+    ]
+    for arm, p in pooled.items():
+        cells = [
+            marked_cell(p["rows"][r], None if arm == "straight" else straight[r])
+            if r in p["rows"]
+            else ""
+            for r in ROW_ORDER
+        ]
+        lines.append(f"| {arm} | " + " | ".join(cells) + f" | {100 * _heldout_mean(p):.0f}% |")
+    return pooled, lines
+
+
+def learner_success(out: Path, name: str, seed: int, rounds: int) -> dict[int, list[float]]:
+    """DAgger round -> its learner flights' success per iteration, for the rounds run."""
+    flights = {}
+    for k in range(1, rounds + 1):
+        run = out / f"{name}-s{seed}-r{k}"
+        if (run / "metrics.jsonl").exists():
+            flights[k] = [m["learner_success"] for m in read_metrics(run) if "learner_success" in m]
+    return flights
 
 
 def _pct(x: float) -> str:

@@ -131,9 +131,17 @@ def toolkit(out: Path, *args: str) -> None:
 
 
 def dagger_rounds(
-    out: Path, bc: Path, demos: Path, s: Scale, seed: int, w: list[str], name: str = "dagger"
+    out: Path,
+    bc: Path,
+    demos: Path,
+    s: Scale,
+    seed: int,
+    w: list[str],
+    name: str = "dagger",
+    family: str = "cylinders",
 ) -> Path:
-    """Chain the rounds; returns the last round's run (its weights are the arm's)."""
+    """Chain the rounds, the learner flying new `family` scenes; returns the last round's
+    run (its weights are the arm's)."""
     policy, data = bc, demos
     for k, r in enumerate(s.rounds, start=1):
         run = out / f"{name}-s{seed}-r{k}"
@@ -141,7 +149,7 @@ def dagger_rounds(
                 "--iterations", str(r.iterations), "--episodes", str(s.dagger_episodes),
                 "--fallback-step", str(r.fallback_step), "--steps", str(r.steps),
                 "--lr", str(s.dagger_lr), "--schedule", "cosine", "--keep", "last",
-                "--velocity-gain", str(s.velocity_gain), "--family", "cylinders",
+                "--velocity-gain", str(s.velocity_gain), "--family", family,
                 "--eval-episodes", "0", "--seed", str(seed + 10 * (k - 1)), *w)  # fmt: skip
         policy, data = run, run / f"iter-{r.iterations}" / "aggregate"
     return policy

@@ -8,6 +8,8 @@ from toolkit.sim.scene import Obstacle
 
 EXPECTED_TYPES = {
     "columns": {"cylinder"},
+    "cylinders": {"cylinder"},
+    "forest": {"cylinder"},
     "boxes": {"box"},
     "spheres": {"sphere"},
     "capsules": {"capsule"},
@@ -71,6 +73,19 @@ def test_density_and_size_parameters():
     _, r3 = stats(FamilyConfig(size_scale=0.5))
     assert n2 < 0.6 * n1
     assert r3 == pytest.approx(0.5 * r1, rel=0.25)
+
+
+def test_forest_scenes_spread_wider_than_cylinders():
+    # Each forest scene draws its own density and size scale: counts and radii spread out.
+    def spread(family):
+        scenes = [sample_scene(family, s) for s in range(16)]
+        counts = [len(s.obstacles) for s in scenes]
+        radii = [o.size[0] for s in scenes for o in s.obstacles]
+        return np.std(counts) / np.mean(counts), max(radii), min(radii)
+
+    forest, cylinders = spread("forest"), spread("cylinders")
+    assert forest[0] > 1.3 * cylinders[0]
+    assert forest[1] > 1.2 * cylinders[1] and forest[2] < cylinders[2]
 
 
 def test_corridor_check_detects_a_blocked_course(wall_scene):

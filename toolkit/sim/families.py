@@ -1,5 +1,6 @@
-"""Seeded scene families: `columns` (the paper's training shape) and the held-out
-`boxes`, `spheres`, `capsules`, `walls` (slabs with gaps) and `mixed`.
+"""Seeded scene families: `columns` (the paper's training shape), its widenings `cylinders`
+and `forest`, and the held-out `boxes`, `spheres`, `capsules`, `walls` (slabs with gaps)
+and `mixed`.
 
 Every sampled scene keeps its start and goal clear and has a collision-free corridor of
 radius `FamilyConfig.clearance` (the drone's radius plus a margin) from start to goal. The
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import math
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import ndimage
@@ -20,10 +21,11 @@ from toolkit.sim.geometry import clearance, yaw_quat
 from toolkit.sim.scene import Obstacle, Scene
 from toolkit.utils.errors import ConfigError
 
-FAMILIES = ("columns", "boxes", "spheres", "capsules", "walls", "mixed", "cylinders")
+FAMILIES = ("columns", "boxes", "spheres", "capsules", "walls", "mixed", "cylinders", "forest")
 # `cylinders` widens `columns` (still only cylinders) for generalisation: radii, lengths,
-# tilt up to lying flat, and cylinders floating clear of the ground.
-TRAIN_FAMILIES = ("columns", "cylinders")
+# tilt up to lying flat, and cylinders floating clear of the ground. `forest` widens it
+# again: each scene draws its own density and size scale, from sparse to thick.
+TRAIN_FAMILIES = ("columns", "cylinders", "forest")
 HELDOUT_FAMILIES = ("boxes", "spheres", "capsules", "walls", "mixed")
 
 # Obstacles per 100 m^2 of the obstacle zone at density 1 (walls: walls per 10 m of length).
@@ -35,7 +37,12 @@ _BASE_DENSITY = {
     "walls": 1.2,
     "mixed": 6.0,
     "cylinders": 7.0,
+    "forest": 7.0,
 }
+
+# Families whose scenes draw their own (density, size_scale) multipliers, log-uniform in
+# these ranges, on top of FamilyConfig's.
+_PER_SCENE = {"forest": ((0.5, 2.5), (0.6, 1.8))}
 
 
 @dataclass(frozen=True)
@@ -95,6 +102,10 @@ def _axis_quat(axis: np.ndarray) -> tuple[float, float, float, float]:
     q = np.array([1.0 + c, *v])
     q /= np.linalg.norm(q)
     return tuple(float(x) for x in q)
+
+
+def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
+    return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
 
 
 def _xy(rng: np.random.Generator, cfg: FamilyConfig) -> tuple[float, float]:
@@ -198,6 +209,7 @@ def _walls(rng: np.random.Generator, cfg: FamilyConfig, n: int) -> list[Obstacle
 _MAKERS = {
     "columns": (_column,),
     "cylinders": (_cylinder,),
+    "forest": (_cylinder,),
     "boxes": (_box,),
     "spheres": (_sphere,),
     "capsules": (_capsule,),
@@ -255,7 +267,15 @@ def sample_scene(family: str, seed: int, config: FamilyConfig | None = None) -> 
     bounds_min = (-cfg.length / 2, -cfg.width / 2, 0.2)
     bounds_max = (cfg.length / 2, cfg.width / 2, cfg.height)
     keep_clear = max(1.5, cfg.goal_radius + cfg.clearance)
+    base = cfg
     for _ in range(cfg.max_attempts):
+        if family in _PER_SCENE:
+            (d0, d1), (s0, s1) = _PER_SCENE[family]
+            cfg = replace(
+                base,
+                density=base.density * _log_uniform(rng, d0, d1),
+                size_scale=base.size_scale * _log_uniform(rng, s0, s1),
+            )
         start, goal = _endpoints(rng, cfg)
         n = _count(rng, family, cfg)
         if family == "walls":
