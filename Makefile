@@ -35,7 +35,7 @@ results: $(STAMP)
 probe: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v5
 
-# Probe v6 in the same directory (about 65 min after probe v5; resumes): the same chain with
+# Probe v6 in the same directory (about 55 min after probe v5; resumes): the same chain with
 # every `cylinders` training scene a `forest` scene. docs/probe_v6.md.
 probe-v6: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v6

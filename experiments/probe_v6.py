@@ -14,7 +14,7 @@ Arms (seed 0; `--seeds 0 1` runs the forest arms on seed 1 too):
 It shares probe v5's run directory, whose `bc` and `dagger` runs are study v3's seed-0 chain
 rebuilt: what is there is skipped as finished, and what is missing is run first.
 
-    python -m experiments.probe_v6   # about 65 min on 2 cores after probe v5; it resumes
+    python -m experiments.probe_v6   # about 55 min on 2 cores after probe v5; it resumes
     python -m experiments.probe_v6 --seeds 0 1   # then about 50 min more
 """
 

@@ -391,6 +391,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v6.md`](probe_v6.md): the chain with every `cylinders` training scene a",
+        "  `forest` scene (per-scene density and size scale). BC alone flies 47% and 39% of",
+        "  held-out scenes (seeds 0 and 1) against 24% (seed 0); after DAgger 66% and 66%",
+        "  against this study's 64% and 63% on the same seeds.",
         "- [`probe_v5.md`](probe_v5.md): on seed 0, more DAgger flights (4 more iterations)",
         "  or as many more updates on the same aggregate: neither lifts held-out success",
         "  (59% and 64% against 64%). More flights lift train/columns and moved-start only;",
