@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from tests.conftest import make_scene
-from toolkit.sim.families import FAMILIES, FamilyConfig, has_corridor, sample_scene
-from toolkit.sim.geometry import clearance
+from toolkit.sim.families import FAMILIES, FamilyConfig, sample_scene
+from toolkit.sim.geometry import clearance, has_corridor
 from toolkit.sim.scene import Obstacle
 
 EXPECTED_TYPES = {

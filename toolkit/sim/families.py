@@ -15,9 +15,8 @@ import zlib
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy import ndimage
 
-from toolkit.sim.geometry import clearance, yaw_quat
+from toolkit.sim.geometry import clearance, has_corridor, yaw_quat
 from toolkit.sim.scene import Obstacle, Scene
 from toolkit.utils.errors import ConfigError
 
@@ -223,32 +222,6 @@ def _endpoints(rng: np.random.Generator, cfg: FamilyConfig):
     start = (-cfg.length / 2 + 1.0, float(rng.uniform(-ymax, ymax)), float(rng.uniform(1.0, zmax)))
     goal = (cfg.length / 2 - 1.0, float(rng.uniform(-ymax, ymax)), float(rng.uniform(1.0, zmax)))
     return start, goal
-
-
-def has_corridor(scene: Scene, radius: float, resolution: float = 0.25) -> bool:
-    """True if a tube of `radius` joins start and goal without touching obstacles or bounds.
-
-    Cells are free when their centre clears `radius + resolution / 2`: the distance field
-    is 1-Lipschitz, so the straight segment between two free neighbours is clear too.
-    """
-    lo = np.asarray(scene.bounds_min) + radius
-    hi = np.asarray(scene.bounds_max) - radius
-    if np.any(hi <= lo):
-        return False
-    axes = [np.arange(lo[i], hi[i] + 1e-9, resolution) for i in range(3)]
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
-    free = clearance(scene.obstacles, grid.reshape(-1, 3)) > radius + resolution / 2
-    free = free.reshape(grid.shape[:3])
-    labels, _ = ndimage.label(free)
-
-    def cell(p):
-        idx = tuple(
-            int(np.clip(round((p[i] - lo[i]) / resolution), 0, len(axes[i]) - 1)) for i in range(3)
-        )
-        return labels[idx]
-
-    a, b = cell(scene.start_position), cell(scene.goal_position)
-    return bool(a and a == b)
 
 
 def family_rng(family: str, seed: int) -> np.random.Generator:

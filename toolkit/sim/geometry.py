@@ -12,9 +12,10 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy import ndimage
 
 if TYPE_CHECKING:  # scene.py imports this module; the dependency runs one way at run time
-    from toolkit.sim.scene import Obstacle
+    from toolkit.sim.scene import Obstacle, Scene
 
 
 def quat_to_mat(quat: Sequence[float]) -> np.ndarray:
@@ -110,3 +111,29 @@ def surface_points(ob: Obstacle, n: int = 24) -> np.ndarray:
     else:
         raise ValueError(f"unknown obstacle type {ob.type!r}")
     return local @ quat_to_mat(ob.quat).T + np.asarray(ob.pos)
+
+
+def has_corridor(scene: Scene, radius: float, resolution: float = 0.25) -> bool:
+    """True if a tube of `radius` joins start and goal without touching obstacles or bounds.
+
+    Cells are free when their centre clears `radius + resolution / 2`: the distance field
+    is 1-Lipschitz, so the straight segment between two free neighbours is clear too.
+    """
+    lo = np.asarray(scene.bounds_min) + radius
+    hi = np.asarray(scene.bounds_max) - radius
+    if np.any(hi <= lo):
+        return False
+    axes = [np.arange(lo[i], hi[i] + 1e-9, resolution) for i in range(3)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+    free = clearance(scene.obstacles, grid.reshape(-1, 3)) > radius + resolution / 2
+    free = free.reshape(grid.shape[:3])
+    labels, _ = ndimage.label(free)
+
+    def cell(p):
+        idx = tuple(
+            int(np.clip(round((p[i] - lo[i]) / resolution), 0, len(axes[i]) - 1)) for i in range(3)
+        )
+        return labels[idx]
+
+    a, b = cell(scene.start_position), cell(scene.goal_position)
+    return bool(a and a == b)
