@@ -17,13 +17,18 @@ Arms (seed 0):
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from dataclasses import replace
 from pathlib import Path
 
 from experiments import probe_v6
-from experiments.results import compute_spent, learner_success, probe_table
+from experiments.results import (
+    compute_spent,
+    learner_success,
+    minutes_line,
+    probe_table,
+    write_probe_docs,
+)
 from experiments.study import (
     ROOT,
     SCALES,
@@ -108,17 +113,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             f"{first['val_loss']:.4f} -> {last['val_loss']:.4f}.",
         ]
     minutes = compute_spent(out, lambda row: not probe_v6.owns(row))  # they share `out`
-    lines += [
-        "",
-        "Wall-clock minutes per kind of command: "
-        + ", ".join(f"{k} {v:.1f}" for k, v in minutes.items())
-        + f"; {sum(minutes.values()):.0f} in all.",
-    ]
+    lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
     data = {"arms": arms, "learner_success": flights, "long_losses": losses, "minutes": minutes}
-    (docs / "probe_v5.json").write_text(json.dumps(data, indent=1, default=float))
-    path = docs / "probe_v5.md"
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    return write_probe_docs(docs, "probe_v5", lines, data)
 
 
 def main() -> None:

@@ -21,7 +21,6 @@ rebuilt: what is there is skipped as finished, and what is missing is run first.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from pathlib import Path
 
@@ -30,8 +29,10 @@ from experiments.results import (
     _seed_episodes,
     compute_spent,
     learner_success,
+    minutes_line,
     pool,
     probe_table,
+    write_probe_docs,
 )
 from experiments.study import (
     ROOT,
@@ -102,17 +103,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         its = [f"{100 * x:.0f}%" for v in rounds.values() for x in v]
         lines.append(f"- {name}: " + ", ".join(its))
     minutes = compute_spent(out, owns)
-    lines += [
-        "",
-        "Wall-clock minutes of this probe's own commands: "
-        + ", ".join(f"{k} {v:.1f}" for k, v in minutes.items())
-        + f"; {sum(minutes.values()):.0f} in all.",
-    ]
+    lines += ["", minutes_line(minutes, "Wall-clock minutes of this probe's own commands")]
     data = {"arms": arms, "per_seed": per_seed, "learner_success": flights, "minutes": minutes}
-    (docs / "probe_v6.json").write_text(json.dumps(data, indent=1, default=float))
-    path = docs / "probe_v6.md"
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    return write_probe_docs(docs, "probe_v6", lines, data)
 
 
 def main() -> None:

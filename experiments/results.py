@@ -237,6 +237,20 @@ def learner_success(out: Path, name: str, seed: int, rounds: int) -> dict[int, l
     return flights
 
 
+def minutes_line(minutes: dict[str, float], what: str) -> str:
+    """'what: eval 2.0, dagger 1.0; 3 in all.' from compute_spent's minutes."""
+    spent = ", ".join(f"{k} {v:.1f}" for k, v in minutes.items())
+    return f"{what}: {spent}; {sum(minutes.values()):.0f} in all."
+
+
+def write_probe_docs(docs: Path, name: str, lines: list[str], data: dict) -> Path:
+    """docs/NAME.json from `data` and docs/NAME.md from `lines`; returns the .md path."""
+    (docs / f"{name}.json").write_text(json.dumps(data, indent=1, default=float))
+    path = docs / f"{name}.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 def _pct(x: float) -> str:
     return f"{100 * x:.0f}%"
 
