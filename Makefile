@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -39,6 +39,11 @@ probe: $(STAMP)
 # every `cylinders` training scene a `forest` scene. docs/probe_v6.md.
 probe-v6: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v6
+
+# Probe v7 (out/probe-v7, about 60 min; resumes): `forest` under the shipped policy's
+# labels (BC with the velocity term). docs/probe_v7.md.
+probe-v7: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v7
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -16,8 +16,6 @@ Arms (seed 0):
 
 from __future__ import annotations
 
-import argparse
-import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -26,12 +24,12 @@ from experiments.results import (
     compute_spent,
     learner_success,
     minutes_line,
+    probe_main,
     probe_table,
     write_probe_docs,
 )
 from experiments.study import (
     ROOT,
-    SCALES,
     SUITES,
     Round,
     Scale,
@@ -119,17 +117,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scale", choices=tuple(SCALES), default="full")
-    p.add_argument("--out", type=Path, default=ROOT / "out" / "probe-v5")
-    p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--docs", type=Path, default=ROOT / "docs")
-    args = p.parse_args()
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    scale = SCALES[args.scale]
-    run_probe(args.out, scale, args.workers)
-    print(f"wrote {write_probe(args.out, args.docs, scale)}")
+    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v5")
 
 
 if __name__ == "__main__":

@@ -20,8 +20,6 @@ rebuilt: what is there is skipped as finished, and what is missing is run first.
 
 from __future__ import annotations
 
-import argparse
-import os
 from pathlib import Path
 
 from experiments.results import (
@@ -31,12 +29,12 @@ from experiments.results import (
     learner_success,
     minutes_line,
     pool,
+    probe_main,
     probe_table,
     write_probe_docs,
 )
 from experiments.study import (
     ROOT,
-    SCALES,
     SUITES,
     Scale,
     collect_demos,
@@ -109,18 +107,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scale", choices=tuple(SCALES), default="full")
-    p.add_argument("--out", type=Path, default=ROOT / "out" / "probe-v5")
-    p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--docs", type=Path, default=ROOT / "docs")
-    p.add_argument("--seeds", type=int, nargs="+", default=[SEED], help="the wide chain's")
-    args = p.parse_args()
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    scale = SCALES[args.scale]
-    run_probe(args.out, scale, args.workers, tuple(args.seeds))
-    print(f"wrote {write_probe(args.out, args.docs, scale)}")
+    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v5", seeds=(SEED,))
 
 
 if __name__ == "__main__":
