@@ -40,8 +40,8 @@ probe: $(STAMP)
 probe-v6: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v6
 
-# Probe v7 (out/probe-v7, about 60 min; resumes): `forest` under the shipped policy's
-# labels (BC with the velocity term). docs/probe_v7.md.
+# Probe v7 (out/probe-v7, about 110 min; resumes): today's BC against the shipped policy:
+# family, steps, labels and rate schedule, one at a time. docs/probe_v7.md.
 probe-v7: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v7
 

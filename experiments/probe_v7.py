@@ -1,18 +1,25 @@
-"""Probe v7 (issue 13): does the wider training family lift the kind of policy we ship? The
-shipped policy is BC on labels with the expert's velocity term (no DAgger: with that term
-DAgger collapses, docs/probe_v4.md). Probe v6 found that `forest` lifts velocity-free BC by
-about 20 points held-out. Here the shipped recipe's demos (`columns` + `cylinders`, velocity
-gain 0.5) become `columns` + `forest`, everything else as the study's BC: as many DART
-flights, 3000 steps. No held-out shape is trained on, and every arm flies the same suite
-scenes as the study's.
+"""Probe v7 (issue 13): why does today's BC fly worse than the policy we ship? The shipped
+policy is study v2's BC (labels with the expert's velocity term, 3000 steps at a constant
+3e-4) trained 1000 steps further; study v2's BC flew 62% of held-out scenes over two seeds.
+Study v3's BC (velocity-free labels, 3000 steps with warm-up and cosine decay) flew 22%,
+and probe v4 put that gap down to the labels. Here the shipped kind of BC is rebuilt on
+today's code with one thing changed at a time: the training family (`forest`, which lifted
+velocity-free BC by about 20 points in probe v6), the steps, the labels and the rate
+schedule. As many DART flights; no held-out shape is trained on; every arm flies the same
+suite scenes as the study's.
 
-Arms:
-  straight       the obstacle-blind line (seed 0): the floor on these scenes
-  shipped        the policy in models/, evaluated as it is
-  bc-vel         the shipped kind of BC rebuilt: demos from `columns` + `cylinders` (seed 0)
-  bc-forest-vel  the same BC on demos from `columns` + `forest` (every seed given)
+Arms (seed 0; BC `-long` runs 6000 steps instead of 3000, so its cosine rate decays half
+as fast; `-constant` keeps the rate at 3e-4, as study v2's BC did):
+  straight            the obstacle-blind line: the floor on these scenes
+  shipped             the policy in models/, evaluated as it is
+  bc-vel              the shipped kind of BC rebuilt: demos from `columns` + `cylinders`
+  bc-forest-vel       the same BC on demos from `columns` + `forest`
+  bc-vel-long         bc-vel, 6000 steps
+  bc-forest-vel-long  bc-forest-vel, 6000 steps
+  bc-long             bc-vel-long on velocity-free labels (study v3's BC, 6000 steps)
+  bc-vel-constant     bc-vel at a constant rate (study v2's BC recipe)
 
-    python -m experiments.probe_v7   # about 60 min on 2 cores; it resumes
+    python -m experiments.probe_v7   # about 110 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -21,66 +28,82 @@ from dataclasses import replace
 from pathlib import Path
 
 from experiments.results import (
-    _heldout_mean,
-    _seed_episodes,
     compute_spent,
     minutes_line,
-    pool,
     probe_main,
     probe_table,
     write_probe_docs,
 )
 from experiments.study import ROOT, SHIPPED, SUITES, Scale, collect_demos, evaluate, pretrain
+from toolkit.agents.checkpoint import read_metrics
 
-SEEDS = (0, 1)
-ARMS = ("straight", "shipped", "bc-vel", "bc-forest-vel")
+SEED = 0
 VELOCITY_GAIN = 0.5  # the shipped policy's labels
+# arm -> (training family beside `columns`, the expert's velocity gain, BC steps, schedule)
+CHAINS = {
+    "bc-forest-vel": ("forest", VELOCITY_GAIN, 3000, "cosine"),
+    "bc-vel": ("cylinders", VELOCITY_GAIN, 3000, "cosine"),
+    "bc-vel-long": ("cylinders", VELOCITY_GAIN, 6000, "cosine"),
+    "bc-forest-vel-long": ("forest", VELOCITY_GAIN, 6000, "cosine"),
+    "bc-long": ("cylinders", 0.0, 6000, "cosine"),
+    "bc-vel-constant": ("cylinders", VELOCITY_GAIN, 3000, "constant"),
+}
+ARMS = ("straight", "shipped", *CHAINS)
 
 
-def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
-    """The floor and the shipped policy first, then the forest arm seed by seed, then the
-    rebuilt baseline on seed 0 (the cheapest to leave out when time runs short)."""
+def run_probe(out: Path, s: Scale, workers: int) -> None:
+    """The floor and the shipped policy, then each BC arm in `CHAINS`' order (the most
+    telling first, so a stopped probe has them)."""
     w = ["--workers", str(workers)]
-    evaluate(out, "straight", 0, "straight", SUITES, s, workers)
-    evaluate(out, "shipped", 0, str(SHIPPED), SUITES, s, workers)
-    vel = replace(s, velocity_gain=VELOCITY_GAIN)
-    chains = [("-forest", "forest", seed) for seed in seeds] + [("", "cylinders", 0)]
-    for arm, family, seed in chains:
-        demos = collect_demos(out, f"demos-columns-{family}", (("columns", 0), (family, 0)), vel, w)
-        bc = pretrain(out, out / f"bc{arm}-vel-s{seed}", demos, s, seed)
-        evaluate(out, f"bc{arm}-vel", seed, str(bc), SUITES, s, workers)
+    evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
+    evaluate(out, "shipped", SEED, str(SHIPPED), SUITES, s, workers)
+    for arm, (family, gain, steps, schedule) in CHAINS.items():
+        # Velocity-free demos fly the same scenes under their own names.
+        prefix = "demos" if gain else "demos-free"
+        parts = (("columns", 0), (family, 0))
+        labels = replace(s, velocity_gain=gain)
+        demos = collect_demos(out, f"{prefix}-columns-{family}", parts, labels, w, prefix=prefix)
+        recipe = replace(s, bc_steps=steps, bc_schedule=schedule)
+        bc = pretrain(out, out / f"{arm}-s{SEED}", demos, recipe, SEED)
+        evaluate(out, arm, SEED, str(bc), SUITES, s, workers)
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arms, table = probe_table(out, ARMS)
     lines = [
-        "# Probe v7: the wider training family under the shipped policy's labels",
+        "# Probe v7: what today's BC needs to fly like the shipped policy",
         "",
-        "Written by `python -m experiments.probe_v7` from a real run on a 2-core CPU, "
-        f"{s.eval_episodes} episodes per row and seed (Wilson 95% interval, pooled over the "
-        "seeds that ran). Every BC arm is the study's BC recipe on DART demos labelled with "
-        f"the expert's velocity term (gain {VELOCITY_GAIN}), as the shipped policy's were; "
-        "`bc-forest-vel` flies `forest` instead of `cylinders` scenes. **Bold**: better "
-        "than the obstacle-blind line on that row; *(≤ straight)*: not.",
+        "Written by `python -m experiments.probe_v7` from a real run on a 2-core CPU, seed "
+        f"0, {s.eval_episodes} episodes per row (Wilson 95% interval). Each BC arm is the "
+        "study's BC (100 + 100 DART flights, batches of 64 at 3e-4) with the changes its "
+        "name says: `-vel` labels with the expert's velocity term (gain "
+        f"{VELOCITY_GAIN}, as the shipped policy's), `forest` scenes in place of "
+        "`cylinders`, `-long` 6000 steps in place of 3000, `-constant` no warm-up or decay. "
+        "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
         *table,
+        "",
+        "BC loss (MSE to the expert's label) at the last step: training batches, held-out "
+        "demo episodes:",
+        "",
     ]
-    per_seed = {
-        a: {k: _heldout_mean(pool([v])) for k, v in _seed_episodes(out, a).items()} for a in arms
-    }
-    lines += ["", "Held-out mean of rows, seed by seed:", ""]
-    lines += [
-        f"- {a}: " + ", ".join(f"seed {k} {100 * x:.0f}%" for k, x in v.items())
-        for a, v in per_seed.items()
-    ]
+    losses = {}
+    for arm in CHAINS:
+        rows = [m for m in read_metrics(out / f"{arm}-s{SEED}") if "val_loss" in m]
+        if rows:
+            losses[arm] = {k: rows[-1][k] for k in ("step", "train_loss", "val_loss")}
+            lines.append(
+                f"- {arm}: step {rows[-1]['step']}, {rows[-1]['train_loss']:.4f}, "
+                f"{rows[-1]['val_loss']:.4f}"
+            )
     minutes = compute_spent(out)
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
-    data = {"arms": arms, "per_seed": per_seed, "minutes": minutes}
+    data = {"arms": arms, "losses": losses, "minutes": minutes}
     return write_probe_docs(docs, "probe_v7", lines, data)
 
 
 def main() -> None:
-    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v7", seeds=SEEDS)
+    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v7")
 
 
 if __name__ == "__main__":

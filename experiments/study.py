@@ -61,6 +61,7 @@ class Scale:
     velocity_gain: float = 0.0
     bc_steps: int = 3000
     bc_lr: float = 3e-4
+    bc_schedule: str = "cosine"  # warm-up, then decay to 0 at bc_steps; or "constant"
     rounds: tuple[Round, ...] = (Round(2, 1.0, 1000), Round(2, 1.5, 1000), Round(2, 3.0, 1500))
     dagger_episodes: int = 30
     dagger_lr: float = 1e-4
@@ -182,13 +183,16 @@ def collect_demos(
     s: Scale,
     w: list[str],
     image: str = "gray",
+    prefix: str | None = None,
 ) -> Path:
-    """DART flights, one `collect` per (family, collect seed), merged into out/name. The
-    same collect seed flies the same scenes and flights whatever `image` is."""
+    """DART flights, one `collect` per (family, collect seed) into out/PREFIX-FAMILY,
+    merged into out/name. The same collect seed flies the same scenes and flights whatever
+    `image` is. `prefix` defaults to "demos" (with the image kind when it is not gray)."""
     merged = out / name
     if not (merged / "meta" / "info.json").exists():
         paths = []
-        prefix = "demos" if image == "gray" else f"demos-{image}"
+        if prefix is None:
+            prefix = "demos" if image == "gray" else f"demos-{image}"
         for family, seed in parts:
             part = out / (f"{prefix}-{family}" if seed == 0 else f"{prefix}-{family}-seed{seed}")
             toolkit(out, "collect", "--family", family, "--episodes", str(s.demos_per_family),
@@ -202,7 +206,7 @@ def collect_demos(
 def pretrain(out: Path, run: Path, demos: Path, s: Scale, seed: int, *extra: str) -> Path:
     toolkit(out, "pretrain", "--dataset", str(demos), "--out", str(run), "--steps",
             str(s.bc_steps), "--seed", str(seed), "--lr", str(s.bc_lr),
-            "--schedule", "cosine", *extra)  # fmt: skip
+            "--schedule", s.bc_schedule, *extra)  # fmt: skip
     return run
 
 
