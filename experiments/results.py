@@ -405,6 +405,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v7.md`](probe_v7.md): this study's BC recipe stops learning too soon. On",
+        "  seed 0, BC at 6000 steps in place of 3000 flies 70% of held-out scenes against 36% on",
+        "  labels with the velocity term (the shipped policy: 71%). On this study's velocity-free",
+        "  labels it flies 64% against 22-24%. `forest` demos do not help it (54%).",
         "- [`probe_v6.md`](probe_v6.md): the chain with every `cylinders` training scene a",
         "  `forest` scene (per-scene density and size scale). BC alone flies 47% and 39% of",
         "  held-out scenes (seeds 0 and 1) against 24% (seed 0); after DAgger 66% and 66%",
