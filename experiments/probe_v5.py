@@ -20,11 +20,11 @@ from dataclasses import replace
 from pathlib import Path
 
 from experiments import probe_v6
+from experiments.probes import probe_main
 from experiments.results import (
     compute_spent,
     learner_success,
     minutes_line,
-    probe_main,
     probe_table,
     write_probe_docs,
 )

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from experiments.probes import probe_main
 from experiments.results import (
     _heldout_mean,
     _seed_episodes,
@@ -29,7 +30,6 @@ from experiments.results import (
     learner_success,
     minutes_line,
     pool,
-    probe_main,
     probe_table,
     write_probe_docs,
 )

@@ -27,10 +27,10 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+from experiments.probes import probe_main
 from experiments.results import (
     compute_spent,
     minutes_line,
-    probe_main,
     probe_table,
     write_probe_docs,
 )
