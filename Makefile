@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -44,6 +44,11 @@ probe-v6: $(STAMP)
 # family, steps, labels and rate schedule, one at a time. docs/probe_v7.md.
 probe-v7: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v7
+
+# Probe v8 in the same directory (about 100 min after probe v7; resumes): study v3's DAgger
+# rounds and fine-tune from probe v7's 6000-step BC. docs/probe_v8.md.
+probe-v8: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v8
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

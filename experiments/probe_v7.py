@@ -57,15 +57,21 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     w = ["--workers", str(workers)]
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
     evaluate(out, "shipped", SEED, str(SHIPPED), SUITES, s, workers)
-    for arm, (family, gain, steps, schedule) in CHAINS.items():
-        # Velocity-free demos fly the same scenes under their own names.
-        prefix = "demos" if gain else "demos-free"
-        parts = (("columns", 0), (family, 0))
-        labels = replace(s, velocity_gain=gain)
-        demos = collect_demos(out, f"{prefix}-columns-{family}", parts, labels, w, prefix=prefix)
-        recipe = replace(s, bc_steps=steps, bc_schedule=schedule)
-        bc = pretrain(out, out / f"{arm}-s{SEED}", demos, recipe, SEED)
+    for arm in CHAINS:
+        bc, _ = build_bc(out, arm, s, w)
         evaluate(out, arm, SEED, str(bc), SUITES, s, workers)
+
+
+def build_bc(out: Path, arm: str, s: Scale, w: list[str]) -> tuple[Path, Path]:
+    """One `CHAINS` arm's demos and BC run (probe v8 starts DAgger from them)."""
+    family, gain, steps, schedule = CHAINS[arm]
+    # Velocity-free demos fly the same scenes under their own names.
+    prefix = "demos" if gain else "demos-free"
+    parts = (("columns", 0), (family, 0))
+    labels = replace(s, velocity_gain=gain)
+    demos = collect_demos(out, f"{prefix}-columns-{family}", parts, labels, w, prefix=prefix)
+    recipe = replace(s, bc_steps=steps, bc_schedule=schedule)
+    return pretrain(out, out / f"{arm}-s{SEED}", demos, recipe, SEED), demos
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:

@@ -165,9 +165,10 @@ def online_flags(s: Scale, seed: int) -> list[str]:
             "--max-episode-steps", str(s.max_episode_steps)]  # fmt: skip
 
 
-def fine_tune(out: Path, dagger: Path, demos: Path, s: Scale, seed: int) -> Path:
-    """The `ours` arm: warm-start a critic on the demos under the DAgger policy, then DDPG."""
-    ws, ft = out / f"warmstart-s{seed}", out / f"ours-s{seed}"
+def fine_tune(out: Path, dagger: Path, demos: Path, s: Scale, seed: int, prefix: str = "") -> Path:
+    """The `ours` arm: warm-start a critic on the demos under the DAgger policy, then DDPG
+    (runs PREFIXwarmstart-sSEED and PREFIXours-sSEED)."""
+    ws, ft = out / f"{prefix}warmstart-s{seed}", out / f"{prefix}ours-s{seed}"
     toolkit(out, "warmstart", "--dataset", str(demos), "--init", str(dagger), "--out", str(ws),
             "--steps", str(s.warmstart_steps), "--seed", str(seed))  # fmt: skip
     toolkit(out, "finetune", "--init", str(ws), "--dataset", str(demos), "--out", str(ft),
