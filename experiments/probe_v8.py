@@ -9,10 +9,11 @@ Arms (seed 0):
   shipped          the policy in models/, evaluated as it is
   bc-long          probe v7's velocity-free BC, 6000 steps (study v3's labels)
   dagger-long      bc-long, then study v3's three DAgger rounds on new `cylinders` scenes
-  bc-vel-long      probe v7's BC on labels with the expert's velocity term, 6000 steps
-  dagger-vel-long  bc-vel-long, then the same rounds, relabelling with the velocity term
+                   (not probe v5's `dagger-long`, which trained a DAgger run longer)
   ours-long        dagger-long -> critic warm-start -> the study's DDPG fine-tune
   dagger-long-itN  dagger-long after round 1 and 2 (held-out only): the curve
+  bc-vel-long      probe v7's BC on labels with the expert's velocity term, 6000 steps
+  dagger-vel-long  bc-vel-long, then the same rounds, relabelling with the velocity term
 
 It shares probe v7's run directory: the BC runs there are skipped as finished, and missing
 ones are trained first (about 40 min more).
@@ -47,30 +48,30 @@ from toolkit.agents.checkpoint import read_metrics
 
 # DAgger arm -> the probe v7 BC it starts from; the labels' velocity gain follows the BC's.
 STARTS = {"dagger-long": "bc-long", "dagger-vel-long": "bc-vel-long"}
-ARMS = ("straight", "shipped", "bc-long", "dagger-long", "bc-vel-long", "dagger-vel-long",
-        "ours-long")  # fmt: skip
+ARMS = ("straight", "shipped", "bc-long", "dagger-long", "ours-long", "bc-vel-long",
+        "dagger-vel-long")  # fmt: skip
 FINE_TUNED = "dagger-long"
 
 
 def run_probe(out: Path, s: Scale, workers: int) -> None:
-    """The floor, the shipped policy and each chain, the most telling first; then the
-    fine-tune and the round curve, so a stopped probe has the DAgger arms."""
+    """The floor, the shipped policy, then each chain, the study's labels first with its
+    fine-tune and round curve, so a stopped probe has the study's whole chain."""
     w = ["--workers", str(workers)]
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
     evaluate(out, "shipped", SEED, str(SHIPPED), SUITES, s, workers)
-    chains = {}
     for arm, start in STARTS.items():
         bc, demos = build_bc(out, start, s, w)
         evaluate(out, start, SEED, str(bc), SUITES, s, workers)
         labels = replace(s, velocity_gain=CHAINS[start][1])
-        chains[arm] = dagger_rounds(out, bc, demos, labels, SEED, w, name=arm), demos
-        evaluate(out, arm, SEED, str(chains[arm][0]), SUITES, s, workers)
-    dagger, demos = chains[FINE_TUNED]
-    ours = fine_tune(out, dagger, demos, s, SEED, prefix="long-")
-    evaluate(out, "ours-long", SEED, str(ours), SUITES, s, workers)
-    for r, n in enumerate(s.round_ends()[:-1], start=1):
-        run = str(out / f"{FINE_TUNED}-s{SEED}-r{r}")
-        evaluate(out, f"{FINE_TUNED}-it{n}", SEED, run, ("heldout",), s, workers)
+        dagger = dagger_rounds(out, bc, demos, labels, SEED, w, name=arm)
+        evaluate(out, arm, SEED, str(dagger), SUITES, s, workers)
+        if arm != FINE_TUNED:
+            continue
+        ours = fine_tune(out, dagger, demos, s, SEED, prefix="long-")
+        evaluate(out, "ours-long", SEED, str(ours), SUITES, s, workers)
+        for r, n in enumerate(s.round_ends()[:-1], start=1):
+            run = str(out / f"{arm}-s{SEED}-r{r}")
+            evaluate(out, f"{arm}-it{n}", SEED, run, ("heldout",), s, workers)
 
 
 def owns(row: dict) -> bool:
@@ -88,21 +89,22 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         f"0, {s.eval_episodes} episodes per row (Wilson 95% interval). The BC arms are probe "
         "v7's 6000-step runs (velocity-free labels, and `-vel` with the expert's velocity "
         "term); each `dagger-` arm runs study v3's DAgger rounds unchanged from one of them "
-        f"({len(s.rounds)} rounds of {s.dagger_episodes} learner flights per iteration on new "
-        "`cylinders` scenes, fallback radius growing from 0). `ours-long` is the study's "
-        "warm-start and fine-tune from `dagger-long`. **Bold**: better than the "
-        "obstacle-blind line on that row; *(≤ straight)*: not.",
+        f"({len(s.rounds)} rounds, {s.round_ends()[-1]} iterations of {s.dagger_episodes} "
+        "learner flights on new `cylinders` scenes, fallback radius growing from 0). "
+        "`ours-long` is the study's warm-start and fine-tune from `dagger-long`. **Bold**: "
+        "better than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
         *table,
     ]
     curve = {}
-    for n in s.round_ends():
-        arm = FINE_TUNED if n == s.round_ends()[-1] else f"{FINE_TUNED}-it{n}"
+    *middle, last = s.round_ends()
+    stages = [(0, STARTS[FINE_TUNED]), *((n, f"{FINE_TUNED}-it{n}") for n in middle)]
+    for n, arm in (*stages, (last, FINE_TUNED)):
         held = probe_table(out, ("straight", arm))[0].get(arm)
         if held:
             rows = [v["success_rate"] for k, v in held["rows"].items() if k.startswith("heldout")]
             curve[n] = sum(rows) / len(rows)
-    lines += ["", f"{FINE_TUNED}'s held-out mean of rows after each DAgger round:", ""]
+    lines += ["", f"{FINE_TUNED}'s held-out mean of rows after each DAgger round (0: its BC):", ""]
     lines += [f"- iteration {n}: {100 * x:.0f}%" for n, x in curve.items()]
     flights = {a: learner_success(out, a, SEED, len(s.rounds)) for a in STARTS}
     lines += ["", "Learner-flight success on new training scenes, per DAgger iteration:", ""]

@@ -405,6 +405,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v8.md`](probe_v8.md): DAgger from probe v7's 6000-step BC. On seed 0,",
+        "  held-out success goes 64% (BC) -> 71% -> 62% -> 64% over the rounds (this study's",
+        "  DAgger also ends at 64% on seed 0, from a 22% BC); fine-tuning on top flies 67% with",
+        "  no dip. With the velocity term DAgger falls to 53% (moved-start 20%).",
         "- [`probe_v7.md`](probe_v7.md): this study's BC recipe stops learning too soon. On",
         "  seed 0, BC at 6000 steps in place of 3000 flies 70% of held-out scenes against 36% on",
         "  labels with the velocity term (the shipped policy: 71%). On this study's velocity-free",

@@ -51,12 +51,12 @@ def test_dagger_starts_from_probe_v7s_bc_with_the_studys_rounds(tmp_path, monkey
     assert _flag(tune, "--init") == _flag(warm, "--out") == str(tmp_path / "long-warmstart-s0")
     assert _flag(tune, "--out") == str(tmp_path / "long-ours-s0")
     arms = [a for a, *_ in evals]
-    assert arms[:-1] == list(probe_v8.ARMS) and arms[-1] == "dagger-long-it2"
-    assert evals[-1][1:] == (str(tmp_path / "dagger-long-s0-r1"), ("heldout",))
+    assert arms == [*probe_v8.ARMS[:5], "dagger-long-it2", *probe_v8.ARMS[5:]]
+    assert evals[5][1:] == (str(tmp_path / "dagger-long-s0-r1"), ("heldout",))
 
 
 def test_the_probe_table_curve_and_fine_tune_lines(tmp_path):
-    for arm, wins in (("straight", 1), ("dagger-long-it2", 2), ("dagger-long", 4)):
+    for arm, wins in (("straight", 1), ("bc-long", 3), ("dagger-long-it2", 2), ("dagger-long", 4)):
         _eval(tmp_path, arm, wins)
     run = tmp_path / "long-ours-s0"
     run.mkdir()
@@ -64,8 +64,9 @@ def test_the_probe_table_curve_and_fine_tune_lines(tmp_path):
     (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
     text = probe_v8.write_probe(tmp_path, tmp_path, SCALE).read_text()
     table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
-    assert set(table) == {"arm", "straight", "dagger-long"}  # the curve stage is not an arm
-    assert "- iteration 2: 50%" in text and "- iteration 3: 100%" in text
+    assert set(table) == {"arm", "straight", "bc-long", "dagger-long"}  # it2 is not an arm
+    assert "- iteration 0: 75%" in text and "- iteration 2: 50%" in text
+    assert "- iteration 3: 100%" in text
     assert "(env step, rate): 0 50%, 1000 25%" in text
     data = json.loads((tmp_path / "probe_v8.json").read_text())
-    assert data["curve"] == {"2": 0.5, "3": 1.0}
+    assert data["curve"] == {"0": 0.75, "2": 0.5, "3": 1.0}
