@@ -73,9 +73,10 @@ def _ray_rows(cfg, blocks: int, shards: Path, pool_rate: float, pool_seconds: fl
     ]
 
 
-def _label_consistency(scenes: int) -> list[dict]:
+def noisy_flight_gaps(scenes: int, planner=None) -> np.ndarray:
     """Label disagreement between two expert seeds on off-plan states: those of a noisy
-    flight (std 0.3 on the command, a stand-in for a learner's drift)."""
+    flight (std 0.3 on the command, a stand-in for a learner's drift) by the default
+    expert, labelled by experts whose planner is `planner`."""
     from toolkit.collect.consistency import label_disagreement
     from toolkit.collect.expert import make_expert
     from toolkit.sim.env import UavAvoidEnv
@@ -92,9 +93,13 @@ def _label_consistency(scenes: int) -> list[dict]:
             a = np.clip(expert.act(obs) + rng.normal(0, 0.3, 3), -1, 1)
             obs, _, terminated, truncated, _ = env.step(a)
             done = terminated or truncated
-        gaps.append(label_disagreement(scene, np.array(states)))
+        gaps.append(label_disagreement(scene, np.array(states), planner=planner))
     env.close()
-    gaps = np.concatenate(gaps)
+    return np.concatenate(gaps)
+
+
+def _label_consistency(scenes: int) -> list[dict]:
+    gaps = noisy_flight_gaps(scenes)
     return [
         {
             "name": "collect/label_disagreement_median",

@@ -10,14 +10,18 @@ from __future__ import annotations
 import numpy as np
 
 from toolkit.collect.expert import make_expert
+from toolkit.collect.planner import PlannerConfig
 from toolkit.sim.scene import Scene
 
 
 def label_disagreement(
-    scene: Scene, states: np.ndarray, seeds: tuple[int, int] = (0, 1)
+    scene: Scene,
+    states: np.ndarray,
+    seeds: tuple[int, int] = (0, 1),
+    planner: PlannerConfig | None = None,
 ) -> np.ndarray:
     """|label_a - label_b| per state (N, 9 or more: position, velocity first)."""
-    a, b = (make_expert(scene, seed) for seed in seeds)
+    a, b = (make_expert(scene, seed, planner) for seed in seeds)
     if a is None or b is None:
         return np.zeros(0)
     states = np.asarray(states, dtype=np.float64)

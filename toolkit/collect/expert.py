@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from toolkit.collect.planner import PlannerConfig, densify, plan_path
+from toolkit.collect.planner import PlannerConfig, densify, plan_path, taut_paths
 from toolkit.sim.drone import MAX_SPEED, DroneConfig, clip_action
 from toolkit.sim.geometry import clearance
 from toolkit.sim.scene import Scene, SceneError
@@ -72,7 +72,7 @@ def global_plan(
     expert: ExpertConfig | None = None,
     drone: DroneConfig | None = None,
 ) -> np.ndarray | None:
-    """One of `expert.candidates` string-pulled OMPL paths, or None.
+    """One of `expert.candidates` OMPL paths, pulled taut (`PlannerConfig.taut`), or None.
 
     Near-shortest paths around an obstacle often differ only in the side they take, and
     which of them a seed finds first is chance. So among the paths within `tie` of the
@@ -81,16 +81,25 @@ def global_plan(
     """
     planner, expert = planner or PlannerConfig(), expert or ExpertConfig()
     base = scene_seed(scene, seed)
+    raw = replace(planner, taut=False)  # each candidate is pulled taut below
     paths = [
-        plan_path(scene, planner, base * expert.candidates + k, drone)
-        for k in range(expert.candidates)
+        plan_path(scene, raw, base * expert.candidates + k, drone) for k in range(expert.candidates)
     ]
     paths = [p for p in paths if p is not None]
     if not paths:
         return None
-    lengths = np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in paths])
-    near = [p for p, n in zip(paths, lengths, strict=True) if n <= lengths.min() * (1 + expert.tie)]
-    return max(near, key=lambda p: _side_key(p, scene))
+    # Rank on coarse taut chains, whose lengths depend on the side a path takes and not on
+    # where its samples fell; then refine only the one chosen.
+    ranked = paths
+    if planner.taut:
+        ranked = taut_paths(scene, paths, planner, drone, (1.6, 0.8), check=False)
+    lengths = np.array([np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in ranked])
+    near = [i for i, n in enumerate(lengths) if n <= lengths.min() * (1 + expert.tie)]
+    best = max(near, key=lambda i: _side_key(ranked[i], scene))
+    if not planner.taut:
+        return paths[best]
+    fine = taut_paths(scene, [ranked[best]], planner, drone, (0.4, 0.2))[0]
+    return paths[best] if fine is None else fine
 
 
 def _side_key(path: np.ndarray, scene: Scene) -> tuple[float, float]:

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from toolkit.collect.tighten import tighten
 from toolkit.sim.drone import DroneConfig
 from toolkit.sim.scene import Scene
 from toolkit.sim.world import build_probe_model
@@ -34,6 +35,7 @@ class PlannerConfig:
     cost_factor: float = 1.15  # optimising planners stop at this times the straight distance
     check_resolution: float = 0.01  # m, the final re-check of the smoothed path
     bounds_margin: float = 0.3  # m the centre keeps from the scene bounds
+    taut: bool = True  # pull the path taut (toolkit/collect/tighten.py): seed-independent
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -102,6 +104,36 @@ def densify(path: np.ndarray, resolution: float) -> np.ndarray:
     return np.concatenate(out)
 
 
+def planning_bounds(scene: Scene, cfg: PlannerConfig, drone: DroneConfig) -> tuple:
+    """(low, high) corners of the box the planned centre stays in."""
+    start, goal = np.asarray(scene.start_position), np.asarray(scene.goal_position)
+    low = np.asarray(scene.bounds_min) + cfg.bounds_margin
+    high = np.asarray(scene.bounds_max) - cfg.bounds_margin
+    low[2] = max(low[2], drone.radius + cfg.margin)  # the ground is a collision anyway
+    return np.minimum(low, np.minimum(start, goal)), np.maximum(high, np.maximum(start, goal))
+
+
+def taut_paths(
+    scene: Scene,
+    paths: list[np.ndarray],
+    cfg: PlannerConfig,
+    drone: DroneConfig | None = None,
+    spacings: tuple[float, ...] = (1.6, 0.8, 0.4, 0.2),
+    check: bool = True,
+) -> list[np.ndarray | None]:
+    """Each path pulled taut (toolkit/collect/tighten.py); None where that fails the
+    planner's collision check. Unchecked (`check=False`), a coarse chain's chords may cut
+    corners, but its length still ranks homotopy classes."""
+    drone = drone or DroneConfig()
+    low, high = planning_bounds(scene, cfg, drone)
+    radius = drone.radius + cfg.margin
+    taut = tighten(paths, list(scene.obstacles), radius, low, high, spacings)
+    if not check:
+        return taut
+    checker = ProbeChecker(scene, radius)
+    return [p if checker.path_is_clear(p, cfg.check_resolution) else None for p in taut]
+
+
 def _quiet_ompl():
     from ompl import util as ou
 
@@ -127,13 +159,10 @@ def plan_path(scene: Scene, cfg: PlannerConfig, seed: int, drone: DroneConfig | 
 
     space = ob.RealVectorStateSpace(3)
     bounds = ob.RealVectorBounds(3)
+    low, high = planning_bounds(scene, cfg, drone)
     for i in range(3):
-        lo = scene.bounds_min[i] + cfg.bounds_margin
-        hi = scene.bounds_max[i] - cfg.bounds_margin
-        if i == 2:
-            lo = max(lo, drone.radius + cfg.margin)  # the ground is a collision anyway
-        bounds.setLow(i, min(lo, start[i], goal[i]))
-        bounds.setHigh(i, max(hi, start[i], goal[i]))
+        bounds.setLow(i, float(low[i]))
+        bounds.setHigh(i, float(high[i]))
     space.setBounds(bounds)
 
     for attempt in range(cfg.attempts):
@@ -168,5 +197,6 @@ def plan_path(scene: Scene, cfg: PlannerConfig, seed: int, drone: DroneConfig | 
             path, lambda a, b: checker.segment_is_clear(a, b, cfg.check_resolution * 5)
         )
         if checker.path_is_clear(path, cfg.check_resolution):
-            return path
+            taut = taut_paths(scene, [path], cfg, drone)[0] if cfg.taut else None
+            return path if taut is None else taut
     return None

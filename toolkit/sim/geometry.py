@@ -8,6 +8,7 @@ clearance computed here is conservative.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -41,35 +42,54 @@ def _box_sdf(p: np.ndarray, half: np.ndarray) -> np.ndarray:
     return outside + inside
 
 
-def _local_sdf(kind: str, p: np.ndarray, size: tuple[float, ...]) -> np.ndarray:
+def _local_sdf(kind: str, p: np.ndarray, size: np.ndarray) -> np.ndarray:
+    """Signed distances of local points p (..., 3) to primitives of `kind` whose sizes
+    (..., k) broadcast against p's leading axes."""
     if kind == "sphere":
-        return np.linalg.norm(p, axis=-1) - size[0]
+        return np.linalg.norm(p, axis=-1) - size[..., 0]
     if kind == "box":
-        return _box_sdf(p, np.asarray(size))
+        return _box_sdf(p, size)
     if kind == "capsule":
-        r, half = size
+        r, half = size[..., 0], size[..., 1]
         q = p.copy()
-        q[:, 2] -= np.clip(q[:, 2], -half, half)
+        q[..., 2] -= np.clip(q[..., 2], -half, half)
         return np.linalg.norm(q, axis=-1) - r
     if kind == "cylinder":
-        r, half = size
-        d = np.stack([np.hypot(p[:, 0], p[:, 1]) - r, np.abs(p[:, 2]) - half], axis=-1)
+        r, half = size[..., 0], size[..., 1]
+        d = np.stack([np.hypot(p[..., 0], p[..., 1]) - r, np.abs(p[..., 2]) - half], axis=-1)
         return np.minimum(d.max(axis=-1), 0.0) + np.linalg.norm(np.maximum(d, 0.0), axis=-1)
     if kind == "ellipsoid":
-        radii = np.asarray(size)
-        k = np.linalg.norm(p / radii, axis=-1)
-        return (k - 1.0) * radii.min()
+        k = np.linalg.norm(p / size, axis=-1)
+        return (k - 1.0) * size.min(axis=-1)
     raise ValueError(f"unknown obstacle type {kind!r}")
 
 
 def obstacle_distances(obstacles: Sequence[Obstacle], points: np.ndarray) -> np.ndarray:
-    """Signed distance of each point to each obstacle, shape (len(points), len(obstacles))."""
+    """Signed distance of each point to each obstacle, shape (len(points), len(obstacles)).
+
+    Obstacles of one type are evaluated together: the cost is per type, not per obstacle,
+    which matters to the expert's line-of-sight tests and to path tightening."""
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     out = np.empty((len(points), len(obstacles)))
+    for kind, index, rot, pos, size in _grouped(tuple(obstacles)):
+        local = np.matmul(points[None] - pos, rot)  # world -> local is R^T p, row-wise
+        out[:, index] = _local_sdf(kind, local, size).T
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def _grouped(obstacles: tuple[Obstacle, ...]) -> list[tuple]:
+    """Per obstacle type: (type, indices, rotations (M, 3, 3), positions and sizes
+    (M, 1, k)), kept for the scenes in use (obstacles are frozen, so hashable)."""
+    groups: dict[str, list[int]] = {}
     for j, ob in enumerate(obstacles):
-        rot = quat_to_mat(ob.quat)
-        local = (points - np.asarray(ob.pos)) @ rot  # world -> local is R^T p
-        out[:, j] = _local_sdf(ob.type, local, ob.size)
+        groups.setdefault(ob.type, []).append(j)
+    out = []
+    for kind, index in groups.items():
+        rot = np.stack([quat_to_mat(obstacles[j].quat) for j in index])
+        pos = np.array([obstacles[j].pos for j in index], dtype=np.float64)[:, None, :]
+        size = np.array([obstacles[j].size for j in index], dtype=np.float64)[:, None, :]
+        out.append((kind, np.array(index), rot, pos, size))
     return out
 
 

@@ -1,0 +1,54 @@
+"""Probe v9: probe v7's two 6000-step BC recipes on the taut expert's labels, and the
+label-consistency figures. The `toolkit` calls are recorded, not run."""
+
+import json
+
+from experiments import probe_v7, probe_v9, study
+from tests.experiments.test_probe_v5 import SCALE, _flag
+from tests.experiments.test_results import _eval
+
+FIGURES = {
+    "string-pulled": {"median": 0.08, "p95": 0.35, "over_0.2": 0.19, "states": 10},
+    "taut": {"median": 0.003, "p95": 0.05, "over_0.2": 0.02, "states": 10},
+}
+
+
+def test_the_bc_arms_are_probe_v7s_recipes(tmp_path, monkeypatch):
+    (tmp_path / "consistency.json").write_text(json.dumps(FIGURES))  # cached: not measured
+    calls, evals = [], []
+    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
+    monkeypatch.setattr(probe_v9, "evaluate", lambda out, arm, seed, p, *_: evals.append((arm, p)))
+    probe_v9.run_probe(tmp_path, SCALE, workers=1)
+    v7 = []
+    monkeypatch.setattr(study, "toolkit", lambda out, *args: v7.append(args))
+    for chain in ("bc-long", "bc-vel-long"):
+        probe_v7.build_bc(tmp_path, chain, SCALE, ["--workers", "1"])
+    assert calls == v7  # the same commands: only the expert's code differs
+    pretrains = [c for c in calls if c[0] == "pretrain"]
+    assert [_flag(c, "--steps") for c in pretrains] == ["6000", "6000"]
+    assert evals == [
+        ("straight", "straight"),
+        ("expert", "expert"),
+        ("bc-taut-long", str(tmp_path / "bc-long-s0")),
+        ("bc-taut-vel-long", str(tmp_path / "bc-vel-long-s0")),
+    ]
+
+
+def test_the_probe_writes_consistency_and_probe_v7s_reference_rows(tmp_path):
+    (tmp_path / "consistency.json").write_text(json.dumps(FIGURES))
+    for arm, wins in (("straight", 1), ("expert", 4), ("bc-taut-long", 3)):
+        _eval(tmp_path, arm, wins)
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    rows = {"heldout/boxes": {"episodes": 20, "success_rate": 0.55, "success_ci": [0.3, 0.7]}}
+    (docs / "probe_v7.json").write_text(json.dumps({"arms": {"bc-long": {"rows": rows}}}))
+    text = probe_v9.write_probe(tmp_path, docs, SCALE).read_text()
+    assert "| string-pulled | 0.080 | 0.350 | 19.0% |" in text
+    assert "| taut | 0.003 | 0.050 | 2.0% |" in text
+    table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
+    assert {"straight", "expert", "bc-taut-long", "bc-long (v7)"} <= set(table)
+    assert table["bc-taut-long"].endswith("| 75% |")
+    # boxes: probe v7's 55% beats this run's straight line (1 of 4).
+    assert "**55% [30, 70]**" in table["bc-long (v7)"] and table["bc-long (v7)"].endswith("55% |")
+    data = json.loads((docs / "probe_v9.json").read_text())
+    assert data["consistency"] == FIGURES
