@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -49,6 +49,11 @@ probe-v7: $(STAMP)
 # rounds and fine-tune from probe v7's 6000-step BC. docs/probe_v8.md.
 probe-v8: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v8
+
+# Probe v9 (out/probe-v9, about 60 min; resumes): label consistency with taut expert plans,
+# and probe v7's 6000-step BC recipes on their labels. docs/probe_v9.md.
+probe-v9: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v9
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

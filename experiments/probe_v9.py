@@ -35,6 +35,7 @@ from experiments.results import (
     write_probe_docs,
 )
 from experiments.study import ROOT, SUITES, Scale, evaluate
+from toolkit.agents.checkpoint import read_metrics
 from toolkit.collect.planner import PlannerConfig
 
 # arm -> the probe v7 chain it rebuilds on taut labels
@@ -103,19 +104,29 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         *table,
         *reference(docs, arms["straight"]["rows"]),
     ]
+    losses = final_losses(out)
+    old = _probe_v7(docs).get("losses", {})
+    lines += ["", "BC loss (MSE to the expert's label) at the last step: training batches, "
+              "held-out demo episodes (probe v7's run of the recipe in brackets):", ""]  # fmt: skip
+    for arm, chain in CHAINS.items():
+        if arm in losses:
+            m, v7 = losses[arm], old.get(chain)
+            was = f" ({v7['train_loss']:.4f}, {v7['val_loss']:.4f})" if v7 else ""
+            lines.append(
+                f"- {arm}: step {m['step']}, {m['train_loss']:.4f}, {m['val_loss']:.4f}{was}"
+            )
     minutes = compute_spent(out)
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
-    data = {"consistency": figures, "arms": arms, "minutes": minutes}
+    data = {"consistency": figures, "arms": arms, "losses": losses, "minutes": minutes}
     return write_probe_docs(docs, "probe_v9", lines, data)
 
 
 def reference(docs: Path, straight: dict) -> list[str]:
     """Probe v7's arms of the same recipes on string-pulled labels, as it recorded them
     (the same suite scenes), marked against this run's straight line."""
-    path = docs / "probe_v7.json"
-    if not path.exists():
+    old = _probe_v7(docs).get("arms")
+    if not old:
         return []
-    old = json.loads(path.read_text())["arms"]
     lines = ["", "Probe v7's runs of the same recipes, on the string-pulled expert's labels:", ""]
     lines += ["| arm | " + " | ".join(ROW_ORDER) + " | held-out mean |"]
     lines += ["|---|" + "---|" * (len(ROW_ORDER) + 1)]
@@ -128,6 +139,21 @@ def reference(docs: Path, straight: dict) -> list[str]:
                 f"| {chain} (v7) | " + " | ".join(cells) + f" | {100 * np.mean(held):.0f}% |"
             )
     return lines
+
+
+def final_losses(out: Path) -> dict[str, dict]:
+    """Each BC arm's last validation row of metrics.jsonl."""
+    losses = {}
+    for arm, chain in CHAINS.items():
+        rows = [m for m in read_metrics(out / f"{chain}-s{SEED}") if "val_loss" in m]
+        if rows:
+            losses[arm] = {k: rows[-1][k] for k in ("step", "train_loss", "val_loss")}
+    return losses
+
+
+def _probe_v7(docs: Path) -> dict:
+    path = docs / "probe_v7.json"
+    return json.loads(path.read_text()) if path.exists() else {}
 
 
 def main() -> None:

@@ -41,7 +41,13 @@ def test_the_probe_writes_consistency_and_probe_v7s_reference_rows(tmp_path):
     docs = tmp_path / "docs"
     docs.mkdir()
     rows = {"heldout/boxes": {"episodes": 20, "success_rate": 0.55, "success_ci": [0.3, 0.7]}}
-    (docs / "probe_v7.json").write_text(json.dumps({"arms": {"bc-long": {"rows": rows}}}))
+    v7_loss = {"step": 6000, "train_loss": 0.0022, "val_loss": 0.0046}
+    v7 = {"arms": {"bc-long": {"rows": rows}}, "losses": {"bc-long": v7_loss}}
+    (docs / "probe_v7.json").write_text(json.dumps(v7))
+    run = tmp_path / "bc-long-s0"
+    run.mkdir()
+    row = {"step": 6000, "train_loss": 0.002, "val_loss": 0.004}
+    (run / "metrics.jsonl").write_text(json.dumps(row) + "\n")
     text = probe_v9.write_probe(tmp_path, docs, SCALE).read_text()
     assert "| string-pulled | 0.080 | 0.350 | 19.0% |" in text
     assert "| taut | 0.003 | 0.050 | 2.0% |" in text
@@ -50,5 +56,6 @@ def test_the_probe_writes_consistency_and_probe_v7s_reference_rows(tmp_path):
     assert table["bc-taut-long"].endswith("| 75% |")
     # boxes: probe v7's 55% beats this run's straight line (1 of 4).
     assert "**55% [30, 70]**" in table["bc-long (v7)"] and table["bc-long (v7)"].endswith("55% |")
+    assert "- bc-taut-long: step 6000, 0.0020, 0.0040 (0.0022, 0.0046)" in text
     data = json.loads((docs / "probe_v9.json").read_text())
     assert data["consistency"] == FIGURES

@@ -1,9 +1,10 @@
 """The expert of record: a consistent OMPL plan follower whose label is a function of state.
 
 One global plan per scene: the shortest of `candidates` OMPL solutions, each shortened
-by string pulling, with seeds derived from the scene itself. Planning stops on a budget
-of validity checks, so the plan (and every label) is the same in any process and on a
-loaded machine.
+by string pulling and pulled taut (the locally shortest path of its side, so that plans
+from two seeds agree wherever they take the same sides), with seeds derived from the
+scene itself. Planning stops on a budget of validity checks, so the plan (and every
+label) is the same in any process and on a loaded machine.
 
 The command at a state (position p, velocity v) is a pure function of that state and
 the scene: aim at the farthest point of the plan, up to `lookahead` metres ahead of the
