@@ -30,6 +30,7 @@ from experiments.probe_v7 import CHAINS, SEED, build_bc
 from experiments.probes import probe_main
 from experiments.results import (
     compute_spent,
+    dagger_curve,
     learner_success,
     minutes_line,
     probe_table,
@@ -96,14 +97,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "",
         *table,
     ]
-    curve = {}
-    *middle, last = s.round_ends()
-    stages = [(0, STARTS[FINE_TUNED]), *((n, f"{FINE_TUNED}-it{n}") for n in middle)]
-    for n, arm in (*stages, (last, FINE_TUNED)):
-        held = probe_table(out, ("straight", arm))[0].get(arm)
-        if held:
-            rows = [v["success_rate"] for k, v in held["rows"].items() if k.startswith("heldout")]
-            curve[n] = sum(rows) / len(rows)
+    curve = dagger_curve(out, s.round_ends(), STARTS[FINE_TUNED], FINE_TUNED)
     lines += ["", f"{FINE_TUNED}'s held-out mean of rows after each DAgger round (0: its BC):", ""]
     lines += [f"- iteration {n}: {100 * x:.0f}%" for n, x in curve.items()]
     flights = {a: learner_success(out, a, SEED, len(s.rounds)) for a in STARTS}

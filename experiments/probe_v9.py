@@ -13,34 +13,42 @@ Arms (seed 0):
   expert            the taut-plan expert itself (the labels' source; the ceiling)
   bc-taut-long      probe v7's `bc-long` (velocity-free labels, 6000 steps) on taut labels
   bc-taut-vel-long  probe v7's `bc-vel-long` (the velocity term) on taut labels
+  dagger-taut-long  bc-taut-long, then probe v8's DAgger rounds (study v3's, unchanged),
+                    relabelling with the taut expert: probe v8's `dagger-long` on taut labels
+  dagger-taut-long-itN  dagger-taut-long after round 1 and 2 (held-out only): the curve
 
-    python -m experiments.probe_v9   # about 60 min on 2 cores; it resumes
+    python -m experiments.probe_v9   # about 90 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from experiments.probe_v7 import CHAINS as V7_CHAINS
 from experiments.probe_v7 import SEED, build_bc
 from experiments.probes import probe_main
 from experiments.results import (
     ROW_ORDER,
     compute_spent,
+    dagger_curve,
+    learner_success,
     marked_cell,
     minutes_line,
     probe_table,
     write_probe_docs,
 )
-from experiments.study import ROOT, SUITES, Scale, evaluate
+from experiments.study import ROOT, SUITES, Scale, dagger_rounds, evaluate
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.collect.planner import PlannerConfig
 
 # arm -> the probe v7 chain it rebuilds on taut labels
 CHAINS = {"bc-taut-long": "bc-long", "bc-taut-vel-long": "bc-vel-long"}
-ARMS = ("straight", "expert", *CHAINS)
+DAGGER, DAGGER_START = "dagger-taut-long", "bc-taut-long"
+ARMS = ("straight", "expert", *CHAINS, DAGGER)
 CONSISTENCY_SCENES = 20
 
 
@@ -52,6 +60,15 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     for arm, chain in CHAINS.items():
         bc, _ = build_bc(out, chain, s, w)
         evaluate(out, arm, SEED, str(bc), SUITES, s, workers)
+    # probe v8's dagger-long, relabelled by the taut expert (the default one)
+    chain = CHAINS[DAGGER_START]
+    bc, demos = build_bc(out, chain, s, w)
+    labels = replace(s, velocity_gain=V7_CHAINS[chain][1])
+    dagger = dagger_rounds(out, bc, demos, labels, SEED, w, name=DAGGER)
+    evaluate(out, DAGGER, SEED, str(dagger), SUITES, s, workers)
+    for r, n in enumerate(s.round_ends()[:-1], start=1):
+        run = str(out / f"{DAGGER}-s{SEED}-r{r}")
+        evaluate(out, f"{DAGGER}-it{n}", SEED, run, ("heldout",), s, workers)
 
 
 def consistency(out: Path) -> dict:
@@ -115,9 +132,26 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             lines.append(
                 f"- {arm}: step {m['step']}, {m['train_loss']:.4f}, {m['val_loss']:.4f}{was}"
             )
+    curve = dagger_curve(out, s.round_ends(), DAGGER_START, DAGGER)
+    flights = learner_success(out, DAGGER, SEED, len(s.rounds))
+    v8 = _read(docs / "probe_v8.json")
+    if curve:
+        was = v8.get("curve", {})
+        lines += ["", f"{DAGGER}'s held-out mean of rows after each DAgger round (0: its BC; "
+                  "probe v8's `dagger-long` on string-pulled labels in brackets):", ""]  # fmt: skip
+        lines += [f"- iteration {n}: {100 * x:.0f}%" + (f" ({100 * was[str(n)]:.0f}%)"
+                  if str(n) in was else "") for n, x in curve.items()]  # fmt: skip
+    if flights:
+        its = [f"{100 * x:.0f}%" for v in flights.values() for x in v]
+        old = v8.get("learner_success", {}).get("dagger-long", {})
+        olds = [f"{100 * x:.0f}%" for v in old.values() for x in v]
+        was = f" (probe v8: {', '.join(olds)})" if olds else ""
+        lines += ["", "Learner-flight success on new training scenes, per DAgger iteration: "
+                  + ", ".join(its) + was]  # fmt: skip
     minutes = compute_spent(out)
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
-    data = {"consistency": figures, "arms": arms, "losses": losses, "minutes": minutes}
+    data = {"consistency": figures, "arms": arms, "losses": losses, "minutes": minutes,
+            "curve": curve, "learner_success": {DAGGER: flights}}  # fmt: skip
     return write_probe_docs(docs, "probe_v9", lines, data)
 
 
@@ -152,7 +186,10 @@ def final_losses(out: Path) -> dict[str, dict]:
 
 
 def _probe_v7(docs: Path) -> dict:
-    path = docs / "probe_v7.json"
+    return _read(docs / "probe_v7.json")
+
+
+def _read(path: Path) -> dict:
     return json.loads(path.read_text()) if path.exists() else {}
 
 

@@ -237,6 +237,19 @@ def learner_success(out: Path, name: str, seed: int, rounds: int) -> dict[int, l
     return flights
 
 
+def dagger_curve(out: Path, ends: list[int], start: str, arm: str) -> dict[int, float]:
+    """DAgger iteration -> `arm`'s held-out mean of rows: its BC `start` (0), the rounds'
+    `arm-itN` held-out evaluations at the round `ends`, then `arm` after the last."""
+    *middle, last = ends
+    curve = {}
+    for n, name in [(0, start), *((n, f"{arm}-it{n}") for n in middle), (last, arm)]:
+        held = probe_table(out, ("straight", name))[0].get(name)
+        if held:
+            rows = [v["success_rate"] for k, v in held["rows"].items() if k.startswith("heldout")]
+            curve[n] = sum(rows) / len(rows)
+    return curve
+
+
 def minutes_line(minutes: dict[str, float], what: str) -> str:
     """'what: eval 2.0, dagger 1.0; 3 in all.' from compute_spent's minutes."""
     spent = ", ".join(f"{k} {v:.1f}" for k, v in minutes.items())

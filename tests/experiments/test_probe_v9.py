@@ -1,5 +1,6 @@
-"""Probe v9: probe v7's two 6000-step BC recipes on the taut expert's labels, and the
-label-consistency figures. The `toolkit` calls are recorded, not run."""
+"""Probe v9: probe v7's two 6000-step BC recipes on the taut expert's labels, probe v8's
+DAgger rounds from the velocity-free one, and the label-consistency figures. The `toolkit`
+calls are recorded, not run."""
 
 import json
 
@@ -13,7 +14,7 @@ FIGURES = {
 }
 
 
-def test_the_bc_arms_are_probe_v7s_recipes(tmp_path, monkeypatch):
+def test_the_arms_are_probe_v7s_and_probe_v8s_recipes(tmp_path, monkeypatch):
     (tmp_path / "consistency.json").write_text(json.dumps(FIGURES))  # cached: not measured
     calls, evals = [], []
     monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
@@ -23,14 +24,27 @@ def test_the_bc_arms_are_probe_v7s_recipes(tmp_path, monkeypatch):
     monkeypatch.setattr(study, "toolkit", lambda out, *args: v7.append(args))
     for chain in ("bc-long", "bc-vel-long"):
         probe_v7.build_bc(tmp_path, chain, SCALE, ["--workers", "1"])
-    assert calls == v7  # the same commands: only the expert's code differs
+    # The same commands as probe v7's, then probe v8's: only the expert's code differs.
+    probe_v7.build_bc(tmp_path, "bc-long", SCALE, ["--workers", "1"])  # resumed: skipped
+    free = tmp_path / "demos-free-columns-cylinders"
+    w = ["--workers", "1"]
+    study.dagger_rounds(
+        tmp_path, tmp_path / "bc-long-s0", free, SCALE, 0, w, name="dagger-taut-long"
+    )
+    assert calls == v7
     pretrains = [c for c in calls if c[0] == "pretrain"]
-    assert [_flag(c, "--steps") for c in pretrains] == ["6000", "6000"]
+    assert [_flag(c, "--steps") for c in pretrains] == ["6000", "6000", "6000"]
+    daggers = [c for c in calls if c[0] == "dagger"]
+    assert [_flag(c, "--velocity-gain") for c in daggers] == ["0.0"] * len(SCALE.rounds)
+    assert _flag(daggers[0], "--init") == str(tmp_path / "bc-long-s0")
+    last = str(tmp_path / f"dagger-taut-long-s0-r{len(SCALE.rounds)}")
     assert evals == [
         ("straight", "straight"),
         ("expert", "expert"),
         ("bc-taut-long", str(tmp_path / "bc-long-s0")),
         ("bc-taut-vel-long", str(tmp_path / "bc-vel-long-s0")),
+        ("dagger-taut-long", last),
+        ("dagger-taut-long-it2", str(tmp_path / "dagger-taut-long-s0-r1")),
     ]
 
 
@@ -59,3 +73,31 @@ def test_the_probe_writes_consistency_and_probe_v7s_reference_rows(tmp_path):
     assert "- bc-taut-long: step 6000, 0.0020, 0.0040 (0.0022, 0.0046)" in text
     data = json.loads((docs / "probe_v9.json").read_text())
     assert data["consistency"] == FIGURES
+    assert "curve" not in text  # no DAgger round has run
+
+
+def test_the_dagger_curve_sits_beside_probe_v8s(tmp_path):
+    (tmp_path / "consistency.json").write_text(json.dumps(FIGURES))
+    for arm, wins in (("straight", 1), ("bc-taut-long", 3), ("dagger-taut-long-it2", 2),
+                      ("dagger-taut-long", 4)):  # fmt: skip
+        _eval(tmp_path, arm, wins)
+    run = tmp_path / "dagger-taut-long-s0-r1"
+    run.mkdir()
+    rows = [{"iteration": i, "learner_success": x} for i, x in ((1, 0.5), (2, 0.75))]
+    (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    v8 = {
+        "curve": {"0": 0.64, "2": 0.71, "3": 0.62},
+        "learner_success": {"dagger-long": {"1": [0.6]}},
+    }
+    (docs / "probe_v8.json").write_text(json.dumps(v8))
+    text = probe_v9.write_probe(tmp_path, docs, SCALE).read_text()
+    table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
+    assert "dagger-taut-long" in table and "dagger-taut-long-it2" not in table
+    assert "- iteration 0: 75% (64%)" in text and "- iteration 2: 50% (71%)" in text
+    assert "- iteration 3: 100% (62%)" in text
+    assert "per DAgger iteration: 50%, 75% (probe v8: 60%)" in text
+    data = json.loads((docs / "probe_v9.json").read_text())
+    assert data["curve"] == {"0": 0.75, "2": 0.5, "3": 1.0}
+    assert data["learner_success"]["dagger-taut-long"] == {"1": [0.5, 0.75]}
