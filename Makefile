@@ -50,8 +50,8 @@ probe-v7: $(STAMP)
 probe-v8: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v8
 
-# Probe v9 (out/probe-v9, about 60 min; resumes): label consistency with taut expert plans,
-# and probe v7's 6000-step BC recipes on their labels. docs/probe_v9.md.
+# Probe v9 (out/probe-v9, about 115 min; resumes): label consistency with taut expert plans,
+# probe v7's 6000-step BC recipes and probe v8's DAgger rounds on their labels. docs/probe_v9.md.
 probe-v9: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v9
 

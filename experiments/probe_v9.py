@@ -17,7 +17,7 @@ Arms (seed 0):
                     relabelling with the taut expert: probe v8's `dagger-long` on taut labels
   dagger-taut-long-itN  dagger-taut-long after round 1 and 2 (held-out only): the curve
 
-    python -m experiments.probe_v9   # about 90 min on 2 cores; it resumes
+    python -m experiments.probe_v9   # about 115 min on 2 cores; it resumes
 """
 
 from __future__ import annotations

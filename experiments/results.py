@@ -418,6 +418,11 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v9.md`](probe_v9.md): taut expert plans make labels consistent (median",
+        "  disagreement 0.004, 95th percentile 0.048 action units, against 0.085 and 0.40) but",
+        "  do not lift unseen shapes. On seed 0, BC at 6000 steps flies 60% held-out against 64%",
+        "  (train/columns 65% against 45%), DAgger from it ends at 62% against 64%, and BC with",
+        "  the velocity term falls to 33% against 70%.",
         "- [`probe_v8.md`](probe_v8.md): DAgger from probe v7's 6000-step BC. On seed 0,",
         "  held-out success goes 64% (BC) -> 71% -> 62% -> 64% over the rounds (this study's",
         "  DAgger also ends at 64% on seed 0, from a 22% BC); fine-tuning on top flies 67% with",
