@@ -115,7 +115,10 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "",
         f"Success, seed 0, {s.eval_episodes} episodes per row (Wilson 95% interval). Each BC "
         "arm is probe v7's arm of the same recipe (100 `columns` + 100 `cylinders` DART "
-        "flights, 6000 steps of 64, cosine rate from 3e-4) on the taut expert's labels. "
+        "flights, 6000 steps of 64, cosine rate from 3e-4) on the taut expert's labels; "
+        f"`{DAGGER}` runs probe v8's DAgger rounds ({len(s.rounds)} rounds, "
+        f"{s.round_ends()[-1]} iterations of {s.dagger_episodes} learner flights on new "
+        f"`cylinders` scenes, relabelled by the taut expert) from `{DAGGER_START}`. "
         "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
         *table,
