@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolkit.sim.geometry import clearance
+from toolkit.sim.geometry import clearance, obstacle_distances
 from toolkit.sim.scene import Obstacle
 
 SLACK = 0.02  # m beyond the probe radius: chords between points sag towards a surface
@@ -68,7 +68,9 @@ def tighten(
     u = (b - a) / max(np.linalg.norm(b - a), 1e-9)
     dense = np.concatenate([resample(p, 200) for p in x])
     stray = np.linalg.norm((dense - a) - np.outer((dense - a) @ u, u), axis=1).max()
-    obstacles = [ob for ob in obstacles if clearance([ob], dense, False).min() < keep + stray + 1.0]
+    if obstacles:  # one call for all of them (the distance function groups by type)
+        near = obstacle_distances(obstacles, dense).min(axis=0) < keep + stray + 1.0
+        obstacles = [ob for ob, n in zip(obstacles, near, strict=True) if n]
     for spacing in spacings:
         n = max(3, int(np.ceil(max(_length(p) for p in x) / spacing)) + 1)
         chains = _relax(
