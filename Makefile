@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -54,6 +54,11 @@ probe-v8: $(STAMP)
 # probe v7's 6000-step BC recipes and probe v8's DAgger rounds on their labels. docs/probe_v9.md.
 probe-v9: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v9
+
+# Probe v10 (out/probe-v10, about 100 min; resumes): probe v9's velocity-free BC on four
+# times the training flights, at the same and at twice the steps. docs/probe_v10.md.
+probe-v10: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v10
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

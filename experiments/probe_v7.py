@@ -30,12 +30,12 @@ from pathlib import Path
 from experiments.probes import probe_main
 from experiments.results import (
     compute_spent,
+    final_losses,
     minutes_line,
     probe_table,
     write_probe_docs,
 )
 from experiments.study import ROOT, SHIPPED, SUITES, Scale, collect_demos, evaluate, pretrain
-from toolkit.agents.checkpoint import read_metrics
 
 SEED = 0
 VELOCITY_GAIN = 0.5  # the shipped policy's labels
@@ -93,15 +93,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "demo episodes:",
         "",
     ]
-    losses = {}
-    for arm in CHAINS:
-        rows = [m for m in read_metrics(out / f"{arm}-s{SEED}") if "val_loss" in m]
-        if rows:
-            losses[arm] = {k: rows[-1][k] for k in ("step", "train_loss", "val_loss")}
-            lines.append(
-                f"- {arm}: step {rows[-1]['step']}, {rows[-1]['train_loss']:.4f}, "
-                f"{rows[-1]['val_loss']:.4f}"
-            )
+    losses = final_losses(out, {arm: f"{arm}-s{SEED}" for arm in CHAINS})
+    for arm, m in losses.items():
+        lines.append(f"- {arm}: step {m['step']}, {m['train_loss']:.4f}, {m['val_loss']:.4f}")
     minutes = compute_spent(out)
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
     data = {"arms": arms, "losses": losses, "minutes": minutes}

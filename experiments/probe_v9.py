@@ -35,6 +35,7 @@ from experiments.results import (
     ROW_ORDER,
     compute_spent,
     dagger_curve,
+    final_losses,
     learner_success,
     marked_cell,
     minutes_line,
@@ -42,7 +43,6 @@ from experiments.results import (
     write_probe_docs,
 )
 from experiments.study import ROOT, SUITES, Scale, dagger_rounds, evaluate
-from toolkit.agents.checkpoint import read_metrics
 from toolkit.collect.planner import PlannerConfig
 
 # arm -> the probe v7 chain it rebuilds on taut labels
@@ -124,7 +124,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         *table,
         *reference(docs, arms["straight"]["rows"]),
     ]
-    losses = final_losses(out)
+    losses = final_losses(out, {arm: f"{chain}-s{SEED}" for arm, chain in CHAINS.items()})
     old = _probe_v7(docs).get("losses", {})
     lines += ["", "BC loss (MSE to the expert's label) at the last step: training batches, "
               "held-out demo episodes (probe v7's run of the recipe in brackets):", ""]  # fmt: skip
@@ -176,16 +176,6 @@ def reference(docs: Path, straight: dict) -> list[str]:
                 f"| {chain} (v7) | " + " | ".join(cells) + f" | {100 * np.mean(held):.0f}% |"
             )
     return lines
-
-
-def final_losses(out: Path) -> dict[str, dict]:
-    """Each BC arm's last validation row of metrics.jsonl."""
-    losses = {}
-    for arm, chain in CHAINS.items():
-        rows = [m for m in read_metrics(out / f"{chain}-s{SEED}") if "val_loss" in m]
-        if rows:
-            losses[arm] = {k: rows[-1][k] for k in ("step", "train_loss", "val_loss")}
-    return losses
 
 
 def _probe_v7(docs: Path) -> dict:

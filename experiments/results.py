@@ -250,6 +250,17 @@ def dagger_curve(out: Path, ends: list[int], start: str, arm: str) -> dict[int, 
     return curve
 
 
+def final_losses(out: Path, runs: dict[str, str]) -> dict[str, dict]:
+    """arm -> the last validation row (step, train_loss, val_loss) of its BC run's
+    metrics.jsonl, for each arm in `runs` (arm -> run directory name) that has one."""
+    losses = {}
+    for arm, run in runs.items():
+        rows = [m for m in read_metrics(out / run) if "val_loss" in m]
+        if rows:
+            losses[arm] = {k: rows[-1][k] for k in ("step", "train_loss", "val_loss")}
+    return losses
+
+
 def minutes_line(minutes: dict[str, float], what: str) -> str:
     """'what: eval 2.0, dagger 1.0; 3 in all.' from compute_spent's minutes."""
     spent = ", ".join(f"{k} {v:.1f}" for k, v in minutes.items())

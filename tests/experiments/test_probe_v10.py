@@ -1,0 +1,64 @@
+"""Probe v10: probe v9's velocity-free BC recipe on four times the training flights. The
+`toolkit` calls are recorded, not run."""
+
+import json
+
+from experiments import probe_v10, study
+from tests.experiments.test_probe_v5 import SCALE, _flag
+from tests.experiments.test_results import _eval
+
+
+def test_the_arms_train_on_four_collections_per_family(tmp_path, monkeypatch):
+    calls, evals = [], []
+    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
+    monkeypatch.setattr(probe_v10, "evaluate", lambda out, arm, seed, p, *_: evals.append((arm, p)))
+    probe_v10.run_probe(tmp_path, SCALE, workers=1)
+    collects = [c for c in calls if c[0] == "collect"]
+    flown = {(_flag(c, "--family"), _flag(c, "--seed")) for c in collects}
+    assert flown == {(f, str(k)) for f in ("columns", "cylinders") for k in range(4)}
+    assert {_flag(c, "--velocity-gain") for c in collects} == {"0.0"}
+    assert {_flag(c, "--episodes") for c in collects} == {str(SCALE.demos_per_family)}
+    # Seed 0's collections are probe v9's (the same names and flags), so the data grows.
+    assert str(tmp_path / "demos-free-columns") in {_flag(c, "--out") for c in collects}
+    merge = next(c for c in calls if c[:2] == ("dataset", "merge"))
+    assert merge[2] == str(tmp_path / "demos-free-x4") and len(merge) == 3 + 8
+    pretrains = [c for c in calls if c[0] == "pretrain"]
+    assert [_flag(c, "--steps") for c in pretrains] == ["6000", "12000"]
+    assert {_flag(c, "--dataset") for c in pretrains} == {str(tmp_path / "demos-free-x4")}
+    assert {_flag(c, "--schedule") for c in pretrains} == {"cosine"}
+    assert evals == [
+        ("straight", "straight"),
+        ("expert", "expert"),
+        ("bc-taut-x4", str(tmp_path / "bc-taut-x4-s0")),
+        ("bc-taut-x4-long", str(tmp_path / "bc-taut-x4-long-s0")),
+    ]
+
+
+def test_the_probe_writes_probe_v9s_row_and_losses_beside_its_own(tmp_path):
+    for arm, wins in (("straight", 1), ("expert", 4), ("bc-taut-x4", 3)):
+        _eval(tmp_path, arm, wins)
+    data = tmp_path / "demos-free-x4" / "meta"
+    data.mkdir(parents=True)
+    (data / "info.json").write_text(json.dumps({"total_frames": 61234}))
+    run = tmp_path / "bc-taut-x4-s0"
+    run.mkdir()
+    row = {"step": 6000, "train_loss": 0.002, "val_loss": 0.004}
+    (run / "metrics.jsonl").write_text(json.dumps({"step": 10}) + "\n" + json.dumps(row) + "\n")
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    rows = {"heldout/boxes": {"episodes": 20, "success_rate": 0.5, "success_ci": [0.3, 0.7]}}
+    loss = {"step": 6000, "train_loss": 0.0031, "val_loss": 0.0044}
+    v9 = {"arms": {"bc-taut-long": {"rows": rows}}, "losses": {"bc-taut-long": loss}}
+    (docs / "probe_v9.json").write_text(json.dumps(v9))
+    text = probe_v10.write_probe(tmp_path, docs, SCALE).read_text()
+    table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
+    assert {"straight", "expert", "bc-taut-x4", "bc-taut-long (v9)"} <= set(table)
+    assert "bc-taut-x4-long" not in table  # not run yet
+    assert table["bc-taut-x4"].endswith("| 75% |")
+    # boxes: probe v9's 50% beats this run's straight line (1 of 4).
+    assert "**50% [30, 70]**" in table["bc-taut-long (v9)"]
+    assert "(61234 frames)" in text and "400 `columns` + 400 `cylinders`" in text
+    assert "- bc-taut-x4: step 6000, 0.0020, 0.0040 (0.0031, 0.0044)" in text
+    written = json.loads((docs / "probe_v10.json").read_text())
+    assert written["frames"] == 61234 and set(written["losses"]) == {"bc-taut-x4"}
+    assert written["arms"]["bc-taut-x4"]["rows"]["heldout/boxes"]["success_rate"] == 0.75
