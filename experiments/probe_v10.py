@@ -1,19 +1,26 @@
-"""Probe v10 (issue 13): does more training data lift unseen shapes? With consistent labels
-(probe v9) BC and DAgger still plateau at about 60-72% held-out, and the anchors train on
-about 100k frames where probe v9's BC had 15.7k (200 DART flights). Here probe v9's
-`bc-taut-long` recipe is rerun on four times as many flights of the same two training
-families, once with the same steps (so data is the one change; a quarter of the epochs)
-and once with twice the steps. The new flights are collections with seeds 1-3 beside
-probe v9's seed 0, so they fly new `columns` and `cylinders` scenes; no held-out shape is
-trained on; every arm flies the same suite scenes as probe v9's and the study's.
+"""Probe v10 (issue 13): more training data, or labels with more room? With consistent
+labels (probe v9) BC and DAgger still plateau at about 60-72% held-out, and nearly every
+miss is a collision. Two levers are tried on probe v9's `bc-taut-long` recipe:
+- Data. The anchors train on about 100k frames where probe v9's BC had 15.7k (200 DART
+  flights). Here BC gets four times as many flights of the same two training families
+  (collections with seeds 1-3 beside probe v9's seed 0, so new `columns` and `cylinders`
+  scenes), once with the same steps (data the one change, a quarter of the epochs) and
+  once with twice the steps.
+- Room. The expert passes obstacles with 0.14-0.17 m to spare (its lines of sight keep
+  0.12 m; the plan 0.2 m), so a learner that errs by a few centimetres hits them. Here
+  the labels come from an expert that plans 0.35 m out (`--expert-margin 0.35`; lines of
+  sight 0.27 m), on probe v9's 200 flights' scenes.
+No held-out shape is trained on; every arm flies the same suite scenes as probe v9's and
+the study's.
 
 Arms (seed 0; velocity-free taut-expert labels, cosine rate from 3e-4, batches of 64):
   straight          the obstacle-blind line: the floor on these scenes
-  expert            the taut-plan expert itself (the labels' source; the ceiling)
+  expert            the default taut-plan expert (the labels' source but for bc-taut-wide)
   bc-taut-x4        400 `columns` + 400 `cylinders` flights, 6000 steps
-  bc-taut-x4-long   the same data, 12000 steps
+  bc-taut-wide      100 + 100 flights, labels from the 0.35 m expert, 6000 steps
+  bc-taut-x4-long   bc-taut-x4's data, 12000 steps
 
-    python -m experiments.probe_v10   # about 100 min on 2 cores; it resumes
+    python -m experiments.probe_v10   # about 130 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -37,11 +44,15 @@ from experiments.results import (
 )
 from experiments.study import ROOT, SUITES, Scale, collect_demos, evaluate, pretrain
 
-COPIES = 4  # collections per family (seeds 0..3): four times probe v9's flights
 FAMILIES = ("columns", "cylinders")
-DEMOS = f"demos-free-x{COPIES}"
-STEPS = {"bc-taut-x4": 6000, "bc-taut-x4-long": 12000}  # arm -> BC steps
-ARMS = ("straight", "expert", *STEPS)
+WIDE = 0.35  # m: bc-taut-wide's expert margin
+# arm -> (collections per family, the expert's margin, BC steps), the most telling first
+ARMS_BC = {
+    "bc-taut-x4": (4, 0.2, 6000),
+    "bc-taut-wide": (1, WIDE, 6000),
+    "bc-taut-x4-long": (4, 0.2, 12000),
+}
+ARMS = ("straight", "expert", *ARMS_BC)
 REFERENCE = "bc-taut-long"  # probe v9's arm: the same recipe on seed 0's flights alone
 
 
@@ -49,40 +60,56 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     w = ["--workers", str(workers)]
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
     evaluate(out, "expert", SEED, "expert", SUITES, s, workers)
-    for arm in STEPS:
+    for arm in ARMS_BC:
         evaluate(out, arm, SEED, str(build_bc(out, arm, s, w)), SUITES, s, workers)
 
 
+def demos_of(arm: str) -> tuple[str, str]:
+    """(the merged dataset's name, its collections' prefix) for an arm's demos."""
+    copies, margin, _ = ARMS_BC[arm]
+    if margin == Scale.expert_margin:
+        return f"demos-free-x{copies}", "demos-free"
+    return "demos-wide", "demos-wide"
+
+
 def build_bc(out: Path, arm: str, s: Scale, w: list[str]) -> Path:
-    parts = tuple((family, k) for family in FAMILIES for k in range(COPIES))
-    labels = replace(s, velocity_gain=0.0)
-    demos = collect_demos(out, DEMOS, parts, labels, w, prefix="demos-free")
-    recipe = replace(s, bc_steps=STEPS[arm], bc_schedule="cosine")
+    copies, margin, steps = ARMS_BC[arm]
+    parts = tuple((family, k) for family in FAMILIES for k in range(copies))
+    labels = replace(s, velocity_gain=0.0, expert_margin=margin)
+    name, prefix = demos_of(arm)
+    demos = collect_demos(out, name, parts, labels, w, prefix=prefix)
+    recipe = replace(s, bc_steps=steps, bc_schedule="cosine")
     return pretrain(out, out / f"{arm}-s{SEED}", demos, recipe, SEED)
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arms, table = probe_table(out, ARMS)
-    frames = _frames(out / DEMOS)
     v9 = _read(docs / "probe_v9.json")
+    frames = {arm: _frames(out / demos_of(arm)[0]) for arm in ARMS_BC}
     lines = [
-        "# Probe v10: four times the training flights",
+        "# Probe v10: more training flights, or labels with more room",
         "",
         "Written by `python -m experiments.probe_v10` from a real run on a 2-core CPU.",
         "",
-        f"Success, seed 0, {s.eval_episodes} episodes per row (Wilson 95% interval). Each BC "
-        f"arm is probe v9's `{REFERENCE}` recipe (velocity-free taut-expert labels, DART "
-        f"noise {s.noise}, cosine rate from {s.bc_lr}, batches of 64) on "
-        f"{COPIES * s.demos_per_family} `columns` + {COPIES * s.demos_per_family} `cylinders` "
-        f"flights ({frames or '?'} frames) instead of {s.demos_per_family} + "
-        f"{s.demos_per_family}; steps: "
-        + ", ".join(f"`{a}` {n}" for a, n in STEPS.items())
-        + ". **Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
+        f"Each BC arm is probe v9's `{REFERENCE}` recipe ({s.demos_per_family} `columns` + "
+        f"{s.demos_per_family} `cylinders` DART flights at noise {s.noise}, velocity-free "
+        f"taut-expert labels, 6000 steps of 64, cosine rate from {s.bc_lr}) with:",
+        "",
+        "| arm | flights | frames | expert margin (m) | BC steps |",
+        "|---|---|---|---|---|",
+        *(
+            f"| {arm} | {2 * copies * s.demos_per_family} | {frames[arm] or '?'} | {margin} "
+            f"| {steps} |"
+            for arm, (copies, margin, steps) in ARMS_BC.items()
+        ),
+        "",
+        f"Success, seed 0, {s.eval_episodes} episodes per row (Wilson 95% interval). "
+        "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
         *table,
         *reference(v9, arms["straight"]["rows"]),
     ]
-    losses = final_losses(out, {arm: f"{arm}-s{SEED}" for arm in STEPS})
+    losses = final_losses(out, {arm: f"{arm}-s{SEED}" for arm in ARMS_BC})
     old = v9.get("losses", {}).get(REFERENCE)
     lines += ["", "BC loss (MSE to the expert's label) at the last step: training batches, "
               f"held-out demo episodes (probe v9's `{REFERENCE}` in brackets):", ""]  # fmt: skip
@@ -96,8 +123,8 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
 
 
 def reference(v9: dict, straight: dict) -> list[str]:
-    """Probe v9's run of the recipe on a quarter of the flights, as it recorded it (the
-    same suite scenes), marked against this run's straight line."""
+    """Probe v9's run of the recipe, as it recorded it (the same suite scenes), marked
+    against this run's straight line."""
     rows = v9.get("arms", {}).get(REFERENCE, {}).get("rows", {})
     if not rows:
         return []
@@ -105,7 +132,7 @@ def reference(v9: dict, straight: dict) -> list[str]:
     held = [v["success_rate"] for r, v in rows.items() if r.startswith("heldout/")]
     return [
         "",
-        f"Probe v9's `{REFERENCE}` (seed 0's flights alone, 6000 steps):",
+        f"Probe v9's `{REFERENCE}` (200 flights, the default expert margin, 6000 steps):",
         "",
         "| arm | " + " | ".join(ROW_ORDER) + " | held-out mean |",
         "|---|" + "---|" * (len(ROW_ORDER) + 1),

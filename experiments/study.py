@@ -59,6 +59,7 @@ class Scale:
     demos_per_family: int = 100
     noise: float = 0.15
     velocity_gain: float = 0.0
+    expert_margin: float = 0.2  # m; toolkit's default (PlannerConfig.margin)
     bc_steps: int = 3000
     bc_lr: float = 3e-4
     bc_schedule: str = "cosine"  # warm-up, then decay to 0 at bc_steps; or "constant"
@@ -150,10 +151,18 @@ def dagger_rounds(
                 "--iterations", str(r.iterations), "--episodes", str(s.dagger_episodes),
                 "--fallback-step", str(r.fallback_step), "--steps", str(r.steps),
                 "--lr", str(s.dagger_lr), "--schedule", "cosine", "--keep", "last",
-                "--velocity-gain", str(s.velocity_gain), "--family", family,
+                "--velocity-gain", str(s.velocity_gain), *margin_flag(s), "--family", family,
                 "--eval-episodes", "0", "--seed", str(seed + 10 * (k - 1)), *w)  # fmt: skip
         policy, data = run, run / f"iter-{r.iterations}" / "aggregate"
     return policy
+
+
+def margin_flag(s: Scale) -> list[str]:
+    """The expert's margin flag where it is not the default, so the commands of runs made
+    before it existed stay the same (and resume)."""
+    return (
+        [] if s.expert_margin == Scale.expert_margin else ["--expert-margin", str(s.expert_margin)]
+    )
 
 
 def online_flags(s: Scale, seed: int) -> list[str]:
@@ -198,7 +207,8 @@ def collect_demos(
             part = out / (f"{prefix}-{family}" if seed == 0 else f"{prefix}-{family}-seed{seed}")
             toolkit(out, "collect", "--family", family, "--episodes", str(s.demos_per_family),
                     "--out", str(part), "--action-noise", str(s.noise), "--seed", str(seed),
-                    "--velocity-gain", str(s.velocity_gain), "--image", image, *w)  # fmt: skip
+                    "--velocity-gain", str(s.velocity_gain), *margin_flag(s), "--image", image,
+                    *w)  # fmt: skip
             paths.append(str(part))
         toolkit(out, "dataset", "merge", str(merged), *paths)
     return merged

@@ -49,6 +49,7 @@ COLLECT_FLAGS = (
     "action_noise",
     "image",
     "velocity_gain",
+    "expert_margin",
 )
 EVAL_FLAGS = ("workers", "camera", "max_episode_steps", "videos")
 DAGGER_FLAGS = (
@@ -60,6 +61,7 @@ DAGGER_FLAGS = (
     "workers",
     "seed",
     "velocity_gain",
+    "expert_margin",
 )
 DEMO_FLAGS = (
     "expert_episodes",
@@ -179,6 +181,8 @@ def build_parser() -> argparse.ArgumentParser:
             "labels stay clean",
             "velocity_gain": "the expert label's velocity-error term: 0.5 suits BC, 0 suits "
             "DAgger (use the same value for its demos and `toolkit dagger`)",
+            "expert_margin": "m beyond the drone's radius that the expert's plan keeps from "
+            "obstacles (its lines of sight 0.08 m less; the default where no path)",
         },
     )
     backend_args(collect)
@@ -299,6 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
         helps={
             "episodes": "learner flights per iteration",
             "velocity_gain": "the relabelling expert's, as the demos were collected with",
+            "expert_margin": "the relabelling expert's, as the demos were collected with",
         },
     )
     bc_args(dag, dd.bc)

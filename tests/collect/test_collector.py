@@ -244,3 +244,16 @@ def test_velocity_gain_zero_labels_ignore_velocity(tmp_path, tiny_dataset):
     assert np.linalg.norm(gained, axis=1).std() > 0.01
     with pytest.raises(CollectError, match="velocity_gain"):  # not into the same --out
         collect(CollectConfig(episodes=1, **{**TINY, "block_size": 1}), tmp_path / "v0")
+
+
+def test_expert_margin_is_part_of_the_content_and_the_card(tmp_path, tiny_dataset):
+    cfg = CollectConfig(episodes=1, **{**TINY, "block_size": 1}, expert_margin=0.35)
+    assert cfg.content_key()["expert_margin"] == 0.35
+    assert "expert_margin" not in CollectConfig(episodes=1).content_key()  # old runs resume
+    collect(cfg, tmp_path / "wide", progress=False)
+    card = (tmp_path / "wide" / "README.md").read_text()
+    assert "drone radius + 0.35 m (default where no path)" in card
+    wide, default = FrameStore.load(tmp_path / "wide"), FrameStore.load(tiny_dataset)
+    assert not np.array_equal(wide.expert_actions[:5], default.expert_actions[:5])
+    with pytest.raises(CollectError, match="expert_margin"):  # not into the same --out
+        collect(CollectConfig(episodes=1, **{**TINY, "block_size": 1}), tmp_path / "wide")

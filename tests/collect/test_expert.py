@@ -67,6 +67,36 @@ def test_flight_keeps_clear_of_obstacles(env):
         assert worst > env.drone.radius + 0.05, (scene.name, worst)
 
 
+def test_a_wider_margin_flies_further_out_and_falls_back_where_no_path_fits(env):
+    from toolkit.collect.expert import make_expert, with_margin
+    from toolkit.sim.geometry import clearance
+    from toolkit.utils.errors import ConfigError
+
+    default = PlannerConfig(), ExpertConfig()
+    assert with_margin(*default, PlannerConfig().margin) == default
+    scene = sample_scene("columns", 8)
+    worst = {}
+    for margin in (0.2, 0.35):
+        planner, expert = with_margin(*default, margin)
+        assert (planner.margin, expert.sight_margin) == (margin, round(margin - 0.08, 6))
+        pilot = make_expert(scene, planner=planner, expert=expert)
+        assert pilot.planner.margin == margin
+        obs, info = env.reset(options={"scene": scene})
+        positions, done = [info["position"]], False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(pilot.act(obs))
+            positions.append(info["position"])
+            done = terminated or truncated
+        assert info["success"]
+        worst[margin] = clearance(scene.obstacles, np.array(positions), ground=False).min()
+    assert worst[0.35] > worst[0.2] + 0.05 and worst[0.35] > env.drone.radius + 0.2, worst
+    # No probe of 3 m fits the arena: the default margin plans instead, with its sight.
+    pilot = make_expert(scene, planner=with_margin(*default, 3.0)[0], expert=ExpertConfig())
+    assert (pilot.planner.margin, pilot.cfg.sight_margin) == (0.2, 0.12)
+    with pytest.raises(ConfigError, match="must exceed 0.08 m, got 0.05"):
+        with_margin(*default, 0.05)
+
+
 def test_label_is_a_function_of_the_state():
     """No path clock: the same state gets the same label, in any order, from a new expert."""
     from toolkit.collect.expert import make_expert

@@ -1,5 +1,5 @@
-"""Probe v10: probe v9's velocity-free BC recipe on four times the training flights. The
-`toolkit` calls are recorded, not run."""
+"""Probe v10: probe v9's velocity-free BC recipe on four times the training flights, and
+on labels from an expert with a wider margin. The `toolkit` calls are recorded, not run."""
 
 import json
 
@@ -8,29 +8,43 @@ from tests.experiments.test_probe_v5 import SCALE, _flag
 from tests.experiments.test_results import _eval
 
 
-def test_the_arms_train_on_four_collections_per_family(tmp_path, monkeypatch):
+def test_the_arms_change_the_data_or_the_margin_only(tmp_path, monkeypatch):
     calls, evals = [], []
     monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
     monkeypatch.setattr(probe_v10, "evaluate", lambda out, arm, seed, p, *_: evals.append((arm, p)))
     probe_v10.run_probe(tmp_path, SCALE, workers=1)
     collects = [c for c in calls if c[0] == "collect"]
-    flown = {(_flag(c, "--family"), _flag(c, "--seed")) for c in collects}
-    assert flown == {(f, str(k)) for f in ("columns", "cylinders") for k in range(4)}
     assert {_flag(c, "--velocity-gain") for c in collects} == {"0.0"}
     assert {_flag(c, "--episodes") for c in collects} == {str(SCALE.demos_per_family)}
-    # Seed 0's collections are probe v9's (the same names and flags), so the data grows.
-    assert str(tmp_path / "demos-free-columns") in {_flag(c, "--out") for c in collects}
-    merge = next(c for c in calls if c[:2] == ("dataset", "merge"))
-    assert merge[2] == str(tmp_path / "demos-free-x4") and len(merge) == 3 + 8
-    pretrains = [c for c in calls if c[0] == "pretrain"]
-    assert [_flag(c, "--steps") for c in pretrains] == ["6000", "12000"]
-    assert {_flag(c, "--dataset") for c in pretrains} == {str(tmp_path / "demos-free-x4")}
-    assert {_flag(c, "--schedule") for c in pretrains} == {"cosine"}
+    default = {
+        (_flag(c, "--family"), _flag(c, "--seed")) for c in collects if "--expert-margin" not in c
+    }
+    assert default == {(f, str(k)) for f in ("columns", "cylinders") for k in range(4)}
+    wide = [c for c in collects if "--expert-margin" in c]
+    assert {
+        (_flag(c, "--family"), _flag(c, "--seed"), _flag(c, "--expert-margin")) for c in wide
+    } == {
+        ("columns", "0", "0.35"),
+        ("cylinders", "0", "0.35"),
+    }
+    # Seed 0's default collections are probe v9's (the same names and flags), so the data
+    # grows; the wide ones fly the same scenes under their own names.
+    outs = {_flag(c, "--out") for c in collects}
+    assert {str(tmp_path / "demos-free-columns"), str(tmp_path / "demos-wide-columns")} <= outs
+    merges = {c[2]: c[3:] for c in calls if c[:2] == ("dataset", "merge")}
+    assert len(merges[str(tmp_path / "demos-free-x4")]) == 8
+    assert len(merges[str(tmp_path / "demos-wide")]) == 2
+    pretrains = {_flag(c, "--out"): c for c in calls if c[0] == "pretrain"}
+    want = {"bc-taut-x4": ("6000", "demos-free-x4"), "bc-taut-wide": ("6000", "demos-wide"),
+            "bc-taut-x4-long": ("12000", "demos-free-x4")}  # fmt: skip
+    for arm, (steps, data) in want.items():
+        c = pretrains[str(tmp_path / f"{arm}-s0")]
+        assert (_flag(c, "--steps"), _flag(c, "--dataset")) == (steps, str(tmp_path / data))
+        assert _flag(c, "--schedule") == "cosine" and _flag(c, "--lr") == str(SCALE.bc_lr)
     assert evals == [
         ("straight", "straight"),
         ("expert", "expert"),
-        ("bc-taut-x4", str(tmp_path / "bc-taut-x4-s0")),
-        ("bc-taut-x4-long", str(tmp_path / "bc-taut-x4-long-s0")),
+        *((arm, str(tmp_path / f"{arm}-s0")) for arm in want),
     ]
 
 
@@ -51,14 +65,16 @@ def test_the_probe_writes_probe_v9s_row_and_losses_beside_its_own(tmp_path):
     v9 = {"arms": {"bc-taut-long": {"rows": rows}}, "losses": {"bc-taut-long": loss}}
     (docs / "probe_v9.json").write_text(json.dumps(v9))
     text = probe_v10.write_probe(tmp_path, docs, SCALE).read_text()
-    table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
+    rates = [line for line in text.splitlines() if line[:2] == "| " and "%" in line]
+    table = {line.split(" | ")[0][2:]: line for line in rates}
     assert {"straight", "expert", "bc-taut-x4", "bc-taut-long (v9)"} <= set(table)
     assert "bc-taut-x4-long" not in table  # not run yet
     assert table["bc-taut-x4"].endswith("| 75% |")
     # boxes: probe v9's 50% beats this run's straight line (1 of 4).
     assert "**50% [30, 70]**" in table["bc-taut-long (v9)"]
-    assert "(61234 frames)" in text and "400 `columns` + 400 `cylinders`" in text
+    assert "| bc-taut-x4 | 800 | 61234 | 0.2 | 6000 |" in text
+    assert "| bc-taut-wide | 200 | ? | 0.35 | 6000 |" in text
     assert "- bc-taut-x4: step 6000, 0.0020, 0.0040 (0.0031, 0.0044)" in text
     written = json.loads((docs / "probe_v10.json").read_text())
-    assert written["frames"] == 61234 and set(written["losses"]) == {"bc-taut-x4"}
+    assert written["frames"]["bc-taut-x4"] == 61234 and set(written["losses"]) == {"bc-taut-x4"}
     assert written["arms"]["bc-taut-x4"]["rows"]["heldout/boxes"]["success_rate"] == 0.75

@@ -24,7 +24,8 @@ import numpy as np
 
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.bc import BCConfig, pretrain
-from toolkit.collect.expert import ExpertConfig
+from toolkit.collect.expert import ExpertConfig, with_margin
+from toolkit.collect.planner import PlannerConfig
 from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.sim.families import TRAIN_FAMILIES
 from toolkit.utils.backends import DEFAULT_BACKEND
@@ -50,6 +51,7 @@ class DaggerConfig:
     )
     backend: str = DEFAULT_BACKEND
     velocity_gain: float = ExpertConfig.velocity_gain  # the relabelling expert's: as the demos'
+    expert_margin: float = PlannerConfig.margin  # the relabelling expert's, as the demos'
     ray_address: str | None = None
 
     def __post_init__(self) -> None:
@@ -63,6 +65,7 @@ class DaggerConfig:
             raise ConfigError(
                 f"DaggerConfig.fallback_step must be >= 0, got {self.fallback_step!r}"
             )
+        with_margin(PlannerConfig(), ExpertConfig(), self.expert_margin)  # it checks the margin
         if self.family not in TRAIN_FAMILIES:
             raise ConfigError(
                 f"DaggerConfig.family must be a training family "
@@ -124,6 +127,7 @@ def dagger(
                 fallback_radius=radius,
                 image=image,
                 velocity_gain=cfg.velocity_gain,
+                expert_margin=cfg.expert_margin,
                 backend=cfg.backend,
                 ray_address=cfg.ray_address,
             ),

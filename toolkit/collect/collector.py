@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit.collect.expert import ExpertConfig
+from toolkit.collect.expert import ExpertConfig, with_margin
 from toolkit.collect.planner import PLANNERS, PlannerConfig
 from toolkit.collect.seeds import digest_scenes
 from toolkit.collect.worker import run_block
@@ -48,6 +48,7 @@ class CollectConfig:
     # The expert's velocity-error term: 0.5 suits BC, 0 (labels from position alone) DAgger;
     # demos and DAgger flights must use the same (docs/probe_v4.md).
     velocity_gain: float = ExpertConfig.velocity_gain
+    expert_margin: float = PlannerConfig.margin  # m beyond the drone's radius (with_margin)
     scenes: str | None = None  # a directory of scene specs instead of a family
     keep_failures: bool = False
     block_size: int = 10
@@ -69,7 +70,10 @@ class CollectConfig:
         require_choice(self, "planner", PLANNERS)
         require_choice(self, "camera", CAMERAS)
         require_choice(self, "image", IMAGES)
-        ExpertConfig(velocity_gain=self.velocity_gain)  # the expert checks its own gain
+        # the expert checks its own gain and margin
+        with_margin(
+            PlannerConfig(), ExpertConfig(velocity_gain=self.velocity_gain), self.expert_margin
+        )
         check_backend(self.backend, self.ray_address)
         if not (isinstance(self.fallback_radius, int | float) and self.fallback_radius >= 0):
             raise ConfigError(
@@ -90,6 +94,8 @@ class CollectConfig:
             key["image"] = self.image
         if self.velocity_gain != ExpertConfig.velocity_gain:
             key["velocity_gain"] = self.velocity_gain
+        if self.expert_margin != PlannerConfig.margin:
+            key["expert_margin"] = self.expert_margin
         if self.learner is not None:
             key["learner"] = self.learner
             key["fallback_radius"] = self.fallback_radius
@@ -277,7 +283,8 @@ def _card_rows(cfg: CollectConfig, result: dict) -> dict[str, str]:
         "scenes": source,
         "seed": f"{cfg.seed} (episode i uses `SeedSequence({cfg.seed}, spawn_key=(i,))`)",
         "planner": f"OMPL `{cfg.planner}`, probe radius = drone radius + "
-        f"{PlannerConfig().margin} m",
+        f"{cfg.expert_margin} m"
+        + ("" if cfg.expert_margin == PlannerConfig.margin else " (default where no path)"),
         "flown by": pilot
         + (f", executed-command noise {cfg.action_noise}" if cfg.action_noise else ""),
         "expert labels": f"velocity-error gain {cfg.velocity_gain}",

@@ -205,6 +205,23 @@ class PlanExpert:
         return clip_action(cmd / self.max_speed).astype(np.float32)
 
 
+# The default plan margin less the default sight margin: lines of sight may cut inside the
+# plan by this much, as the plan's corners are cut.
+SIGHT_GAP = PlannerConfig.margin - ExpertConfig.sight_margin
+
+
+def with_margin(
+    planner: PlannerConfig, expert: ExpertConfig, margin: float
+) -> tuple[PlannerConfig, ExpertConfig]:
+    """The configs of an expert that keeps `margin` m (beyond the drone's radius) from
+    obstacles: its plan at `margin`, its lines of sight `SIGHT_GAP` closer."""
+    if not (math.isfinite(margin) and margin > SIGHT_GAP):
+        raise ConfigError(f"the expert's margin must exceed {SIGHT_GAP:.2f} m, got {margin!r}")
+    return replace(planner, margin=margin), replace(
+        expert, sight_margin=round(margin - SIGHT_GAP, 6)
+    )
+
+
 def make_expert(
     scene: Scene,
     seed: int = 0,
@@ -214,8 +231,14 @@ def make_expert(
     drone: DroneConfig | None = None,
 ) -> PlanExpert | None:
     """Plan `scene` once and wrap the plan; None when OMPL finds no path. The same scene
-    and seed give the same expert in any process."""
+    and seed give the same expert in any process. A planner margin wider than the
+    default that leaves no path falls back to the default margin (the families guarantee
+    a corridor for that one only)."""
+    planner, expert = planner or PlannerConfig(), expert or ExpertConfig()
     plan = global_plan(scene, seed, planner, expert, drone)
+    if plan is None and planner.margin > PlannerConfig.margin:
+        planner, expert = with_margin(planner, expert, PlannerConfig.margin)
+        plan = global_plan(scene, seed, planner, expert, drone)
     if plan is None:
         return None
     return PlanExpert(scene, plan, max_speed, expert, planner, drone, seed)

@@ -10,7 +10,7 @@ import shutil
 import time
 from pathlib import Path
 
-from toolkit.collect.expert import ExpertConfig
+from toolkit.collect.expert import ExpertConfig, with_margin
 from toolkit.collect.planner import PlannerConfig
 from toolkit.collect.rollout import fly_expert
 from toolkit.collect.seeds import episode_seeds, scene_for
@@ -59,8 +59,11 @@ def run_block(cfg, block: int, shards: Path, scenes: list[Scene] | None) -> dict
     final = shards / f"block-{block:05d}"
     tmp = shards / f"block-{block:05d}.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
-    planner = PlannerConfig(planner=cfg.planner, max_checks=cfg.plan_checks)
-    expert = ExpertConfig(velocity_gain=cfg.velocity_gain)
+    planner, expert = with_margin(
+        PlannerConfig(planner=cfg.planner, max_checks=cfg.plan_checks),
+        ExpertConfig(velocity_gain=cfg.velocity_gain),
+        cfg.expert_margin,
+    )
     ds = None
     rows = []
     start = time.perf_counter()
