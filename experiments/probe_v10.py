@@ -16,6 +16,7 @@ the study's.
 Arms (seed 0; velocity-free taut-expert labels, cosine rate from 3e-4, batches of 64):
   straight          the obstacle-blind line: the floor on these scenes
   expert            the default taut-plan expert (the labels' source but for bc-taut-wide)
+  expert-wide       the 0.35 m expert: bc-taut-wide's labels' source
   bc-taut-x4        400 `columns` + 400 `cylinders` flights, 6000 steps
   bc-taut-wide      100 + 100 flights, labels from the 0.35 m expert, 6000 steps
   bc-taut-x4-long   bc-taut-x4's data, 12000 steps
@@ -52,7 +53,8 @@ ARMS_BC = {
     "bc-taut-wide": (1, WIDE, 6000),
     "bc-taut-x4-long": (4, 0.2, 12000),
 }
-ARMS = ("straight", "expert", *ARMS_BC)
+WIDE_ARM = "bc-taut-wide"
+ARMS = ("straight", "expert", "expert-wide", *ARMS_BC)
 REFERENCE = "bc-taut-long"  # probe v9's arm: the same recipe on seed 0's flights alone
 
 
@@ -62,6 +64,9 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     evaluate(out, "expert", SEED, "expert", SUITES, s, workers)
     for arm in ARMS_BC:
         evaluate(out, arm, SEED, str(build_bc(out, arm, s, w)), SUITES, s, workers)
+        if arm == WIDE_ARM:  # the ceiling of its labels
+            wide = replace(s, expert_margin=WIDE)
+            evaluate(out, "expert-wide", SEED, "expert", SUITES, wide, workers)
 
 
 def demos_of(arm: str) -> tuple[str, str]:

@@ -270,8 +270,9 @@ def evaluate(
     for suite in suites:
         where = out / "eval" / f"{arm}-{seed}" / suite
         if not (where / "results.json").exists():
-            print(f"+ eval {arm}-{seed} on {suite} (toolkit eval --policy {policy} "
-                  f"--suite {suite} --episodes {s.eval_episodes})", flush=True)  # fmt: skip
+            flags = " ".join([f"--suite {suite} --episodes {s.eval_episodes}", *margin_flag(s)])
+            print(f"+ eval {arm}-{seed} on {suite} (toolkit eval --policy {policy} {flags})",
+                  flush=True)  # fmt: skip
             start = time.perf_counter()
             cfg = EvalConfig(
                 policy=policy,
@@ -280,6 +281,7 @@ def evaluate(
                 workers=workers,
                 max_episode_steps=s.max_episode_steps,
                 videos=False,
+                expert_margin=s.expert_margin,
             )
             run_eval(cfg, where)
             log_compute(out, "eval", where, start)

@@ -51,7 +51,7 @@ COLLECT_FLAGS = (
     "velocity_gain",
     "expert_margin",
 )
-EVAL_FLAGS = ("workers", "camera", "max_episode_steps", "videos")
+EVAL_FLAGS = ("workers", "camera", "max_episode_steps", "videos", "expert_margin")
 DAGGER_FLAGS = (
     "iterations",
     "episodes",
@@ -325,7 +325,11 @@ def build_parser() -> argparse.ArgumentParser:
         EvalConfig(policy="straight", episodes=1, suite=SUITES[0]),
         EVAL_FLAGS,
         choices={"camera": CAMERAS},
-        helps={"videos": "a GIF of each row's first episode"},
+        helps={
+            "videos": "a GIF of each row's first episode",
+            "expert_margin": "with --policy expert: m beyond the drone's radius that it plans "
+            "with, as `collect --expert-margin`",
+        },
     )
     backend_args(ev)
 

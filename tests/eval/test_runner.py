@@ -33,6 +33,21 @@ def test_the_expert_is_the_ceiling(suite, tmp_path):
         assert s["spl"] > 0.9
 
 
+def test_the_expert_flies_its_margin_from_the_cli(tmp_path):
+    from toolkit.cli import main
+
+    clear = {}
+    for margin in ("0.2", "0.35"):
+        out = tmp_path / margin
+        main(["eval", "--policy", "expert", "--suite", "train", "--episodes", "2",
+              "--expert-margin", margin, "--no-videos", "--out", str(out)])  # fmt: skip
+        results = json.loads((out / "results.json").read_text())
+        assert results["config"]["expert_margin"] == float(margin)
+        assert all(e["success"] for e in results["episodes"])
+        clear[margin] = [e["min_clearance"] for e in results["episodes"]]
+    assert all(w > d + 0.05 for w, d in zip(clear["0.35"], clear["0.2"], strict=True)), clear
+
+
 def test_results_json_and_figures(tmp_path):
     out = tmp_path / "ev"
     evaluate(EvalConfig(policy="expert", suite="moved-start", episodes=2), out, progress=False)

@@ -11,7 +11,13 @@ from tests.experiments.test_results import _eval
 def test_the_arms_change_the_data_or_the_margin_only(tmp_path, monkeypatch):
     calls, evals = [], []
     monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
-    monkeypatch.setattr(probe_v10, "evaluate", lambda out, arm, seed, p, *_: evals.append((arm, p)))
+    margins = []
+
+    def evaluate(out, arm, seed, policy, suites, s, workers):
+        evals.append((arm, policy))
+        margins.append(s.expert_margin)
+
+    monkeypatch.setattr(probe_v10, "evaluate", evaluate)
     probe_v10.run_probe(tmp_path, SCALE, workers=1)
     collects = [c for c in calls if c[0] == "collect"]
     assert {_flag(c, "--velocity-gain") for c in collects} == {"0.0"}
@@ -44,8 +50,12 @@ def test_the_arms_change_the_data_or_the_margin_only(tmp_path, monkeypatch):
     assert evals == [
         ("straight", "straight"),
         ("expert", "expert"),
-        *((arm, str(tmp_path / f"{arm}-s0")) for arm in want),
+        ("bc-taut-x4", str(tmp_path / "bc-taut-x4-s0")),
+        ("bc-taut-wide", str(tmp_path / "bc-taut-wide-s0")),
+        ("expert-wide", "expert"),
+        ("bc-taut-x4-long", str(tmp_path / "bc-taut-x4-long-s0")),
     ]
+    assert margins == [0.2, 0.2, 0.2, 0.2, 0.35, 0.2]
 
 
 def test_the_probe_writes_probe_v9s_row_and_losses_beside_its_own(tmp_path):

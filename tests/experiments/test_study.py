@@ -100,3 +100,26 @@ def test_arms_run_on_their_seeds_and_ablations_go_arm_by_arm(tmp_path, monkeypat
     assert [c[c.index("--seed") + 1] for c in nogru_bc] == ["0", "1"]
     depth_data = {c[c.index("--dataset") + 1] for c in calls if "depth-bc-s1" in " ".join(c)}
     assert depth_data == {str(tmp_path / "demos-depth")}
+
+
+def test_the_expert_margin_reaches_collect_dagger_and_eval_only_when_set(tmp_path, monkeypatch):
+    """The default margin adds no flag, so commands logged before it existed still resume."""
+    from dataclasses import replace
+
+    from experiments import study
+    from toolkit.eval import runner
+
+    calls, configs = [], []
+    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
+    monkeypatch.setattr(runner, "evaluate", lambda cfg, where: configs.append(cfg))
+    w = ["--workers", "1"]
+    for margin in (0.2, 0.35):
+        s = replace(study.SCALES["smoke"], expert_margin=margin)
+        demos = study.collect_demos(tmp_path, f"d{margin}", (("columns", 0),), s, w)
+        study.dagger_rounds(tmp_path, tmp_path / "bc", demos, s, 0, w, name=f"dg{margin}")
+        study.evaluate(tmp_path, f"e{margin}", 0, "expert", ("train",), s, workers=1)
+    flagged = [c for c in calls if "--expert-margin" in c]
+    assert {c[0] for c in flagged} == {"collect", "dagger"}
+    assert {c[c.index("--expert-margin") + 1] for c in flagged} == {"0.35"}
+    assert len([c for c in calls if c[0] in ("collect", "dagger")]) == 2 * len(flagged)
+    assert [c.expert_margin for c in configs] == [0.2, 0.35]

@@ -36,6 +36,7 @@ class EvalConfig:
     camera: str = DEFAULT_CAMERA
     max_episode_steps: int = 300
     videos: bool = True
+    expert_margin: float = 0.2  # m, `--policy expert`'s (expert.with_margin); its default
     backend: str = DEFAULT_BACKEND  # or "ray": each episode is a Ray task
     ray_address: str | None = None  # join this cluster; None starts a local Ray
 
@@ -51,6 +52,8 @@ class EvalConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or value <= 0:
                 raise ConfigError(f"EvalConfig.{name} must be a positive integer, got {value!r}")
+        if self.policy == "expert":
+            ExpertPolicy(1.0, self.expert_margin)  # it checks the margin
         if self.policy not in BASELINES:
             from toolkit.agents.checkpoint import read_config
 
@@ -60,13 +63,17 @@ class EvalConfig:
 class ExpertPolicy:
     """The OMPL expert behind the policy interface; it plans when told the scene."""
 
-    def __init__(self, max_speed: float) -> None:
+    def __init__(self, max_speed: float, margin: float = 0.2) -> None:
+        from toolkit.collect.expert import ExpertConfig, with_margin
+        from toolkit.collect.planner import PlannerConfig
+
         self.max_speed = max_speed
+        self.planner, self.expert = with_margin(PlannerConfig(), ExpertConfig(), margin)
 
     def reset(self, scene: Scene) -> None:
         from toolkit.collect.expert import make_expert
 
-        self.pilot = make_expert(scene, seed=0, max_speed=self.max_speed)
+        self.pilot = make_expert(scene, 0, self.planner, self.expert, self.max_speed)
 
     def act(self, obs: dict) -> np.ndarray:
         return np.zeros(3, np.float32) if self.pilot is None else self.pilot.act(obs)
@@ -81,10 +88,10 @@ def policy_image(name: str) -> str:
     return run_image(read_config(Path(name)))
 
 
-def make_policy(name: str, max_speed: float):
+def make_policy(name: str, max_speed: float, expert_margin: float = 0.2):
     """A run directory, or one of the built-in `BASELINES`."""
     if name == "expert":
-        return ExpertPolicy(max_speed)
+        return ExpertPolicy(max_speed, expert_margin)
     if name == "straight":
         return StraightPolicy()
     from toolkit.agents import load_policy
@@ -114,7 +121,7 @@ def _worker(cfg: EvalConfig):
     # One env and policy per process, rebuilt when another evaluation asks for different ones.
     weights = Path(cfg.policy) / "actor.safetensors"
     stamp = weights.stat().st_mtime_ns if weights.exists() else None
-    key = (cfg.policy, stamp, cfg.camera, cfg.max_episode_steps)
+    key = (cfg.policy, stamp, cfg.camera, cfg.max_episode_steps, cfg.expert_margin)
     if _WORKER.get("key") != key:
         from toolkit.sim.env import UavAvoidEnv
 
@@ -127,7 +134,7 @@ def _worker(cfg: EvalConfig):
             max_episode_steps=cfg.max_episode_steps,
             render_mode="rgb_array",
         )
-        _WORKER["policy"] = make_policy(cfg.policy, _WORKER["env"].max_speed)
+        _WORKER["policy"] = make_policy(cfg.policy, _WORKER["env"].max_speed, cfg.expert_margin)
     return _WORKER["env"], _WORKER["policy"]
 
 
