@@ -4,8 +4,7 @@ miss is a collision. Two levers are tried on probe v9's `bc-taut-long` recipe:
 - Data. The anchors train on about 100k frames where probe v9's BC had 15.7k (200 DART
   flights). Here BC gets four times as many flights of the same two training families
   (collections with seeds 1-3 beside probe v9's seed 0, so new `columns` and `cylinders`
-  scenes), once with the same steps (data the one change, a quarter of the epochs) and
-  once with twice the steps.
+  scenes) at the same steps: data is the one change, at a quarter of the epochs.
 - Room. The expert passes obstacles with 0.14-0.17 m to spare (its lines of sight keep
   0.12 m; the plan 0.2 m), so a learner that errs by a few centimetres hits them. Here
   the labels come from an expert that plans 0.35 m out (`--expert-margin 0.35`; lines of
@@ -19,9 +18,8 @@ Arms (seed 0; velocity-free taut-expert labels, cosine rate from 3e-4, batches o
   expert-wide       the 0.35 m expert: bc-taut-wide's labels' source
   bc-taut-x4        400 `columns` + 400 `cylinders` flights, 6000 steps
   bc-taut-wide      100 + 100 flights, labels from the 0.35 m expert, 6000 steps
-  bc-taut-x4-long   bc-taut-x4's data, 12000 steps
 
-    python -m experiments.probe_v10   # about 130 min on 2 cores; it resumes
+    python -m experiments.probe_v10   # about 90 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -51,7 +49,6 @@ WIDE = 0.35  # m: bc-taut-wide's expert margin
 ARMS_BC = {
     "bc-taut-x4": (4, 0.2, 6000),
     "bc-taut-wide": (1, WIDE, 6000),
-    "bc-taut-x4-long": (4, 0.2, 12000),
 }
 WIDE_ARM = "bc-taut-wide"
 ARMS = ("straight", "expert", "expert-wide", *ARMS_BC)

@@ -41,8 +41,7 @@ def test_the_arms_change_the_data_or_the_margin_only(tmp_path, monkeypatch):
     assert len(merges[str(tmp_path / "demos-free-x4")]) == 8
     assert len(merges[str(tmp_path / "demos-wide")]) == 2
     pretrains = {_flag(c, "--out"): c for c in calls if c[0] == "pretrain"}
-    want = {"bc-taut-x4": ("6000", "demos-free-x4"), "bc-taut-wide": ("6000", "demos-wide"),
-            "bc-taut-x4-long": ("12000", "demos-free-x4")}  # fmt: skip
+    want = {"bc-taut-x4": ("6000", "demos-free-x4"), "bc-taut-wide": ("6000", "demos-wide")}
     for arm, (steps, data) in want.items():
         c = pretrains[str(tmp_path / f"{arm}-s0")]
         assert (_flag(c, "--steps"), _flag(c, "--dataset")) == (steps, str(tmp_path / data))
@@ -53,9 +52,8 @@ def test_the_arms_change_the_data_or_the_margin_only(tmp_path, monkeypatch):
         ("bc-taut-x4", str(tmp_path / "bc-taut-x4-s0")),
         ("bc-taut-wide", str(tmp_path / "bc-taut-wide-s0")),
         ("expert-wide", "expert"),
-        ("bc-taut-x4-long", str(tmp_path / "bc-taut-x4-long-s0")),
     ]
-    assert margins == [0.2, 0.2, 0.2, 0.2, 0.35, 0.2]
+    assert margins == [0.2, 0.2, 0.2, 0.2, 0.35]
 
 
 def test_the_probe_writes_probe_v9s_row_and_losses_beside_its_own(tmp_path):
@@ -78,7 +76,7 @@ def test_the_probe_writes_probe_v9s_row_and_losses_beside_its_own(tmp_path):
     rates = [line for line in text.splitlines() if line[:2] == "| " and "%" in line]
     table = {line.split(" | ")[0][2:]: line for line in rates}
     assert {"straight", "expert", "bc-taut-x4", "bc-taut-long (v9)"} <= set(table)
-    assert "bc-taut-x4-long" not in table  # not run yet
+    assert "bc-taut-wide" not in table and "expert-wide" not in table  # not run yet
     assert table["bc-taut-x4"].endswith("| 75% |")
     # boxes: probe v9's 50% beats this run's straight line (1 of 4).
     assert "**50% [30, 70]**" in table["bc-taut-long (v9)"]
