@@ -88,6 +88,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arms, table = probe_table(out, ARMS)
     v9 = _read(docs / "probe_v9.json")
     frames = {arm: _frames(out / demos_of(arm)[0]) for arm in ARMS_BC}
+    flights = {arm: _outcomes(out, demos_of(arm)[1]) for arm in ARMS_BC}
     lines = [
         "# Probe v10: more training flights, or labels with more room",
         "",
@@ -97,11 +98,11 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         f"{s.demos_per_family} `cylinders` DART flights at noise {s.noise}, velocity-free "
         f"taut-expert labels, 6000 steps of 64, cosine rate from {s.bc_lr}) with:",
         "",
-        "| arm | flights | frames | expert margin (m) | BC steps |",
-        "|---|---|---|---|---|",
+        "| arm | flights | frames | expert margin (m) | BC steps | DART attempts that crashed |",
+        "|---|---|---|---|---|---|",
         *(
             f"| {arm} | {2 * copies * s.demos_per_family} | {frames[arm] or '?'} | {margin} "
-            f"| {steps} |"
+            f"| {steps} | {_crashed(flights[arm])} |"
             for arm, (copies, margin, steps) in ARMS_BC.items()
         ),
         "",
@@ -120,7 +121,8 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         lines.append(f"- {arm}: step {m['step']}, {m['train_loss']:.4f}, {m['val_loss']:.4f}{was}")
     minutes = compute_spent(out)
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
-    data = {"arms": arms, "losses": losses, "frames": frames, "minutes": minutes}
+    data = {"arms": arms, "losses": losses, "frames": frames, "flights": flights,
+            "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v10", lines, data)
 
 
@@ -140,6 +142,23 @@ def reference(v9: dict, straight: dict) -> list[str]:
         "|---|" + "---|" * (len(ROW_ORDER) + 1),
         f"| {REFERENCE} (v9) | " + " | ".join(cells) + f" | {100 * np.mean(held):.0f}% |",
     ]
+
+
+def _outcomes(out: Path, prefix: str) -> dict[str, int]:
+    """Attempt outcomes summed over the collections an arm's demos merge (crashed DART
+    flights are dropped from the demos)."""
+    total: dict[str, int] = {}
+    for path in sorted(out.glob(f"{prefix}-*/collect.json")):
+        for k, n in _read(path).get("complete", {}).get("outcomes", {}).items():
+            total[k] = total.get(k, 0) + n
+    return total
+
+
+def _crashed(outcomes: dict[str, int]) -> str:
+    attempts = sum(outcomes.values())
+    if not attempts:
+        return "?"
+    return f"{outcomes.get('crash', 0)} of {attempts}"
 
 
 def _frames(dataset: Path) -> int | None:

@@ -62,6 +62,12 @@ def test_the_probe_writes_probe_v9s_row_and_losses_beside_its_own(tmp_path):
     data = tmp_path / "demos-free-x4" / "meta"
     data.mkdir(parents=True)
     (data / "info.json").write_text(json.dumps({"total_frames": 61234}))
+    for part, crashes in (("columns", 3), ("cylinders-seed1", 1)):
+        (tmp_path / f"demos-free-{part}").mkdir()
+        outcomes = {"success": 100, "crash": crashes}
+        (tmp_path / f"demos-free-{part}" / "collect.json").write_text(
+            json.dumps({"complete": {"outcomes": outcomes}})
+        )
     run = tmp_path / "bc-taut-x4-s0"
     run.mkdir()
     row = {"step": 6000, "train_loss": 0.002, "val_loss": 0.004}
@@ -80,8 +86,8 @@ def test_the_probe_writes_probe_v9s_row_and_losses_beside_its_own(tmp_path):
     assert table["bc-taut-x4"].endswith("| 75% |")
     # boxes: probe v9's 50% beats this run's straight line (1 of 4).
     assert "**50% [30, 70]**" in table["bc-taut-long (v9)"]
-    assert "| bc-taut-x4 | 800 | 61234 | 0.2 | 6000 |" in text
-    assert "| bc-taut-wide | 200 | ? | 0.35 | 6000 |" in text
+    assert "| bc-taut-x4 | 800 | 61234 | 0.2 | 6000 | 4 of 204 |" in text
+    assert "| bc-taut-wide | 200 | ? | 0.35 | 6000 | ? |" in text
     assert "- bc-taut-x4: step 6000, 0.0020, 0.0040 (0.0031, 0.0044)" in text
     written = json.loads((docs / "probe_v10.json").read_text())
     assert written["frames"]["bc-taut-x4"] == 61234 and set(written["losses"]) == {"bc-taut-x4"}
