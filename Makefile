@@ -55,7 +55,7 @@ probe-v8: $(STAMP)
 probe-v9: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v9
 
-# Probe v10 (out/probe-v10, about 90 min; resumes): probe v9's velocity-free BC on four
+# Probe v10 (out/probe-v10, about 115 min; resumes): probe v9's velocity-free BC on four
 # times the training flights, and on labels from an expert with a 0.35 m margin. docs/probe_v10.md.
 probe-v10: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v10

@@ -17,9 +17,10 @@ Arms (seed 0; velocity-free taut-expert labels, cosine rate from 3e-4, batches o
   expert            the default taut-plan expert (the labels' source but for bc-taut-wide)
   expert-wide       the 0.35 m expert: bc-taut-wide's labels' source
   bc-taut-x4        400 `columns` + 400 `cylinders` flights, 6000 steps
-  bc-taut-wide      100 + 100 flights, labels from the 0.35 m expert, 6000 steps
+  bc-taut-wide      100 + 100 flights, labels from the 0.35 m expert, 6000 steps; BC
+                    seeds 0 and 1 on the same demos
 
-    python -m experiments.probe_v10   # about 90 min on 2 cores; it resumes
+    python -m experiments.probe_v10   # about 115 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ from experiments.results import (
     ROW_ORDER,
     compute_spent,
     final_losses,
+    heldout_by_seed,
     marked_cell,
     minutes_line,
     probe_table,
@@ -51,6 +53,7 @@ ARMS_BC = {
     "bc-taut-wide": (1, WIDE, 6000),
 }
 WIDE_ARM = "bc-taut-wide"
+WIDE_SEEDS = (0, 1)  # BC seeds of WIDE_ARM (one set of demos)
 ARMS = ("straight", "expert", "expert-wide", *ARMS_BC)
 REFERENCE = "bc-taut-long"  # probe v9's arm: the same recipe on seed 0's flights alone
 
@@ -64,6 +67,10 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
         if arm == WIDE_ARM:  # the ceiling of its labels
             wide = replace(s, expert_margin=WIDE)
             evaluate(out, "expert-wide", SEED, "expert", SUITES, wide, workers)
+    # A second BC seed on the same demos: is the wide arm's lead more than one run's luck?
+    for seed in WIDE_SEEDS[1:]:
+        run = build_bc(out, WIDE_ARM, s, w, seed)
+        evaluate(out, WIDE_ARM, seed, str(run), SUITES, s, workers)
 
 
 def demos_of(arm: str) -> tuple[str, str]:
@@ -74,14 +81,14 @@ def demos_of(arm: str) -> tuple[str, str]:
     return "demos-wide", "demos-wide"
 
 
-def build_bc(out: Path, arm: str, s: Scale, w: list[str]) -> Path:
+def build_bc(out: Path, arm: str, s: Scale, w: list[str], seed: int = SEED) -> Path:
     copies, margin, steps = ARMS_BC[arm]
     parts = tuple((family, k) for family in FAMILIES for k in range(copies))
     labels = replace(s, velocity_gain=0.0, expert_margin=margin)
     name, prefix = demos_of(arm)
     demos = collect_demos(out, name, parts, labels, w, prefix=prefix)
     recipe = replace(s, bc_steps=steps, bc_schedule="cosine")
-    return pretrain(out, out / f"{arm}-s{SEED}", demos, recipe, SEED)
+    return pretrain(out, out / f"{arm}-s{seed}", demos, recipe, seed)
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
@@ -106,13 +113,21 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             for arm, (copies, margin, steps) in ARMS_BC.items()
         ),
         "",
-        f"Success, seed 0, {s.eval_episodes} episodes per row (Wilson 95% interval). "
-        "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
+        f"Success, seed 0, {s.eval_episodes} episodes per row (Wilson 95% interval); "
+        f"`{WIDE_ARM}` pools its BC seeds ({', '.join(map(str, WIDE_SEEDS))}) on the same "
+        "demos. **Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: "
+        "not.",
         "",
         *table,
         *reference(v9, arms["straight"]["rows"]),
     ]
-    losses = final_losses(out, {arm: f"{arm}-s{SEED}" for arm in ARMS_BC})
+    by_seed = heldout_by_seed(out, WIDE_ARM)
+    if by_seed:
+        lines += ["", f"`{WIDE_ARM}`'s held-out mean of rows, BC seed by seed: "
+                  + ", ".join(f"seed {k} {100 * x:.0f}%" for k, x in by_seed.items())]  # fmt: skip
+    runs = {arm: f"{arm}-s{SEED}" for arm in ARMS_BC}
+    runs |= {f"{WIDE_ARM} (seed {k})": f"{WIDE_ARM}-s{k}" for k in WIDE_SEEDS[1:]}
+    losses = final_losses(out, runs)
     old = v9.get("losses", {}).get(REFERENCE)
     lines += ["", "BC loss (MSE to the expert's label) at the last step: training batches, "
               f"held-out demo episodes (probe v9's `{REFERENCE}` in brackets):", ""]  # fmt: skip
@@ -122,7 +137,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     minutes = compute_spent(out)
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
     data = {"arms": arms, "losses": losses, "frames": frames, "flights": flights,
-            "minutes": minutes}  # fmt: skip
+            "wide_by_seed": by_seed, "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v10", lines, data)
 
 

@@ -24,12 +24,10 @@ from pathlib import Path
 
 from experiments.probes import probe_main
 from experiments.results import (
-    _heldout_mean,
-    _seed_episodes,
     compute_spent,
+    heldout_by_seed,
     learner_success,
     minutes_line,
-    pool,
     probe_table,
     write_probe_docs,
 )
@@ -83,9 +81,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "",
         *table,
     ]
-    per_seed = {
-        a: {k: _heldout_mean(pool([v])) for k, v in _seed_episodes(out, a).items()} for a in arms
-    }
+    per_seed = {a: heldout_by_seed(out, a) for a in arms}
     lines += ["", "Held-out mean of rows, seed by seed:", ""]
     lines += [
         f"- {a}: " + ", ".join(f"seed {k} {100 * x:.0f}%" for k, x in v.items())

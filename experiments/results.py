@@ -59,6 +59,11 @@ def _episodes(out: Path, arm: str) -> list[list[dict]]:
     return list(_seed_episodes(out, arm).values())
 
 
+def heldout_by_seed(out: Path, arm: str) -> dict[int, float]:
+    """Seed -> the arm's held-out mean of rows on that seed."""
+    return {k: _heldout_mean(pool([v])) for k, v in _seed_episodes(out, arm).items()}
+
+
 def ablations(out: Path) -> dict[str, dict]:
     """Each ablation and its reference arm pooled over the seeds both have."""
     found = {}

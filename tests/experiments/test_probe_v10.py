@@ -52,13 +52,21 @@ def test_the_arms_change_the_data_or_the_margin_only(tmp_path, monkeypatch):
         ("bc-taut-x4", str(tmp_path / "bc-taut-x4-s0")),
         ("bc-taut-wide", str(tmp_path / "bc-taut-wide-s0")),
         ("expert-wide", "expert"),
+        ("bc-taut-wide", str(tmp_path / "bc-taut-wide-s1")),
     ]
-    assert margins == [0.2, 0.2, 0.2, 0.2, 0.35]
+    assert margins == [0.2, 0.2, 0.2, 0.2, 0.35, 0.2]
+    # The second seed trains on the same demos, under its own seed.
+    second = pretrains[str(tmp_path / "bc-taut-wide-s1")]
+    assert _flag(second, "--seed") == "1"
+    assert _flag(second, "--dataset") == str(tmp_path / "demos-wide")
+    assert {_flag(c, "--seed") for o, c in pretrains.items() if not o.endswith("-s1")} == {"0"}
 
 
 def test_the_probe_writes_probe_v9s_row_and_losses_beside_its_own(tmp_path):
     for arm, wins in (("straight", 1), ("expert", 4), ("bc-taut-x4", 3)):
         _eval(tmp_path, arm, wins)
+    _eval(tmp_path, "bc-taut-wide", 2)
+    _eval(tmp_path, "bc-taut-wide", 4, seed=1)
     data = tmp_path / "demos-free-x4" / "meta"
     data.mkdir(parents=True)
     (data / "info.json").write_text(json.dumps({"total_frames": 61234}))
@@ -82,7 +90,9 @@ def test_the_probe_writes_probe_v9s_row_and_losses_beside_its_own(tmp_path):
     rates = [line for line in text.splitlines() if line[:2] == "| " and "%" in line]
     table = {line.split(" | ")[0][2:]: line for line in rates}
     assert {"straight", "expert", "bc-taut-x4", "bc-taut-long (v9)"} <= set(table)
-    assert "bc-taut-wide" not in table and "expert-wide" not in table  # not run yet
+    assert "expert-wide" not in table  # not run yet
+    assert table["bc-taut-wide"].endswith("| 75% |")  # its two seeds pooled
+    assert "BC seed by seed: seed 0 50%, seed 1 100%" in text
     assert table["bc-taut-x4"].endswith("| 75% |")
     # boxes: probe v9's 50% beats this run's straight line (1 of 4).
     assert "**50% [30, 70]**" in table["bc-taut-long (v9)"]
