@@ -434,6 +434,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v10.md`](probe_v10.md): four times the training flights (800, 62.7k",
+        "  frames) leave velocity-free BC at 58% held-out (probe v9: 60%); labels from an",
+        "  expert that plans 0.35 m clear of obstacles (`--expert-margin 0.35`) give 69% and",
+        "  62% on two BC seeds (66% pooled), a few points over the default margin's 58-64%.",
         "- [`probe_v9.md`](probe_v9.md): taut expert plans make labels consistent (median",
         "  disagreement 0.004, 95th percentile 0.048 action units, against 0.085 and 0.40) but",
         "  do not lift unseen shapes. On seed 0, BC at 6000 steps flies 60% held-out against 64%",
