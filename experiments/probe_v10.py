@@ -25,7 +25,6 @@ Arms (seed 0; velocity-free taut-expert labels, cosine rate from 3e-4, batches o
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -41,6 +40,7 @@ from experiments.results import (
     marked_cell,
     minutes_line,
     probe_table,
+    read_json,
     write_probe_docs,
 )
 from experiments.study import ROOT, SUITES, Scale, collect_demos, evaluate, pretrain
@@ -93,7 +93,7 @@ def build_bc(out: Path, arm: str, s: Scale, w: list[str], seed: int = SEED) -> P
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arms, table = probe_table(out, ARMS)
-    v9 = _read(docs / "probe_v9.json")
+    v9 = read_json(docs / "probe_v9.json")
     frames = {arm: _frames(out / demos_of(arm)[0]) for arm in ARMS_BC}
     flights = {arm: _outcomes(out, demos_of(arm)[1]) for arm in ARMS_BC}
     lines = [
@@ -164,7 +164,7 @@ def _outcomes(out: Path, prefix: str) -> dict[str, int]:
     flights are dropped from the demos)."""
     total: dict[str, int] = {}
     for path in sorted(out.glob(f"{prefix}-*/collect.json")):
-        for k, n in _read(path).get("complete", {}).get("outcomes", {}).items():
+        for k, n in read_json(path).get("complete", {}).get("outcomes", {}).items():
             total[k] = total.get(k, 0) + n
     return total
 
@@ -177,12 +177,8 @@ def _crashed(outcomes: dict[str, int]) -> str:
 
 
 def _frames(dataset: Path) -> int | None:
-    info = _read(dataset / "meta" / "info.json")
+    info = read_json(dataset / "meta" / "info.json")
     return info.get("total_frames")
-
-
-def _read(path: Path) -> dict:
-    return json.loads(path.read_text()) if path.exists() else {}
 
 
 def main() -> None:

@@ -40,6 +40,7 @@ from experiments.results import (
     marked_cell,
     minutes_line,
     probe_table,
+    read_json,
     write_probe_docs,
 )
 from experiments.study import ROOT, SUITES, Scale, dagger_rounds, evaluate
@@ -137,7 +138,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             )
     curve = dagger_curve(out, s.round_ends(), DAGGER_START, DAGGER)
     flights = learner_success(out, DAGGER, SEED, len(s.rounds))
-    v8 = _read(docs / "probe_v8.json")
+    v8 = read_json(docs / "probe_v8.json")
     if curve:
         was = v8.get("curve", {})
         lines += ["", f"{DAGGER}'s held-out mean of rows after each DAgger round (0: its BC; "
@@ -179,11 +180,7 @@ def reference(docs: Path, straight: dict) -> list[str]:
 
 
 def _probe_v7(docs: Path) -> dict:
-    return _read(docs / "probe_v7.json")
-
-
-def _read(path: Path) -> dict:
-    return json.loads(path.read_text()) if path.exists() else {}
+    return read_json(docs / "probe_v7.json")
 
 
 def main() -> None:

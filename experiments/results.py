@@ -272,6 +272,11 @@ def minutes_line(minutes: dict[str, float], what: str) -> str:
     return f"{what}: {spent}; {sum(minutes.values()):.0f} in all."
 
 
+def read_json(path: Path) -> dict:
+    """A JSON file's object, or {} where there is none (a probe not yet run)."""
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
 def write_probe_docs(docs: Path, name: str, lines: list[str], data: dict) -> Path:
     """docs/NAME.json from `data` and docs/NAME.md from `lines`; returns the .md path."""
     (docs / f"{name}.json").write_text(json.dumps(data, indent=1, default=float))

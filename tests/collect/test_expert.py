@@ -47,29 +47,33 @@ def test_expert_reaches_the_goal_within_its_margin(env, family):
         assert frames[0][IMAGE_KEY].mode == "L" and frames[0][STATE_KEY].shape == (9,)
 
 
+def _fly(env, scene, pilot) -> tuple[bool, float]:
+    """Fly `pilot` through `scene`: (success, the airframe centre's least clearance)."""
+    from toolkit.sim.geometry import clearance
+
+    obs, info = env.reset(options={"scene": scene})
+    positions, done = [info["position"]], False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(pilot.act(obs))
+        positions.append(info["position"])
+        done = terminated or truncated
+    return info["success"], clearance(scene.obstacles, np.array(positions), ground=False).min()
+
+
 def test_flight_keeps_clear_of_obstacles(env):
     """Cutting towards the farthest visible plan point keeps the airframe clear (families
     with exact distances: ellipsoid clearances are only lower bounds)."""
     from toolkit.collect.expert import make_expert
-    from toolkit.sim.geometry import clearance
 
     for family, seed in (("walls", 4), ("columns", 8), ("boxes", 6)):
         scene = sample_scene(family, seed)
-        expert = make_expert(scene)
-        obs, info = env.reset(options={"scene": scene})
-        positions, done = [info["position"]], False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(expert.act(obs))
-            positions.append(info["position"])
-            done = terminated or truncated
-        assert info["success"], scene.name
-        worst = clearance(scene.obstacles, np.array(positions), ground=False).min()
+        success, worst = _fly(env, scene, make_expert(scene))
+        assert success, scene.name
         assert worst > env.drone.radius + 0.05, (scene.name, worst)
 
 
 def test_a_wider_margin_flies_further_out_and_falls_back_where_no_path_fits(env):
     from toolkit.collect.expert import make_expert, with_margin
-    from toolkit.sim.geometry import clearance
     from toolkit.utils.errors import ConfigError
 
     default = PlannerConfig(), ExpertConfig()
@@ -81,14 +85,8 @@ def test_a_wider_margin_flies_further_out_and_falls_back_where_no_path_fits(env)
         assert (planner.margin, expert.sight_margin) == (margin, round(margin - 0.08, 6))
         pilot = make_expert(scene, planner=planner, expert=expert)
         assert pilot.planner.margin == margin
-        obs, info = env.reset(options={"scene": scene})
-        positions, done = [info["position"]], False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(pilot.act(obs))
-            positions.append(info["position"])
-            done = terminated or truncated
-        assert info["success"]
-        worst[margin] = clearance(scene.obstacles, np.array(positions), ground=False).min()
+        success, worst[margin] = _fly(env, scene, pilot)
+        assert success
     assert worst[0.35] > worst[0.2] + 0.05 and worst[0.35] > env.drone.radius + 0.2, worst
     # No probe of 3 m fits the arena: the default margin plans instead, with its sight.
     pilot = make_expert(scene, planner=with_margin(*default, 3.0)[0], expert=ExpertConfig())
