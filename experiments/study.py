@@ -39,6 +39,8 @@ from dataclasses import dataclass, replace
 from itertools import accumulate
 from pathlib import Path
 
+from toolkit.sim.drone import PLAN_MARGIN
+
 ROOT = Path(__file__).resolve().parents[1]
 SUITES = ("train", "heldout", "moved-start")
 SHIPPED = ROOT / "models" / "uav-cnn-gru-cylinders"
@@ -59,7 +61,7 @@ class Scale:
     demos_per_family: int = 100
     noise: float = 0.15
     velocity_gain: float = 0.0
-    expert_margin: float = 0.2  # m; toolkit's default (PlannerConfig.margin)
+    expert_margin: float = PLAN_MARGIN  # m; toolkit's default
     bc_steps: int = 3000
     bc_lr: float = 3e-4
     bc_schedule: str = "cosine"  # warm-up, then decay to 0 at bc_steps; or "constant"

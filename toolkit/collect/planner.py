@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from toolkit.collect.tighten import tighten
-from toolkit.sim.drone import DroneConfig
+from toolkit.sim.drone import PLAN_MARGIN, DroneConfig
 from toolkit.sim.scene import Scene
 from toolkit.sim.world import build_probe_model
 from toolkit.utils.errors import ConfigError, require_int
@@ -29,7 +29,7 @@ PLANNERS = ("rrtconnect", "bitstar", "rrtstar")
 @dataclass(frozen=True)
 class PlannerConfig:
     planner: str = "rrtconnect"
-    margin: float = 0.2  # m beyond the drone's radius
+    margin: float = PLAN_MARGIN  # m beyond the drone's radius
     max_checks: int = 200_000  # validity checks per attempt: the work bound, not seconds
     attempts: int = 3  # fresh solves before a scene counts as unsolvable
     cost_factor: float = 1.15  # optimising planners stop at this times the straight distance

@@ -17,6 +17,7 @@ import numpy as np
 from toolkit.eval.metrics import summarize
 from toolkit.eval.suites import scene_dir_rows, suite_rows
 from toolkit.sim.camera import DEFAULT_CAMERA, DEFAULT_IMAGE
+from toolkit.sim.drone import PLAN_MARGIN
 from toolkit.sim.rollout import StraightPolicy, outcome, run_episode
 from toolkit.sim.scene import Scene
 from toolkit.utils.backends import DEFAULT_BACKEND, check_backend, make_executor
@@ -36,7 +37,7 @@ class EvalConfig:
     camera: str = DEFAULT_CAMERA
     max_episode_steps: int = 300
     videos: bool = True
-    expert_margin: float = 0.2  # m, `--policy expert`'s (expert.with_margin); its default
+    expert_margin: float = PLAN_MARGIN  # m, `--policy expert`'s (expert.with_margin)
     backend: str = DEFAULT_BACKEND  # or "ray": each episode is a Ray task
     ray_address: str | None = None  # join this cluster; None starts a local Ray
 
@@ -63,7 +64,7 @@ class EvalConfig:
 class ExpertPolicy:
     """The OMPL expert behind the policy interface; it plans when told the scene."""
 
-    def __init__(self, max_speed: float, margin: float = 0.2) -> None:
+    def __init__(self, max_speed: float, margin: float = PLAN_MARGIN) -> None:
         from toolkit.collect.expert import ExpertConfig, with_margin
         from toolkit.collect.planner import PlannerConfig
 
@@ -88,7 +89,7 @@ def policy_image(name: str) -> str:
     return run_image(read_config(Path(name)))
 
 
-def make_policy(name: str, max_speed: float, expert_margin: float = 0.2):
+def make_policy(name: str, max_speed: float, expert_margin: float = PLAN_MARGIN):
     """A run directory, or one of the built-in `BASELINES`."""
     if name == "expert":
         return ExpertPolicy(max_speed, expert_margin)

@@ -17,6 +17,9 @@ from toolkit.utils.errors import ConfigError
 
 GRAVITY = 9.81
 MAX_SPEED = 3.0  # m/s: an action of norm 1 commands this speed (env, expert, normaliser)
+# m the expert's plan keeps beyond the drone's radius by default (PlannerConfig.margin, the
+# families' corridors, `--expert-margin`); here so that eval need not import the planner
+PLAN_MARGIN = 0.2
 IMAGES = ("gray", "depth")  # what the camera renders: intensity, or inverse depth
 DEFAULT_IMAGE = "gray"  # the paper's
 FRAME_STACK = 4  # camera frames per observation, oldest first (env, networks, datasets)
