@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -59,6 +59,11 @@ probe-v9: $(STAMP)
 # times the training flights, and on labels from an expert with a 0.35 m margin. docs/probe_v10.md.
 probe-v10: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v10
+
+# Probe v11 (out/probe-v11, about 105 min; resumes, taking probe v10's wide demos and BC from
+# out/probe-v10 where they are there): DAgger relabelled by the 0.35 m expert. docs/probe_v11.md.
+probe-v11: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v11
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -141,21 +141,22 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     return write_probe_docs(docs, "probe_v10", lines, data)
 
 
-def reference(v9: dict, straight: dict) -> list[str]:
-    """Probe v9's run of the recipe, as it recorded it (the same suite scenes), marked
-    against this run's straight line."""
-    rows = v9.get("arms", {}).get(REFERENCE, {}).get("rows", {})
+def reference(v9: dict, straight: dict, arm: str = REFERENCE, what: str = "") -> list[str]:
+    """Probe v9's run of `arm` (by default this probe's recipe), as it recorded it (the
+    same suite scenes), marked against this run's straight line."""
+    rows = v9.get("arms", {}).get(arm, {}).get("rows", {})
     if not rows:
         return []
     cells = [marked_cell(rows[r], straight[r]) if r in rows else "" for r in ROW_ORDER]
     held = [v["success_rate"] for r, v in rows.items() if r.startswith("heldout/")]
+    what = what or "200 flights, the default expert margin, 6000 steps"
     return [
         "",
-        f"Probe v9's `{REFERENCE}` (200 flights, the default expert margin, 6000 steps):",
+        f"Probe v9's `{arm}` ({what}):",
         "",
         "| arm | " + " | ".join(ROW_ORDER) + " | held-out mean |",
         "|---|" + "---|" * (len(ROW_ORDER) + 1),
-        f"| {REFERENCE} (v9) | " + " | ".join(cells) + f" | {100 * np.mean(held):.0f}% |",
+        f"| {arm} (v9) | " + " | ".join(cells) + f" | {100 * np.mean(held):.0f}% |",
     ]
 
 

@@ -242,16 +242,17 @@ def learner_success(out: Path, name: str, seed: int, rounds: int) -> dict[int, l
     return flights
 
 
-def dagger_curve(out: Path, ends: list[int], start: str, arm: str) -> dict[int, float]:
-    """DAgger iteration -> `arm`'s held-out mean of rows: its BC `start` (0), the rounds'
-    `arm-itN` held-out evaluations at the round `ends`, then `arm` after the last."""
+def dagger_curve(
+    out: Path, ends: list[int], start: str, arm: str, seed: int = 0
+) -> dict[int, float]:
+    """DAgger iteration -> `arm`'s held-out mean of rows on `seed`: its BC `start` (0), the
+    rounds' `arm-itN` held-out evaluations at the round `ends`, then `arm` after the last."""
     *middle, last = ends
     curve = {}
     for n, name in [(0, start), *((n, f"{arm}-it{n}") for n in middle), (last, arm)]:
-        held = probe_table(out, ("straight", name))[0].get(name)
-        if held:
-            rows = [v["success_rate"] for k, v in held["rows"].items() if k.startswith("heldout")]
-            curve[n] = sum(rows) / len(rows)
+        held = heldout_by_seed(out, name).get(seed)
+        if held is not None:
+            curve[n] = held
     return curve
 
 
