@@ -8,6 +8,7 @@ import pytest
 from toolkit.cli import main
 from toolkit.datasets import hdf5, tools
 from toolkit.datasets.memory import DatasetError, FrameStore
+from toolkit.datasets.writer import open_lerobot
 
 ARRAYS = ("frames", "states", "actions", "rewards", "dones", "successes", "starts", "ends")
 
@@ -49,6 +50,14 @@ def test_merge_keeps_scenes(tiny_dataset, tmp_path):
     assert m.num_episodes == 8 and m.scenes == a.scenes + a.scenes
     np.testing.assert_array_equal(m.frames[: len(a)], a.frames)
     assert tools.scene_of(out, 5).name == tools.scene_of(tiny_dataset, 1).name
+    # Each source's data file is kept, not reread into one growing shard, and lerobot
+    # reads the merge across them.
+    files = sorted((out / "data").glob("chunk-*/file-*.parquet"))
+    assert len(files) == 2 * len(list((tiny_dataset / "data").glob("chunk-*/file-*.parquet")))
+    ds = open_lerobot(out)
+    last = ds[len(ds) - 1]
+    assert int(last["episode_index"]) == 7 and int(last["index"]) == len(m) - 1
+    np.testing.assert_array_equal(last["action"].numpy(), m.actions[-1])
 
 
 def test_minari_export_loads(tiny_dataset, tmp_path, monkeypatch):

@@ -38,11 +38,15 @@ def open_lerobot(root: Path, **kwargs):
 
 
 def aggregate(roots: list[Path], out: Path) -> None:
-    """Concatenate `roots` into a new dataset at `out` with lerobot's own merge."""
+    """Concatenate `roots` into a new dataset at `out` with lerobot's own merge. Each
+    source's data files are kept as they are: packing them into shards rereads and rewrites
+    the growing shard once per source, so a merge of N sources cost O(N^2)."""
     from lerobot.datasets.aggregate import aggregate_datasets
 
     with quiet_lerobot():
-        aggregate_datasets([REPO_ID] * len(roots), REPO_ID, roots=roots, aggr_root=out)
+        aggregate_datasets(
+            [REPO_ID] * len(roots), REPO_ID, roots=roots, aggr_root=out, concatenate_data=False
+        )
 
 
 def drop_last_episodes(root: Path, n: int, out: Path) -> Path:
