@@ -1,4 +1,5 @@
-"""Dataset read path: decode rate, sampler against lerobot's own stacked reads, disk use."""
+"""Dataset read path: decode rate, sampler against lerobot's own stacked reads, disk use;
+and merging many collections, each source's files kept against lerobot's packing."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import numpy as np
 from toolkit.collect.collector import CollectConfig, collect
 from toolkit.datasets.memory import FrameStore, TransitionSampler
 from toolkit.datasets.schema import IMAGE_KEY, STATE_KEY
-from toolkit.datasets.writer import open_lerobot
+from toolkit.datasets.writer import aggregate, open_lerobot
 
 
 def run(quick: bool = False) -> list[dict]:
@@ -52,6 +53,7 @@ def run(quick: bool = False) -> list[dict]:
             p.stat().st_size for p in root.rglob("*") if p.is_file() and ".shards" not in p.parts
         )
         frames = len(store)
+        merge = {pack: _merge_seconds(root, 4 if quick else 16, pack) for pack in (True, False)}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     sample_rate = statistics.median(rates)
@@ -66,7 +68,23 @@ def run(quick: bool = False) -> list[dict]:
             "target": 100.0,
         },
         {"name": "data/bytes_per_frame", "value": disk / frames, "unit": "bytes"},
+        {
+            "name": "data/merge_kept_vs_packed",
+            "value": merge[True] / merge[False],
+            "unit": "ratio",
+            "target": 2.0,
+        },
     ]
+
+
+def _merge_seconds(root: Path, copies: int, pack: bool) -> float:
+    """Wall time to merge `copies` of `root` into one dataset."""
+    out = root.parent / f"merged-{pack}"
+    t0 = time.perf_counter()
+    aggregate([root] * copies, out, pack=pack)
+    seconds = time.perf_counter() - t0
+    shutil.rmtree(out)
+    return seconds
 
 
 if __name__ == "__main__":

@@ -37,15 +37,15 @@ def open_lerobot(root: Path, **kwargs):
         raise DatasetError(f"{root}: lerobot cannot load it ({type(e).__name__}: {e})") from None
 
 
-def aggregate(roots: list[Path], out: Path) -> None:
+def aggregate(roots: list[Path], out: Path, pack: bool = False) -> None:
     """Concatenate `roots` into a new dataset at `out` with lerobot's own merge. Each
-    source's data files are kept as they are: packing them into shards rereads and rewrites
-    the growing shard once per source, so a merge of N sources cost O(N^2)."""
+    source's data files are kept as they are unless `pack` (lerobot's default): packing
+    rereads and rewrites the growing shard once per source, O(N^2) in N sources."""
     from lerobot.datasets.aggregate import aggregate_datasets
 
     with quiet_lerobot():
         aggregate_datasets(
-            [REPO_ID] * len(roots), REPO_ID, roots=roots, aggr_root=out, concatenate_data=False
+            [REPO_ID] * len(roots), REPO_ID, roots=roots, aggr_root=out, concatenate_data=pack
         )
 
 
