@@ -31,7 +31,9 @@ from experiments.probe_v7 import SEED
 from experiments.probes import probe_main
 from experiments.results import (
     compute_spent,
+    curve_lines,
     dagger_curve,
+    flight_rates,
     heldout_by_seed,
     learner_success,
     minutes_line,
@@ -118,23 +120,18 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     lines += [f"- {arm}: " + ", ".join(f"seed {k} {100 * x:.0f}%" for k, x in v.items())
               for arm, v in by_seed.items() if v]  # fmt: skip
     curve = dagger_curve(out, s.round_ends(), BC, DAGGER, SEED)
-    was = v9.get("curve", {})
     if curve:
         head = (f"Seed {SEED}'s held-out mean of rows after each DAgger round (0: its BC; "
                 f"probe v9's `{REFERENCE}` on default-margin labels in brackets):")  # fmt: skip
-        lines += ["", head, ""]
-        lines += [f"- iteration {n}: {100 * x:.0f}%" + (f" ({100 * was[str(n)]:.0f}%)"
-                  if str(n) in was else "") for n, x in curve.items()]  # fmt: skip
+        lines += ["", head, "", *curve_lines(curve, v9.get("curve"))]
     flights = {k: learner_success(out, DAGGER, k, len(s.rounds)) for k in SEEDS}
-    old = v9.get("learner_success", {}).get(REFERENCE, {})
     for k, v in flights.items():
         if v:
-            its = ", ".join(f"{100 * x:.0f}%" for r in v.values() for x in r)
             lines += ["", f"Seed {k}'s learner-flight success on new training scenes, per "
-                      f"DAgger iteration: {its}"]  # fmt: skip
+                      f"DAgger iteration: {flight_rates(v)}"]  # fmt: skip
+    old = v9.get("learner_success", {}).get(REFERENCE, {})
     if old:
-        its = ", ".join(f"{100 * x:.0f}%" for r in old.values() for x in r)
-        lines += ["", f"(probe v9's `{REFERENCE}`: {its})"]
+        lines += ["", f"(probe v9's `{REFERENCE}`: {flight_rates(old)})"]
     minutes = compute_spent(out)
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command, probe v10's "
                                "adopted runs included")]  # fmt: skip

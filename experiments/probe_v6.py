@@ -25,6 +25,7 @@ from pathlib import Path
 from experiments.probes import probe_main
 from experiments.results import (
     compute_spent,
+    flight_rates,
     heldout_by_seed,
     learner_success,
     minutes_line,
@@ -93,9 +94,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         for k in per_seed.get(n, {})
     }
     lines += ["", "Learner-flight success on new training scenes, per DAgger iteration:", ""]
-    for name, rounds in flights.items():
-        its = [f"{100 * x:.0f}%" for v in rounds.values() for x in v]
-        lines.append(f"- {name}: " + ", ".join(its))
+    lines += [f"- {name}: {flight_rates(rounds)}" for name, rounds in flights.items()]
     minutes = compute_spent(out, owns)
     lines += ["", minutes_line(minutes, "Wall-clock minutes of this probe's own commands")]
     data = {"arms": arms, "per_seed": per_seed, "learner_success": flights, "minutes": minutes}

@@ -30,7 +30,9 @@ from experiments.probe_v7 import CHAINS, SEED, build_bc
 from experiments.probes import probe_main
 from experiments.results import (
     compute_spent,
+    curve_lines,
     dagger_curve,
+    flight_rates,
     learner_success,
     minutes_line,
     probe_table,
@@ -99,12 +101,10 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     ]
     curve = dagger_curve(out, s.round_ends(), STARTS[FINE_TUNED], FINE_TUNED)
     lines += ["", f"{FINE_TUNED}'s held-out mean of rows after each DAgger round (0: its BC):", ""]
-    lines += [f"- iteration {n}: {100 * x:.0f}%" for n, x in curve.items()]
+    lines += curve_lines(curve)
     flights = {a: learner_success(out, a, SEED, len(s.rounds)) for a in STARTS}
     lines += ["", "Learner-flight success on new training scenes, per DAgger iteration:", ""]
-    for arm, rounds in flights.items():
-        its = [f"{100 * x:.0f}%" for v in rounds.values() for x in v]
-        lines.append(f"- {arm}: " + ", ".join(its))
+    lines += [f"- {arm}: {flight_rates(rounds)}" for arm, rounds in flights.items()]
     dip = [(m["step"], m["eval_success"]) for m in read_metrics(out / f"long-ours-s{SEED}")
            if "eval_success" in m]  # fmt: skip
     if dip:

@@ -34,8 +34,10 @@ from experiments.probes import probe_main
 from experiments.results import (
     ROW_ORDER,
     compute_spent,
+    curve_lines,
     dagger_curve,
     final_losses,
+    flight_rates,
     learner_success,
     marked_cell,
     minutes_line,
@@ -140,18 +142,14 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     flights = learner_success(out, DAGGER, SEED, len(s.rounds))
     v8 = read_json(docs / "probe_v8.json")
     if curve:
-        was = v8.get("curve", {})
         lines += ["", f"{DAGGER}'s held-out mean of rows after each DAgger round (0: its BC; "
                   "probe v8's `dagger-long` on string-pulled labels in brackets):", ""]  # fmt: skip
-        lines += [f"- iteration {n}: {100 * x:.0f}%" + (f" ({100 * was[str(n)]:.0f}%)"
-                  if str(n) in was else "") for n, x in curve.items()]  # fmt: skip
+        lines += curve_lines(curve, v8.get("curve"))
     if flights:
-        its = [f"{100 * x:.0f}%" for v in flights.values() for x in v]
         old = v8.get("learner_success", {}).get("dagger-long", {})
-        olds = [f"{100 * x:.0f}%" for v in old.values() for x in v]
-        was = f" (probe v8: {', '.join(olds)})" if olds else ""
+        was = f" (probe v8: {flight_rates(old)})" if old else ""
         lines += ["", "Learner-flight success on new training scenes, per DAgger iteration: "
-                  + ", ".join(its) + was]  # fmt: skip
+                  + flight_rates(flights) + was]  # fmt: skip
     minutes = compute_spent(out)
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
     data = {"consistency": figures, "arms": arms, "losses": losses, "minutes": minutes,

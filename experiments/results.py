@@ -267,6 +267,21 @@ def final_losses(out: Path, runs: dict[str, str]) -> dict[str, dict]:
     return losses
 
 
+def curve_lines(curve: dict[int, float], was: dict[str, float] | None = None) -> list[str]:
+    """'- iteration N: X%' per point of a DAgger curve, with an earlier run's point at the
+    same iteration in brackets where `was` (read back from JSON) has one."""
+    was = was or {}
+    return [
+        f"- iteration {n}: {_pct(x)}" + (f" ({_pct(was[str(n)])})" if str(n) in was else "")
+        for n, x in curve.items()
+    ]
+
+
+def flight_rates(rounds: dict) -> str:
+    """'50%, 75%, ...': learner_success's rates, every iteration of every round in order."""
+    return ", ".join(_pct(x) for v in rounds.values() for x in v)
+
+
 def minutes_line(minutes: dict[str, float], what: str) -> str:
     """'what: eval 2.0, dagger 1.0; 3 in all.' from compute_spent's minutes."""
     spent = ", ".join(f"{k} {v:.1f}" for k, v in minutes.items())
