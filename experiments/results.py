@@ -85,6 +85,15 @@ def _heldout_mean(p: dict) -> float:
     return float(np.mean([p["rows"][r]["success_rate"] for r in held if r in p["rows"]]))
 
 
+def left_bounds(episode: dict) -> bool:
+    """A crash out of the flight volume, not into an obstacle. Results written before eval
+    recorded it tell it by the clearance: any obstacle contact ends a flight at a clearance
+    <= 0, so a crash whose clearance stayed positive left the bounds."""
+    if "out_of_bounds" in episode:
+        return bool(episode["out_of_bounds"])
+    return bool(episode["collision"]) and episode.get("min_clearance", 0.0) > 0
+
+
 def pool(seeds: list[list[dict]]) -> dict:
     rows = {}
     for name in ROW_ORDER:
@@ -97,6 +106,7 @@ def pool(seeds: list[list[dict]]) -> dict:
             "success_rate": k / n,
             "success_ci": list(wilson_interval(k, n)),
             "collision_rate": float(np.mean([e["collision"] for e in eps])),
+            "out_of_bounds_rate": float(np.mean([left_bounds(e) for e in eps])),
         }
     held = [r for r in ROW_ORDER if r.startswith("heldout/") and r in rows]
     scores = np.array(

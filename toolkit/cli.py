@@ -552,7 +552,8 @@ def _eval(args) -> None:
         lo, hi = s["success_ci"]
         print(
             f"{row:18s} success {100 * s['success_rate']:5.1f}% [{100 * lo:.0f}, {100 * hi:.0f}]  "
-            f"collision {100 * s['collision_rate']:5.1f}%  "
+            f"collision {100 * s['collision_rate']:5.1f}% "
+            f"(out of bounds {100 * s['out_of_bounds_rate']:.0f}%)  "
             f"timeout {100 * s['timeout_rate']:5.1f}%  "
             f"SPL {s['spl']:.2f}"
         )

@@ -40,6 +40,7 @@ def test_summary_fields():
         {
             "success": False,
             "collision": True,
+            "out_of_bounds": True,
             "timeout": False,
             "path_length": 4.0,
             "expert_path_length": 10.0,
@@ -52,6 +53,7 @@ def test_summary_fields():
     assert s["timeout_rate"] == 0.0 and s["spl"] == 0.5
     assert s["success_ci"] == list(wilson_interval(1, 2))
     assert s["mean_min_clearance"] == pytest.approx(0.2)
+    assert s["out_of_bounds_rate"] == 0.5  # a row written before the key counts as False
 
 
 def test_iqm_with_bootstrap_ci():

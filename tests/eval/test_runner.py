@@ -60,6 +60,7 @@ def test_results_json_and_figures(tmp_path):
         "scene",
         "success",
         "collision",
+        "out_of_bounds",
         "timeout",
         "steps",
         "path_length",

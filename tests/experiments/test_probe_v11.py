@@ -107,6 +107,8 @@ def test_the_probe_writes_seeds_curve_and_probe_v9s_dagger_beside_its_own(tmp_pa
         "50%, 75%" in text  # fmt: skip
     assert "Seed 0's learner-flight" not in text
     assert "(probe v9's `dagger-taut-long`: 69%, 57%)" in text
+    # _eval's crashes carry no clearance: none counts as out of bounds
+    assert "- dagger-wide: 0 of 14 (walls 0)" in text
     data = json.loads((docs / "probe_v11.json").read_text())
     assert data["curve"] == {"0": 0.5, "2": 0.75, "3": 1.0}
     assert data["by_seed"]["dagger-wide"] == {"0": 1.0, "1": 0.5}

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from experiments.results import ROW_ORDER, write_results
+from experiments.results import ROW_ORDER, left_bounds, pool, write_results
 from experiments.study import Round, Scale
 
 SCALE = Scale(rounds=(Round(2, 1.0, 10), Round(1, 2.0, 10)), seeds=(0,))
@@ -126,3 +126,16 @@ def test_ablations_pool_the_seeds_both_ran_and_chains_are_timed(tmp_path):
     assert "| nogru | 0 | 50% |" in table and "| dagger | 0 | 75% |" in table
     assert "| depth | 1 | 100% |" in table and "| dagger | 1 | 25% |" in table
     assert "nogru 4 min" in table
+
+
+def test_out_of_bounds_is_read_from_eval_or_told_by_a_crash_that_kept_its_clearance():
+    base = {"row": "heldout/walls", "success": False, "collision": True}
+    eps = [
+        {**base, "out_of_bounds": True, "min_clearance": -0.1},  # eval's own word wins
+        {**base, "out_of_bounds": False, "min_clearance": 0.5},
+        {**base, "min_clearance": 0.6},  # written before eval recorded it: out
+        {**base, "min_clearance": -0.04},  # an obstacle hit
+        {**base, "success": True, "collision": False, "min_clearance": 0.3},
+    ]
+    assert [left_bounds(e) for e in eps] == [True, False, True, False, False]
+    assert pool([eps])["rows"]["heldout/walls"]["out_of_bounds_rate"] == 0.4

@@ -38,11 +38,29 @@ def test_run_episode_matches_a_hand_loop():
     assert ep.outcome == outcome(
         bool(info["success"]), bool(info["collided"] or info["out_of_bounds"])
     )
+    assert ep.out_of_bounds == bool(info["out_of_bounds"])
     # on_step sees the observation the action was chosen from, then what it led to.
     first_obs, action, reward, terminated, truncated, first_info = seen[0]
     np.testing.assert_allclose(first_obs["state"][:3], positions[0], atol=1e-5)
     np.testing.assert_allclose(first_info["position"], positions[1])
     assert seen[-1][3] or seen[-1][4]
+
+
+class Climber(Recorder):
+    def act(self, obs):
+        return np.array([0.0, 0.0, 1.0], np.float32)
+
+
+def test_a_crash_through_the_ceiling_is_out_of_bounds_and_one_into_a_wall_is_not(
+    empty_scene, wall_scene
+):
+    env = UavAvoidEnv(max_episode_steps=200)
+    up = run_episode(env, Climber(), empty_scene)
+    ahead = run_episode(env, Recorder(), wall_scene)
+    env.close()
+    assert up.outcome == "crash" and up.out_of_bounds
+    assert up.positions[-1][2] > empty_scene.bounds_max[2]
+    assert ahead.outcome == "crash" and not ahead.out_of_bounds
 
 
 def test_outcome_words():

@@ -40,6 +40,10 @@ def summarize(rows: Sequence[dict]) -> dict:
         "success_rate": k / n if n else 0.0,
         "success_ci": [lo, hi],
         "collision_rate": float(np.mean([r["collision"] for r in rows])) if n else 0.0,
+        # the crashes that left the flight volume (results written before it lack the key)
+        "out_of_bounds_rate": float(np.mean([r.get("out_of_bounds", False) for r in rows]))
+        if n
+        else 0.0,
         "timeout_rate": float(np.mean([r["timeout"] for r in rows])) if n else 0.0,
         "spl": spl(
             [r["success"] for r in rows],

@@ -153,6 +153,7 @@ def eval_episode(cfg: EvalConfig, row: str, index: int, scene: Scene, video: boo
         "scene": scene.name,
         "success": ep.success,
         "collision": ep.collided,
+        "out_of_bounds": ep.out_of_bounds,
         "timeout": ep.truncated,
         "steps": ep.steps,
         "path_length": ep.path_length,

@@ -32,6 +32,7 @@ class Episode:
     collided: bool  # a crash: an obstacle, the ground or the bounds
     truncated: bool
     min_clearance: float
+    out_of_bounds: bool = False  # of the crashes, one out of the flight volume, not an obstacle
     frames: list = field(default_factory=list)  # video frames, when asked for
     final_obs: dict | None = None  # the observation after the last step
 
@@ -93,6 +94,7 @@ def run_episode(
         collided=bool(info["collided"] or info["out_of_bounds"]),
         truncated=bool(truncated and not terminated),
         min_clearance=float(min_clear),
+        out_of_bounds=bool(info["out_of_bounds"]),
         frames=frames,
         final_obs=obs,
     )
