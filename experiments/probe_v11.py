@@ -11,12 +11,15 @@ Arms:
   expert-wide       the 0.35 m expert: the labels' source (the ceiling)
   bc-taut-wide      probe v10's arm, BC seeds 0 and 1 (one set of demos)
   dagger-wide       each bc-taut-wide seed, then the DAgger rounds relabelled at 0.35 m
-  dagger-wide-itN   seed 0's dagger-wide after rounds 1 and 2 (held-out only): the curve
+  dagger-wide-it2   each seed's dagger-wide after its first round (every suite): seed 0's
+                    curve peaked there, like probes v8's and v9's, so it is an arm of its
+                    own, and seed 1's is the check of that choice
+  dagger-wide-it4   seed 0's dagger-wide after round 2 (held-out only): the curve
 
 Probe v10's demos and BC runs are taken from out/probe-v10 where they are there (the same
 commands, so the same outputs); without them they are rebuilt here (about 40 min more).
 
-    python -m experiments.probe_v11   # about 105 min on 2 cores; it resumes
+    python -m experiments.probe_v11   # about 115 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -63,10 +66,19 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
         demos = out / probe_v10.demos_of(BC)[0]
         dagger = dagger_rounds(out, bc, demos, wide, seed, w, name=DAGGER)
         evaluate(out, DAGGER, seed, str(dagger), SUITES, s, workers)
-        if seed == SEED:
-            for r, n in enumerate(s.round_ends()[:-1], start=1):
-                run = str(out / f"{DAGGER}-s{seed}-r{r}")
+        # The curve (seed 0), and round 1's policy on every suite and seed: seed 0's
+        # held-out curve, like probes v8's and v9's, peaked after the first round.
+        for r, n in enumerate(s.round_ends()[:-1], start=1):
+            run = str(out / f"{DAGGER}-s{seed}-r{r}")
+            if r == 1:
+                evaluate(out, round_one(s), seed, run, SUITES, s, workers)
+            elif seed == SEED:
                 evaluate(out, f"{DAGGER}-it{n}", seed, run, ("heldout",), s, workers)
+
+
+def round_one(s: Scale) -> str:
+    """The arm of DAgger's first round: the policy after its last iteration."""
+    return f"{DAGGER}-it{s.round_ends()[0]}"
 
 
 def adopt(source: Path, out: Path) -> list[str]:
@@ -96,7 +108,7 @@ def adopt(source: Path, out: Path) -> list[str]:
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
-    arms, table = probe_table(out, ARMS)
+    arms, table = probe_table(out, (*ARMS[:-1], round_one(s), DAGGER))
     v9 = read_json(docs / "probe_v9.json")
     lines = [
         "# Probe v11: DAgger on the wide expert's labels",
@@ -115,7 +127,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         *table,
         *probe_v10.reference(v9, arms["straight"]["rows"], REFERENCE, V9_WHAT),
     ]
-    by_seed = {arm: heldout_by_seed(out, arm) for arm in (BC, DAGGER)}
+    by_seed = {arm: heldout_by_seed(out, arm) for arm in (BC, round_one(s), DAGGER)}
     lines += ["", "Held-out mean of rows, seed by seed:", ""]
     lines += [f"- {arm}: " + ", ".join(f"seed {k} {100 * x:.0f}%" for k, x in v.items())
               for arm, v in by_seed.items() if v]  # fmt: skip

@@ -2,10 +2,14 @@
 relabelled by the same wide expert. The `toolkit` calls are recorded, not run."""
 
 import json
+from dataclasses import replace
 
 from experiments import probe_v11, study
+from experiments.study import Round
 from tests.experiments.test_probe_v5 import SCALE, _flag
 from tests.experiments.test_results import _eval
+
+THREE_ROUNDS = replace(SCALE, rounds=(*SCALE.rounds, Round(1, 3.0, 10)))  # ends 2, 3, 4
 
 
 def test_each_bc_seed_gets_dagger_rounds_relabelled_at_the_wide_margin(tmp_path, monkeypatch):
@@ -18,7 +22,7 @@ def test_each_bc_seed_gets_dagger_rounds_relabelled_at_the_wide_margin(tmp_path,
 
     monkeypatch.setattr(probe_v11, "evaluate", evaluate)
     out = tmp_path / "out"
-    probe_v11.run_probe(out, SCALE, workers=1)
+    probe_v11.run_probe(out, THREE_ROUNDS, workers=1)
     # The wide demos are probe v10's: its collections, under its names.
     collects = [c for c in calls if c[0] == "collect"]
     assert {_flag(c, "--expert-margin") for c in collects} == {"0.35"}
@@ -28,13 +32,13 @@ def test_each_bc_seed_gets_dagger_rounds_relabelled_at_the_wide_margin(tmp_path,
     }
     daggers = [c for c in calls if c[0] == "dagger"]
     assert [_flag(c, "--out") for c in daggers] == [
-        str(out / f"dagger-wide-s{k}-r{r}") for k in (0, 1) for r in (1, 2)
+        str(out / f"dagger-wide-s{k}-r{r}") for k in (0, 1) for r in (1, 2, 3)
     ]
     assert {_flag(c, "--expert-margin") for c in daggers} == {"0.35"}
     assert {_flag(c, "--velocity-gain") for c in daggers} == {"0.0"}
     # Each chain starts from its own BC seed on the wide demos, then takes the last round's.
     for k in (0, 1):
-        first, second = (c for c in daggers if f"dagger-wide-s{k}-" in _flag(c, "--out"))
+        first, second, _ = (c for c in daggers if f"dagger-wide-s{k}-" in _flag(c, "--out"))
         assert _flag(first, "--init") == str(out / f"bc-taut-wide-s{k}")
         assert _flag(first, "--dataset") == str(out / "demos-wide")
         assert _flag(second, "--init") == str(out / f"dagger-wide-s{k}-r1")
@@ -44,10 +48,12 @@ def test_each_bc_seed_gets_dagger_rounds_relabelled_at_the_wide_margin(tmp_path,
         ("straight", 0, "straight", suites, 0.2),
         ("expert-wide", 0, "expert", suites, 0.35),
         ("bc-taut-wide", 0, str(out / "bc-taut-wide-s0"), suites, 0.2),
-        ("dagger-wide", 0, str(out / "dagger-wide-s0-r2"), suites, 0.2),
-        ("dagger-wide-it2", 0, str(out / "dagger-wide-s0-r1"), ("heldout",), 0.2),
+        ("dagger-wide", 0, str(out / "dagger-wide-s0-r3"), suites, 0.2),
+        ("dagger-wide-it2", 0, str(out / "dagger-wide-s0-r1"), suites, 0.2),
+        ("dagger-wide-it3", 0, str(out / "dagger-wide-s0-r2"), ("heldout",), 0.2),
         ("bc-taut-wide", 1, str(out / "bc-taut-wide-s1"), suites, 0.2),
-        ("dagger-wide", 1, str(out / "dagger-wide-s1-r2"), suites, 0.2),
+        ("dagger-wide", 1, str(out / "dagger-wide-s1-r3"), suites, 0.2),
+        ("dagger-wide-it2", 1, str(out / "dagger-wide-s1-r1"), suites, 0.2),
     ]
 
 
@@ -77,6 +83,7 @@ def test_probe_v10s_shared_runs_are_adopted_once_with_their_log_rows(tmp_path):
 def test_the_probe_writes_seeds_curve_and_probe_v9s_dagger_beside_its_own(tmp_path):
     for arm, wins, seed in (("straight", 1, 0), ("expert-wide", 4, 0), ("bc-taut-wide", 2, 0),
                             ("bc-taut-wide", 3, 1), ("dagger-wide-it2", 3, 0),
+                            ("dagger-wide-it2", 1, 1),
                             ("dagger-wide", 4, 0), ("dagger-wide", 2, 1)):  # fmt: skip
         _eval(tmp_path, arm, wins, seed)
     run = tmp_path / "dagger-wide-s1-r1"
@@ -95,11 +102,12 @@ def test_the_probe_writes_seeds_curve_and_probe_v9s_dagger_beside_its_own(tmp_pa
     text = probe_v11.write_probe(tmp_path, docs, SCALE).read_text()
     table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
     assert {"straight", "expert-wide", "bc-taut-wide", "dagger-wide"} <= set(table)
-    assert "dagger-wide-it2" not in table
     assert table["dagger-wide"].endswith("| 75% |")  # seeds 0 and 1 pooled
+    assert table["dagger-wide-it2"].endswith("| 50% |")  # round 1's policy, both seeds
     assert "**50% [30, 70]**" in table["dagger-taut-long (v9)"]
     assert "- bc-taut-wide: seed 0 50%, seed 1 75%" in text
     assert "- dagger-wide: seed 0 100%, seed 1 50%" in text
+    assert "- dagger-wide-it2: seed 0 75%, seed 1 25%" in text
     # Seed 0's curve only, though seed 1 has a BC and a last round too.
     assert "- iteration 0: 50% (60%)" in text and "- iteration 2: 75% (70%)" in text
     assert "- iteration 3: 100% (62%)" in text
