@@ -465,6 +465,11 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v11.md`](probe_v11.md): DAgger relabelled by the 0.35 m expert, from",
+        "  both `bc-taut-wide` seeds, ends at 69% held-out on each; seed 0's curve peaks after",
+        "  round 1 (69% -> 77% -> 73% -> 69%), as probes v8's and v9's did. Round 1's policy",
+        "  flies 77% and 70% (seeds 0 and 1; 74% pooled, moved-start 100%); seed 0's is now",
+        "  the shipped policy.",
         "- [`probe_v10.md`](probe_v10.md): four times the training flights (800, 62.7k",
         "  frames) leave velocity-free BC at 58% held-out (probe v9: 60%); labels from an",
         "  expert that plans 0.35 m clear of obstacles (`--expert-margin 0.35`) give 69% and",

@@ -88,6 +88,7 @@ def ship(
     evals: list[Path],
     baseline: list[Path] = (),
     source: str = "the results study (`docs/results.md`)",
+    note: str = "",
 ) -> Path:
     from toolkit.agents.checkpoint import NORMALIZER, read_config
     from toolkit.agents.policy import load_policy
@@ -153,6 +154,8 @@ def ship(
                 f"{100 * s['collision_rate']:.0f}% | {s['spl']:.2f} | {base} |"
             )
         lines += ["", f"Numbers from {source}, raycast camera, 20 episodes per row.", ""]
+    if note:
+        lines += [note, ""]
     lines += [
         "## Provenance",
         "",
@@ -175,11 +178,13 @@ def main() -> None:
         "--baseline", type=Path, nargs="*", default=(), help="the straight line's, same suites"
     )
     p.add_argument("--source", default="the results study (`docs/results.md`)")
+    p.add_argument("--note", default="", help="a paragraph for the card, after its numbers")
     args = p.parse_args()
     evals = args.evals
     if evals is None:
         evals = sorted((args.run.parent / "eval").glob(f"{args.run.name}_*"))
-    print(ship(args.run.resolve(), args.dest.resolve(), evals, args.baseline, args.source))
+    run, dest = args.run.resolve(), args.dest.resolve()
+    print(ship(run, dest, evals, args.baseline, args.source, args.note))
 
 
 if __name__ == "__main__":
