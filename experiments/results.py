@@ -27,7 +27,7 @@ ARMS = {
     "bc": "BC (consistent velocity-free expert, DART, widened cylinders)",
     "dagger": "BC + DAgger",
     "ours": "BC + DAgger + critic warm-start + DDPG fine-tune",
-    "shipped": "the policy in models/ (BC with the velocity term, probe v3)",
+    "shipped": "the policy in models/ when the study ran (its card says which run)",
     "bc-narrow": "ablation: BC on as many upright `columns` flights, no widened family",
     "scratch": "the paper's DDPG from random initialisation, fine-tuning's env steps",
     "nogru": "ablation: BC + DAgger as `dagger`, frames as channels, no GRU",
