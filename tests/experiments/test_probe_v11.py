@@ -7,7 +7,7 @@ from dataclasses import replace
 from experiments import probe_v11, study
 from experiments.study import Round
 from tests.experiments.test_probe_v5 import SCALE, _flag
-from tests.experiments.test_results import _eval
+from tests.experiments.test_results import _eval, _flights
 
 THREE_ROUNDS = replace(SCALE, rounds=(*SCALE.rounds, Round(1, 3.0, 10)))  # ends 2, 3, 4
 
@@ -86,10 +86,7 @@ def test_the_probe_writes_seeds_curve_and_probe_v9s_dagger_beside_its_own(tmp_pa
                             ("dagger-wide-it2", 1, 1),
                             ("dagger-wide", 4, 0), ("dagger-wide", 2, 1)):  # fmt: skip
         _eval(tmp_path, arm, wins, seed)
-    run = tmp_path / "dagger-wide-s1-r1"
-    run.mkdir()
-    rows = [{"iteration": i, "learner_success": x} for i, x in ((1, 0.5), (2, 0.75))]
-    (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    _flights(tmp_path / "dagger-wide-s1-r1", (0.5, 0.75))
     docs = tmp_path / "docs"
     docs.mkdir()
     held = {"heldout/boxes": {"episodes": 20, "success_rate": 0.5, "success_ci": [0.3, 0.7]}}

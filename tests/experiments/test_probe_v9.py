@@ -6,7 +6,7 @@ import json
 
 from experiments import probe_v7, probe_v9, study
 from tests.experiments.test_probe_v5 import SCALE, _flag
-from tests.experiments.test_results import _eval
+from tests.experiments.test_results import _eval, _flights
 
 FIGURES = {
     "string-pulled": {"median": 0.08, "p95": 0.35, "over_0.2": 0.19, "states": 10},
@@ -81,10 +81,7 @@ def test_the_dagger_curve_sits_beside_probe_v8s(tmp_path):
     for arm, wins in (("straight", 1), ("bc-taut-long", 3), ("dagger-taut-long-it2", 2),
                       ("dagger-taut-long", 4)):  # fmt: skip
         _eval(tmp_path, arm, wins)
-    run = tmp_path / "dagger-taut-long-s0-r1"
-    run.mkdir()
-    rows = [{"iteration": i, "learner_success": x} for i, x in ((1, 0.5), (2, 0.75))]
-    (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    _flights(tmp_path / "dagger-taut-long-s0-r1", (0.5, 0.75))
     docs = tmp_path / "docs"
     docs.mkdir()
     v8 = {

@@ -28,6 +28,13 @@ def _eval(out, arm, wins, seed=0):
         (where / "results.json").write_text(json.dumps({"episodes": episodes}))
 
 
+def _flights(run, rates):
+    """A DAgger round's metrics.jsonl with these learner-flight success rates."""
+    run.mkdir(parents=True)
+    rows = [{"iteration": i, "learner_success": x} for i, x in enumerate(rates, start=1)]
+    (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+
+
 @pytest.fixture
 def study(tmp_path):
     out = tmp_path / "out"
