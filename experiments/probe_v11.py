@@ -119,9 +119,10 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         f"the {probe_v10.WIDE} m expert, 6000 steps of 64, cosine rate from {s.bc_lr}). "
         f"`{DAGGER}` runs probe v9's DAgger rounds ({len(s.rounds)} rounds, "
         f"{s.round_ends()[-1]} iterations of {s.dagger_episodes} learner flights on new "
-        f"`cylinders` scenes) from it, relabelled by the same {probe_v10.WIDE} m expert. "
-        f"Success, {s.eval_episodes} episodes per row per seed (Wilson 95% interval); "
-        f"`{BC}` and `{DAGGER}` pool seeds {', '.join(map(str, SEEDS))}. **Bold**: better "
+        f"`cylinders` scenes) from it, relabelled by the same {probe_v10.WIDE} m expert; "
+        f"`{round_one(s)}` is its policy after the first round. Success, {s.eval_episodes} "
+        f"episodes per row per seed (Wilson 95% interval); `{BC}`, `{round_one(s)}` and "
+        f"`{DAGGER}` pool seeds {', '.join(map(str, SEEDS))}. **Bold**: better "
         "than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
         *table,
