@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.agents.checkpoint import read_metrics
-from toolkit.eval.metrics import iqm_with_ci, wilson_interval
+from toolkit.eval.metrics import iqm_with_ci, left_bounds, wilson_interval
 from toolkit.eval.report import bar_chart, rate_cell
 from toolkit.utils.plotting import line_plot
 
@@ -83,15 +83,6 @@ def ablations(out: Path) -> dict[str, dict]:
 def _heldout_mean(p: dict) -> float:
     held = [r for r in ROW_ORDER if r.startswith("heldout/")]
     return float(np.mean([p["rows"][r]["success_rate"] for r in held if r in p["rows"]]))
-
-
-def left_bounds(episode: dict) -> bool:
-    """A crash out of the flight volume, not into an obstacle. Results written before eval
-    recorded it tell it by the clearance: any obstacle contact ends a flight at a clearance
-    <= 0, so a crash whose clearance stayed positive left the bounds."""
-    if "out_of_bounds" in episode:
-        return bool(episode["out_of_bounds"])
-    return bool(episode["collision"]) and episode.get("min_clearance", 0.0) > 0
 
 
 def pool(seeds: list[list[dict]]) -> dict:

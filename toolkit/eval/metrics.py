@@ -31,6 +31,15 @@ def spl(
     return float(np.mean(terms)) if terms else 0.0
 
 
+def left_bounds(episode: dict) -> bool:
+    """A crash out of the flight volume, not into an obstacle. Results written before eval
+    recorded it tell it by the clearance: any obstacle contact ends a flight at a clearance
+    <= 0, so a crash whose clearance stayed positive left the bounds."""
+    if "out_of_bounds" in episode:
+        return bool(episode["out_of_bounds"])
+    return bool(episode["collision"]) and episode.get("min_clearance", 0.0) > 0
+
+
 def summarize(rows: Sequence[dict]) -> dict:
     n = len(rows)
     k = sum(r["success"] for r in rows)
@@ -40,10 +49,7 @@ def summarize(rows: Sequence[dict]) -> dict:
         "success_rate": k / n if n else 0.0,
         "success_ci": [lo, hi],
         "collision_rate": float(np.mean([r["collision"] for r in rows])) if n else 0.0,
-        # the crashes that left the flight volume (results written before it lack the key)
-        "out_of_bounds_rate": float(np.mean([r.get("out_of_bounds", False) for r in rows]))
-        if n
-        else 0.0,
+        "out_of_bounds_rate": float(np.mean([left_bounds(r) for r in rows])) if n else 0.0,
         "timeout_rate": float(np.mean([r["timeout"] for r in rows])) if n else 0.0,
         "spl": spl(
             [r["success"] for r in rows],
