@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -64,6 +64,11 @@ probe-v10: $(STAMP)
 # out/probe-v10 where they are there): DAgger relabelled by the 0.35 m expert. docs/probe_v11.md.
 probe-v11: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v11
+
+# Probe v12 (out/probe-v12, about 115 min; resumes): two more DAgger rounds from the shipped
+# policy at round 1's radius or a growing one, on one family or two. docs/probe_v12.md.
+probe-v12: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v12
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

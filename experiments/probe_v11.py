@@ -39,6 +39,7 @@ from experiments.results import (
     flight_rates,
     heldout_by_seed,
     learner_success,
+    left_bounds_line,
     minutes_line,
     probe_table,
     read_json,
@@ -147,21 +148,13 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         lines += ["", f"(probe v9's `{REFERENCE}`: {flight_rates(old)})"]
     lines += ["", "Failed flights that crashed out of the flight volume (floor, ceiling or "
               "sides) rather than into an obstacle, all rows pooled:", ""]  # fmt: skip
-    lines += [f"- {arm}: {_left(p)}" for arm, p in arms.items() if arm != "straight"]
+    lines += [f"- {arm}: {left_bounds_line(p)}" for arm, p in arms.items() if arm != "straight"]
     minutes = compute_spent(out)
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command, probe v10's "
                                "adopted runs included")]  # fmt: skip
     data = {"arms": arms, "by_seed": by_seed, "curve": curve, "learner_success": flights,
             "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v11", lines, data)
-
-
-def _left(pooled: dict) -> str:
-    """'K of N (walls K)': failed flights that left the bounds, of all failed flights."""
-    rows = pooled["rows"]
-    failed = round(sum((1 - v["success_rate"]) * v["episodes"] for v in rows.values()))
-    left = {r: round(v["out_of_bounds_rate"] * v["episodes"]) for r, v in rows.items()}
-    return f"{sum(left.values())} of {failed} (walls {left.get('heldout/walls', 0)})"
 
 
 def main() -> None:

@@ -289,6 +289,14 @@ def minutes_line(minutes: dict[str, float], what: str) -> str:
     return f"{what}: {spent}; {sum(minutes.values()):.0f} in all."
 
 
+def left_bounds_line(pooled: dict) -> str:
+    """'K of N (walls K)': failed flights that left the bounds, of all failed flights."""
+    rows = pooled["rows"]
+    failed = round(sum((1 - v["success_rate"]) * v["episodes"] for v in rows.values()))
+    left = {r: round(v["out_of_bounds_rate"] * v["episodes"]) for r, v in rows.items()}
+    return f"{sum(left.values())} of {failed} (walls {left.get('heldout/walls', 0)})"
+
+
 def read_json(path: Path) -> dict:
     """A JSON file's object, or {} where there is none (a probe not yet run)."""
     return json.loads(path.read_text()) if path.exists() else {}

@@ -48,12 +48,13 @@ SHIPPED = ROOT / "models" / "uav-cnn-gru-cylinders"
 
 @dataclass(frozen=True)
 class Round:
-    """One `toolkit dagger` call: iterations, metres of fallback radius per iteration, and
-    retraining updates per iteration."""
+    """One `toolkit dagger` call: iterations, metres of fallback radius per iteration,
+    retraining updates per iteration, and the learner's training family (None: the chain's)."""
 
     iterations: int
     fallback_step: float
     steps: int
+    family: str | None = None
 
 
 @dataclass(frozen=True)
@@ -143,18 +144,21 @@ def dagger_rounds(
     w: list[str],
     name: str = "dagger",
     family: str = "cylinders",
+    first: int = 1,
 ) -> Path:
     """Chain the rounds, the learner flying new `family` scenes; returns the last round's
-    run (its weights are the arm's)."""
+    run (its weights are the arm's). `first` numbers the first round (a chain that goes on
+    from an earlier round's policy), which names its run and seeds its scenes."""
     policy, data = bc, demos
-    for k, r in enumerate(s.rounds, start=1):
+    for k, r in enumerate(s.rounds, start=first):
         run = out / f"{name}-s{seed}-r{k}"
         toolkit(out, "dagger", "--init", str(policy), "--dataset", str(data), "--out", str(run),
                 "--iterations", str(r.iterations), "--episodes", str(s.dagger_episodes),
                 "--fallback-step", str(r.fallback_step), "--steps", str(r.steps),
                 "--lr", str(s.dagger_lr), "--schedule", "cosine", "--keep", "last",
-                "--velocity-gain", str(s.velocity_gain), *margin_flag(s), "--family", family,
-                "--eval-episodes", "0", "--seed", str(seed + 10 * (k - 1)), *w)  # fmt: skip
+                "--velocity-gain", str(s.velocity_gain), *margin_flag(s),
+                "--family", r.family or family, "--eval-episodes", "0",
+                "--seed", str(seed + 10 * (k - 1)), *w)  # fmt: skip
         policy, data = run, run / f"iter-{r.iterations}" / "aggregate"
     return policy
 
