@@ -74,13 +74,16 @@ def q_from_rows(critic: Critic, rows: torch.Tensor, state_n: torch.Tensor, actio
 
 @torch.no_grad()
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
-    """target <- tau * source + (1 - tau) * target, parameters and buffers alike."""
-    for t, s in zip(target.parameters(), source.parameters(), strict=True):
-        t.lerp_(s, tau)
-    for t, s in zip(target.buffers(), source.buffers(), strict=True):
-        if t.dtype.is_floating_point:
-            t.lerp_(s, tau)
-        else:
+    """target <- tau * source + (1 - tau) * target, parameters and buffers alike (one
+    fused lerp over all floating tensors, as LeanRL does: a per-tensor loop costs more than
+    the arithmetic at these sizes)."""
+    pairs = list(zip(target.parameters(), source.parameters(), strict=True))
+    pairs += list(zip(target.buffers(), source.buffers(), strict=True))
+    floats = [(t, s) for t, s in pairs if t.dtype.is_floating_point]
+    if floats:
+        torch._foreach_lerp_([t for t, _ in floats], [s for _, s in floats], tau)
+    for t, s in pairs:
+        if not t.dtype.is_floating_point:
             t.copy_(s)
 
 
