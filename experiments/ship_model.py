@@ -58,11 +58,15 @@ def training_data(run: Path, config: dict) -> Path:
 
 
 def lineage(run: Path) -> list[dict]:
-    """The chain of runs that the weights come from, first to last, following `init`."""
+    """The chain of runs that the weights come from, first to last, following `init`; a
+    shipped model on the way (a run that went on from one) adds the chain its card records."""
     from toolkit.agents.checkpoint import read_config
 
     chain = []
     while run is not None and (run / "config.json").exists():
+        if (run / "provenance.json").exists():
+            chain += json.loads((run / "provenance.json").read_text())["lineage"][::-1]
+            break
         config = read_config(run)
         step = {"run": run.name, "kind": config["kind"], "dataset": Path(config["dataset"]).name}
         if config["kind"] == "dagger":
@@ -95,6 +99,7 @@ def ship(
 
     load_policy(run)  # refuse anything that does not load
     config = read_config(run)
+    chain = lineage(run)  # before dest is written: the run may go on from dest's model
     dest.mkdir(parents=True, exist_ok=True)
     for name in ("actor.safetensors", NORMALIZER):
         shutil.copyfile(run / name, dest / name)
@@ -108,7 +113,6 @@ def ship(
     }
     (dest / "config.json").write_text(json.dumps(shipped, indent=2) + "\n")
     data = training_data(run, config)
-    chain = lineage(run)
     provenance = {
         "run": run.name,
         "run_config_sha256": config_sha256(config),

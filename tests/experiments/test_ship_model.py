@@ -39,3 +39,16 @@ def test_lineage_and_training_data_of_chained_dagger_rounds(tmp_path):
     assert training_data(bc, {"kind": "bc", "dataset": str(tmp_path / "demos")}) == (
         tmp_path / "demos"
     )
+
+
+def test_lineage_of_a_run_that_went_on_from_a_shipped_model(tmp_path):
+    shipped = _run(tmp_path / "models" / "m", {"kind": "dagger", "network": {}})
+    recorded = [{"run": "bc-s0", "kind": "bc"}, {"run": "r1", "kind": "dagger"}]
+    (shipped / "provenance.json").write_text(json.dumps({"lineage": recorded}))
+    dagger = {"iterations": 2, "episodes": 30, "fallback_step": 1.0, "velocity_gain": 0.0}
+    r2 = _run(
+        tmp_path / "r2",
+        {"kind": "dagger", "init": str(shipped), "dataset": str(tmp_path / "demos"),
+         "dagger": dagger},
+    )  # fmt: skip
+    assert [s["run"] for s in lineage(r2)] == ["bc-s0", "r1", "r2"]
