@@ -81,6 +81,7 @@ DIR_OUT = (
     "finetune",
     "scratch",
     "dagger",
+    "ensemble",
     "eval",
     "report",
     "demo",
@@ -309,6 +310,10 @@ def build_parser() -> argparse.ArgumentParser:
     bc_args(dag, dd.bc)
     backend_args(dag)
 
+    ens = sub.add_parser("ensemble", help="several runs as one policy: their mean command")
+    ens.add_argument("runs", type=Path, nargs="+", help="pretrain or dagger runs, or models/")
+    ens.add_argument("--out", required=True, type=Path)
+
     ev = sub.add_parser("eval", help="roll a policy out over a suite or a scene directory")
     ev.add_argument(
         "--policy", required=True, help="a run directory, 'expert' or 'straight' (obstacle-blind)"
@@ -533,6 +538,13 @@ def _dagger(args) -> None:
     )
 
 
+def _ensemble(args) -> None:
+    from toolkit.agents.ensemble import make_ensemble
+
+    out = make_ensemble(args.runs, args.out)
+    print(f"{out}: an ensemble of {len(args.runs)} runs (toolkit eval --policy {out})")
+
+
 def _eval(args) -> None:
     from toolkit.eval.runner import EvalConfig, evaluate
 
@@ -627,6 +639,7 @@ def main(argv: list[str] | None = None) -> int:
         "finetune": _finetune,
         "scratch": _scratch,
         "dagger": _dagger,
+        "ensemble": _ensemble,
         "eval": _eval,
         "report": _report,
         "bench": _bench,

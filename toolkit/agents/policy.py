@@ -12,6 +12,8 @@ from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.networks import Actor
 from toolkit.datasets.memory import MinMaxNormalizer
 
+ENSEMBLE = "ensemble"  # the run kind of `toolkit ensemble`
+
 
 class Policy:
     """Acts from env observations. With the GRU it keeps the per-frame features of the
@@ -57,6 +59,27 @@ def load_actor(run: str | Path) -> tuple[Actor, MinMaxNormalizer, dict]:
     return actor, load_normalizer(run), config
 
 
-def load_policy(run: str | Path) -> Policy:
+class EnsemblePolicy:
+    """The mean command of its members (`toolkit ensemble`), each with its own memory."""
+
+    def __init__(self, members: list[Policy]) -> None:
+        self.members = members
+
+    def reset(self, scene=None) -> None:
+        for m in self.members:
+            m.reset(scene)
+
+    def act(self, obs: dict) -> np.ndarray:
+        return np.mean([m.act(obs) for m in self.members], axis=0).astype(np.float32)
+
+
+def load_policy(run: str | Path) -> Policy | EnsemblePolicy:
+    run = Path(run)
+    config = read_config(run)
+    if config.get("kind") == ENSEMBLE:
+        members = config.get("members")
+        if not isinstance(members, list) or len(members) < 2:
+            raise CheckpointError(f"{run}/config.json: an ensemble lists fewer than 2 members")
+        return EnsemblePolicy([load_policy(run / m) for m in members])
     actor, normalizer, _ = load_actor(run)
     return Policy(actor, normalizer)

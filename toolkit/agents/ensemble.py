@@ -1,0 +1,47 @@
+"""`toolkit ensemble RUN... --out DIR`: several trained actors as one policy that flies
+the mean of their commands.
+
+Runs of the same recipe that differ only in their last rounds (or seeds) make different
+mistakes on unseen shapes; averaging their commands is the cheapest way to trade K times
+the forward passes for less of that variance. DIR is a self-contained run: each member's
+weights, normaliser and config are copied under DIR/members/K, so `load_policy(DIR)`,
+`toolkit eval --policy DIR` and the collectors' `--learner DIR` work as for one actor.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+from toolkit.agents import checkpoint as ck
+from toolkit.agents.policy import ENSEMBLE, load_actor
+from toolkit.utils.errors import ConfigError
+
+MEMBER_FILES = ("actor.safetensors", ck.NORMALIZER, ck.CONFIG)
+
+
+def make_ensemble(runs: list[str | Path], out: str | Path) -> Path:
+    """Copy the member runs into `out` and write its config; every member must load and
+    see the same kind of frames."""
+    out, runs = Path(out), [Path(r) for r in runs]
+    if len(runs) < 2:
+        raise ConfigError(f"an ensemble needs at least 2 runs, got {len(runs)}")
+    images = set()
+    for run in runs:
+        _, _, config = load_actor(run)  # a missing or broken run fails here, in one line
+        ck.require_kind(run, config, ck.ACTOR_RUNS, "ensemble")
+        images.add(ck.run_image(config))
+    if len(images) > 1:
+        raise ConfigError(f"ensemble members see different frames: {sorted(images)}")
+    config = {"kind": ENSEMBLE, "members": [], "sources": [str(r.resolve()) for r in runs]}
+    if images != {ck.run_image({})}:
+        config["image"] = images.pop()
+    for k, run in enumerate(runs):
+        member = Path("members") / str(k)
+        (out / member).mkdir(parents=True, exist_ok=True)
+        for name in MEMBER_FILES:
+            shutil.copyfile(run / name, out / member / name)
+        config["members"].append(str(member))
+    (out / ck.CONFIG).write_text(json.dumps(config, indent=2) + "\n")
+    return out
