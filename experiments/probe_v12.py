@@ -17,11 +17,13 @@ Each chain's rounds keep probe v11's run names and seeds (rounds 2 and 3, so the
 scenes as its rounds 2 and 3). Their aggregates hold the re-collected wide demos and their
 own flights, not probe v11's round-1 flights (out/ went with its machine), so the control
 is not probe v11 again. Also evaluated: `straight` (the obstacle-blind floor on these
-scenes) and `shipped` (where the chains start: iteration 2). An arm `CHAIN-it4` is the
+scenes), `shipped` (where the chains start: iteration 2) and `ensemble-ends`, the three
+chains' last rounds as one policy flying their mean command (`toolkit ensemble`; chosen
+before any chain was evaluated, so not a pick of the best). An arm `CHAIN-it4` is the
 chain after round 2; the bare name is after round 3. Seed 0 throughout. No held-out shape
 is trained on; every arm flies the same suite scenes as probes v9-v11.
 
-    python -m experiments.probe_v12   # about 115 min on 2 cores; it resumes
+    python -m experiments.probe_v12   # about 125 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ from experiments.study import (
     collect_demos,
     dagger_rounds,
     evaluate,
+    toolkit,
 )
 
 # chain -> its two rounds (after the shipped policy's round 1)
@@ -65,6 +68,7 @@ CHAINS = {
     "dagger-grow": tuple(replace(r, family="cylinders") for r in Scale().rounds[1:]),
 }
 HELDOUT_ONLY = ("dagger-grow",)  # the control's question is the held-out curve
+ENSEMBLE = "ensemble-ends"  # `toolkit ensemble` of every chain's last round, chosen up front
 FIRST = 2  # the chains go on from round 1's policy
 
 
@@ -110,12 +114,17 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
             run = dagger_rounds(out, SHIPPED, demos, c, SEED, w, name=chain, first=FIRST)
             suites = ("heldout",) if chain in HELDOUT_ONLY else SUITES
             evaluate(out, arm_after(chain, k), SEED, str(run), suites, s, workers)
+    # The three ends as one policy: do chains that differ in their last rounds err apart?
+    ends_ = [str(out / f"{c}-s{SEED}-r{FIRST - 1 + len(r)}") for c, r in CHAINS.items()]
+    toolkit(out, "ensemble", *ends_, "--out", str(out / ENSEMBLE))
+    evaluate(out, ENSEMBLE, SEED, str(out / ENSEMBLE), SUITES, s, workers)
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arms = ("straight", "shipped")
     for chain, rounds in CHAINS.items():
         arms += tuple(arm_after(chain, k) for k in range(1, len(rounds) + 1))
+    arms += (ENSEMBLE,)
     pooled, table = probe_table(out, arms)
     v11 = read_json(docs / "probe_v11.json")
     lines = [
@@ -157,6 +166,12 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
            if int(k) >= FIRST}  # fmt: skip
     if old:
         lines += ["", f"(probe v11's seed 0, rounds 2-3 on `cylinders`: {flight_rates(old)})"]
+    ends_ = {c: heldout_by_seed(out, c).get(SEED) for c in CHAINS}
+    held = heldout_by_seed(out, ENSEMBLE).get(SEED)
+    if held is not None and None not in ends_.values():
+        parts = ", ".join(f"`{c}` {100 * x:.0f}%" for c, x in ends_.items())
+        lines += ["", f"`{ENSEMBLE}` flies {100 * held:.0f}% of held-out scenes (mean of rows); "
+                  f"its members alone: {parts}."]  # fmt: skip
     lines += ["", "Failed flights that crashed out of the flight volume (floor, ceiling or "
               "sides) rather than into an obstacle, all rows pooled:", ""]  # fmt: skip
     lines += [f"- {arm}: {left_bounds_line(p)}" for arm, p in pooled.items() if arm != "straight"]

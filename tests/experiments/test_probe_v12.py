@@ -12,6 +12,7 @@ from tests.experiments.test_results import _eval, _flights
 def test_both_chains_go_on_from_the_shipped_policy_round_by_round(tmp_path, monkeypatch):
     calls, evals = [], []
     monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
+    monkeypatch.setattr(probe_v12, "toolkit", lambda out, *args: calls.append(args))
 
     def evaluate(out, arm, seed, policy, suites, s, workers):
         evals.append((arm, policy, suites))
@@ -51,6 +52,10 @@ def test_both_chains_go_on_from_the_shipped_policy_round_by_round(tmp_path, monk
                                   ["--workers", "1"], name="dagger-grow", first=2)  # fmt: skip
     assert control == out / "dagger-grow-s0-r3"
     assert calls[-2:] == [runs[grow.format(2)], runs[grow.format(3)]]
+    # The ensemble of the three ends, chosen before any was evaluated.
+    ensemble = [c for c in calls if c[0] == "ensemble"]
+    ends = [c.format(3) for c in (small, mix, grow)]
+    assert ensemble == [("ensemble", *ends, "--out", str(out / "ensemble-ends"))]
     suites = study.SUITES
     assert evals == [
         ("straight", "straight", suites),
@@ -61,12 +66,15 @@ def test_both_chains_go_on_from_the_shipped_policy_round_by_round(tmp_path, monk
         ("dagger-small", small.format(3), suites),
         ("dagger-small-mix", mix.format(3), suites),
         ("dagger-grow", grow.format(3), ("heldout",)),
+        ("ensemble-ends", str(out / "ensemble-ends"), suites),
     ]
 
 
 def test_the_probe_writes_each_chains_curve_beside_probe_v11s(tmp_path):
     for arm, wins in (("straight", 1), ("shipped", 3), ("dagger-small-it4", 4),
-                      ("dagger-small", 2), ("dagger-small-mix-it4", 2)):  # fmt: skip
+                      ("dagger-small", 2), ("dagger-small-mix-it4", 2),
+                      ("ensemble-ends", 3), ("dagger-small-mix", 1),
+                      ("dagger-grow", 4)):  # fmt: skip
         _eval(tmp_path, arm, wins)
     _flights(tmp_path / "dagger-small-s0-r2", (0.5, 0.75))
     _flights(tmp_path / "dagger-small-s0-r3", (1.0, 0.25))
@@ -80,7 +88,8 @@ def test_the_probe_writes_each_chains_curve_beside_probe_v11s(tmp_path):
     text = probe_v12.write_probe(tmp_path, docs, SCALE).read_text()
     table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
     assert table["dagger-small-it4"].endswith("| 100% |")
-    assert "dagger-small-mix" not in table  # not evaluated yet
+    assert "dagger-grow-it4" not in table  # not evaluated
+    assert table["ensemble-ends"].endswith("| 75% |")
     assert "- iteration 2: 75% (77%)" in text and "- iteration 4: 100% (73%)" in text
     assert "- iteration 6: 50% (69%)" in text
     assert "- iteration 0" not in text  # the chains start at the shipped policy
@@ -90,4 +99,6 @@ def test_the_probe_writes_each_chains_curve_beside_probe_v11s(tmp_path):
     assert "(probe v11's seed 0, rounds 2-3 on `cylinders`: 74%, 66%, 69%, 74%)" in text
     data = json.loads((docs / "probe_v12.json").read_text())
     assert data["curves"]["dagger-small"] == {"2": 0.75, "4": 1.0, "6": 0.5}
-    assert data["curves"]["dagger-small-mix"] == {"2": 0.75, "4": 0.5}
+    assert data["curves"]["dagger-small-mix"] == {"2": 0.75, "4": 0.5, "6": 0.25}
+    assert "`ensemble-ends` flies 75% of held-out scenes (mean of rows); its members alone: " \
+        "`dagger-small` 50%, `dagger-small-mix` 25%, `dagger-grow` 100%." in text  # fmt: skip
