@@ -38,6 +38,7 @@ from experiments.probes import probe_main
 from experiments.results import (
     compute_spent,
     curve_lines,
+    exit_faces,
     flight_rates,
     heldout_by_seed,
     learner_success,
@@ -173,12 +174,24 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         lines += ["", f"`{ENSEMBLE}` flies {100 * held:.0f}% of held-out scenes (mean of rows); "
                   f"its members alone: {parts}."]  # fmt: skip
     lines += ["", "Failed flights that crashed out of the flight volume (floor, ceiling or "
-              "sides) rather than into an obstacle, all rows pooled:", ""]  # fmt: skip
-    lines += [f"- {arm}: {left_bounds_line(p)}" for arm, p in pooled.items() if arm != "straight"]
+              "sides) rather than into an obstacle, all rows pooled, and the bounds they crossed "
+              "(the ends are the start's and the goal's side of the volume):", ""]  # fmt: skip
+    lines += [f"- {arm}: {left_bounds_line(p)}{faces(exit_faces(out, arm))}"
+              for arm, p in pooled.items() if arm != "straight"]  # fmt: skip
     minutes = compute_spent(out)
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
     data = {"arms": pooled, "curves": curves, "learner_success": flights, "minutes": minutes}
     return write_probe_docs(docs, "probe_v12", lines, data)
+
+
+def faces(rows: dict[str, dict[str, int]]) -> str:
+    """'; through the ceiling 5, the sides 3' from exit_faces, all rows summed."""
+    total: dict[str, int] = {}
+    for row in rows.values():
+        for face, n in row.items():
+            total[face] = total.get(face, 0) + n
+    ranked = sorted(total.items(), key=lambda kv: -kv[1])
+    return "; through the " + ", the ".join(f"{f} {n}" for f, n in ranked) if ranked else ""
 
 
 def main() -> None:

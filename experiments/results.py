@@ -40,19 +40,57 @@ ROW_ORDER = ["train/columns", "heldout/boxes", "heldout/spheres", "heldout/capsu
              "heldout/walls", "heldout/mixed", "moved-start"]  # fmt: skip
 
 
-def _seed_episodes(out: Path, arm: str) -> dict[int, list[dict]]:
-    """Seed -> every episode row of the arm's three suite evaluations."""
+def _arm_evals(out: Path, arm: str) -> dict[int, list[Path]]:
+    """Seed -> the arm's suite evaluations' results.json files."""
     seeds = {}
     # "dagger-0", not "dagger-it1-0": an arm's seeds are its name and a number.
     for run in (out / "eval").glob(f"{arm}-*"):
-        if not run.name[len(arm) + 1 :].isdigit():
-            continue
-        rows = []
-        for f in sorted(run.glob("*/results.json")):
-            rows += json.loads(f.read_text())["episodes"]
-        if rows:
-            seeds[int(run.name[len(arm) + 1 :])] = rows
+        if run.name[len(arm) + 1 :].isdigit():
+            seeds[int(run.name[len(arm) + 1 :])] = sorted(run.glob("*/results.json"))
     return dict(sorted(seeds.items()))
+
+
+def _seed_episodes(out: Path, arm: str) -> dict[int, list[dict]]:
+    """Seed -> every episode row of the arm's three suite evaluations."""
+    seeds = {}
+    for seed, files in _arm_evals(out, arm).items():
+        rows = [e for f in files for e in json.loads(f.read_text())["episodes"]]
+        if rows:
+            seeds[seed] = rows
+    return seeds
+
+
+FACES = {
+    (0, 0): "start end",
+    (0, 1): "far end",
+    (1, 0): "sides",
+    (1, 1): "sides",
+    (2, 0): "floor",
+    (2, 1): "ceiling",
+}  # (axis, low 0 / high 1) -> a bound's name
+
+
+def exit_faces(out: Path, arm: str) -> dict[str, dict[str, int]]:
+    """Row -> bound -> how many of the arm's flights (all seeds) left the flight volume
+    through it: the bound nearest their last recorded position."""
+    from toolkit.eval.suites import suite_rows
+
+    counts: dict[str, dict[str, int]] = {}
+    for f in (f for files in _arm_evals(out, arm).values() for f in files):
+        left = [e for e in json.loads(f.read_text())["episodes"] if left_bounds(e)]
+        if not left:
+            continue
+        paths = json.loads((f.parent / "trajectories.json").read_text())
+        scenes = suite_rows(f.parent.name, 1 + max(e["index"] for e in left))
+        for e in left:
+            scene = scenes[e["row"]][e["index"]]
+            last = np.asarray(paths[f"{e['row']}#{e['index']}"][-1])
+            gaps = np.abs(np.stack([last - scene.bounds_min, scene.bounds_max - last], axis=1))
+            axis, side = np.unravel_index(np.argmin(gaps), gaps.shape)
+            row = counts.setdefault(e["row"], {})
+            face = FACES[int(axis), int(side)]
+            row[face] = row.get(face, 0) + 1
+    return counts
 
 
 def _episodes(out: Path, arm: str) -> list[list[dict]]:

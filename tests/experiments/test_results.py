@@ -3,9 +3,10 @@ a DAgger curve that counts iterations on across rounds, fine-tuning's dip and co
 
 import json
 
+import numpy as np
 import pytest
 
-from experiments.results import ROW_ORDER, left_bounds, pool, write_results
+from experiments.results import ROW_ORDER, exit_faces, left_bounds, pool, write_results
 from experiments.study import Round, Scale
 
 SCALE = Scale(rounds=(Round(2, 1.0, 10), Round(1, 2.0, 10)), seeds=(0,))
@@ -146,3 +147,29 @@ def test_out_of_bounds_is_read_from_eval_or_told_by_a_crash_that_kept_its_cleara
     ]
     assert [left_bounds(e) for e in eps] == [True, False, True, False, False]
     assert pool([eps])["rows"]["heldout/walls"]["out_of_bounds_rate"] == 0.4
+
+
+def test_exit_faces_names_the_bound_nearest_each_out_of_bounds_flights_end(tmp_path):
+    from toolkit.eval.suites import suite_rows
+
+    walls = suite_rows("heldout", 2)["heldout/walls"]
+    lo, hi = np.asarray(walls[0].bounds_min), np.asarray(walls[0].bounds_max)
+    mid = (lo + hi) / 2
+    up = [mid[0], mid[1], hi[2] + 0.01]  # through the ceiling
+    side = [mid[0], lo[1] - 0.02, mid[2]]
+    where = tmp_path / "eval" / "arm-0" / "heldout"
+    where.mkdir(parents=True)
+    episodes = [
+        {"row": "heldout/walls", "index": 0, "success": False, "collision": True,
+         "out_of_bounds": True},
+        {"row": "heldout/walls", "index": 1, "success": False, "collision": True,
+         "out_of_bounds": True},
+        {"row": "heldout/boxes", "index": 0, "success": False, "collision": True,
+         "out_of_bounds": False},  # into an obstacle: not counted
+    ]  # fmt: skip
+    (where / "results.json").write_text(json.dumps({"episodes": episodes}))
+    paths = {"heldout/walls#0": [mid.tolist(), up], "heldout/walls#1": [mid.tolist(), side]}
+    (where / "trajectories.json").write_text(json.dumps(paths))
+    assert walls[1].bounds_min[1] == lo[1]  # the suite's walls share their bounds
+    assert exit_faces(tmp_path, "arm") == {"heldout/walls": {"ceiling": 1, "sides": 1}}
+    assert exit_faces(tmp_path, "other") == {}
