@@ -65,7 +65,7 @@ probe-v10: $(STAMP)
 probe-v11: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v11
 
-# Probe v12 (out/probe-v12, about 115 min; resumes): two more DAgger rounds from the shipped
+# Probe v12 (out/probe-v12, about 115 min; resumes): more DAgger rounds from the shipped
 # policy at round 1's radius or a growing one, on one family or two. docs/probe_v12.md.
 probe-v12: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v12

@@ -3,27 +3,28 @@ and v11 the held-out curve rose after the first round and fell after the next tw
 seed 0: 69 -> 77 -> 73 -> 69). Two things change after round 1: the fallback radius grows
 (+1.5 m, then +3 m per iteration, so the learner flies whole courses alone), and every
 round's learner flights are on `cylinders`, so the aggregate leans further from `columns`.
-Here three chains go on from the shipped policy (probe v11's seed-0 round 1) for two more
-rounds, relabelled by the 0.35 m expert:
+Here three chains go on from the shipped policy (probe v11's seed-0 round 1) for one or
+two more rounds, relabelled by the 0.35 m expert:
 
-  dagger-grow       the study's rounds 2-3 (+1.5 m, then +3 m per iteration, `cylinders`):
-                    the control, evaluated on the held-out suite
+  dagger-grow       the study's round 2 (+1.5 m per iteration, `cylinders`): the control,
+                    evaluated on the held-out suite
   dagger-small      round 1's recipe twice more (+1 m per iteration, 1000 updates), on
                     `cylinders`: only the radius differs from the control
   dagger-small-mix  as dagger-small, but the learner flies `columns` in round 2: the
                     family differs too
 
 Each chain's rounds keep probe v11's run names and seeds (rounds 2 and 3, so the same
-scenes as its rounds 2 and 3). Their aggregates hold the re-collected wide demos and their
-own flights, not probe v11's round-1 flights (out/ went with its machine), so the control
+scenes as its rounds 2 and 3; the control's round 3 did not fit the session). Their
+aggregates hold the re-collected wide demos and their own flights, not probe v11's
+round-1 flights (out/ went with its machine), so the control
 is not probe v11 again. Also evaluated: `straight` (the obstacle-blind floor on these
 scenes), `shipped` (where the chains start: iteration 2) and `ensemble-ends`, the three
 chains' last rounds as one policy flying their mean command (`toolkit ensemble`; chosen
 before any chain was evaluated, so not a pick of the best). An arm `CHAIN-it4` is the
-chain after round 2; the bare name is after round 3. Seed 0 throughout. No held-out shape
-is trained on; every arm flies the same suite scenes as probes v9-v11.
+chain after round 2; the bare name is after its last round. Seed 0 throughout. No
+held-out shape is trained on; every arm flies the same suite scenes as probes v9-v11.
 
-    python -m experiments.probe_v12   # about 125 min on 2 cores; it resumes
+    python -m experiments.probe_v12   # about 115 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -65,8 +66,9 @@ SMALL = Round(2, 1.0, 1000)  # round 1's recipe: 2 iterations, +1 m per iteratio
 CHAINS = {
     "dagger-small": (replace(SMALL, family="cylinders"),) * 2,
     "dagger-small-mix": (replace(SMALL, family="columns"), replace(SMALL, family="cylinders")),
-    # the control: the study's rounds 2-3, the radius growing
-    "dagger-grow": tuple(replace(r, family="cylinders") for r in Scale().rounds[1:]),
+    # the control: the study's round 2, the radius growing (its round 3, 1500 updates at
+    # +3 m, did not fit the session once the other chains had run)
+    "dagger-grow": (replace(Scale().rounds[1], family="cylinders"),),
 }
 HELDOUT_ONLY = ("dagger-grow",)  # the control's question is the held-out curve
 ENSEMBLE = "ensemble-ends"  # `toolkit ensemble` of every chain's last round, chosen up front
@@ -111,6 +113,8 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     # Round by round across the chains, so a stopped probe has both chains' round 2.
     for k in range(1, max(map(len, CHAINS.values())) + 1):
         for chain, rounds in CHAINS.items():
+            if k > len(rounds):
+                continue
             c = chain_scale(s, rounds[:k])
             run = dagger_rounds(out, SHIPPED, demos, c, SEED, w, name=chain, first=FIRST)
             suites = ("heldout",) if chain in HELDOUT_ONLY else SUITES
@@ -134,7 +138,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "Written by `python -m experiments.probe_v12` from a real run on a 2-core CPU.",
         "",
         "Every chain starts from the shipped policy (probe v11's `dagger-wide` seed 0 after "
-        f"round 1) and runs two more rounds of {s.dagger_episodes} learner flights per "
+        f"round 1) and runs one or two more rounds of {s.dagger_episodes} learner flights per "
         f"iteration, relabelled by the {probe_v10.WIDE} m expert, retrained at {s.dagger_lr} "
         "on the wide demos and its own flights:",
         "",

@@ -26,19 +26,21 @@ def test_both_chains_go_on_from_the_shipped_policy_round_by_round(tmp_path, monk
     outs = [_flag(c, "--out") for c in daggers]
     small, mix, grow = (str(out / f"{c}-s0-r{{}}") for c in probe_v12.CHAINS)
     assert outs == [small.format(2), mix.format(2), grow.format(2),
-                    small.format(2), small.format(3), mix.format(2), mix.format(3),
-                    grow.format(2), grow.format(3)]  # fmt: skip
+                    small.format(2), small.format(3), mix.format(2), mix.format(3)]  # fmt: skip
     runs = {_flag(c, "--out"): c for c in daggers}
     for chain in (small, mix, grow):
-        second, third = runs[chain.format(2)], runs[chain.format(3)]
+        second = runs[chain.format(2)]
         assert _flag(second, "--init") == str(study.SHIPPED)
         assert _flag(second, "--dataset") == str(out / "demos-wide")
+        assert _flag(second, "--seed") == "10"  # probe v11's round 2 seed: the same scenes
+    for chain in (small, mix):
+        third = runs[chain.format(3)]
         assert _flag(third, "--init") == chain.format(2)
         assert _flag(third, "--dataset") == chain.format(2) + "/iter-2/aggregate"
-        # probe v11's rounds 2 and 3 seeds: the same scenes
-        assert [_flag(r, "--seed") for r in (second, third)] == ["10", "20"]
-    families = [_flag(runs[c.format(r)], "--family") for c in (small, mix, grow) for r in (2, 3)]
-    assert families == ["cylinders", "cylinders", "columns", "cylinders", "cylinders", "cylinders"]
+        assert _flag(third, "--seed") == "20"
+    families = [_flag(runs[c.format(r)], "--family") for c in (small, mix) for r in (2, 3)]
+    assert families == ["cylinders", "cylinders", "columns", "cylinders"]
+    assert _flag(runs[grow.format(2)], "--family") == "cylinders"
     for c in daggers:  # relabelled by the wide expert
         assert (_flag(c, "--iterations"), _flag(c, "--expert-margin")) == ("2", "0.35")
         assert _flag(c, "--velocity-gain") == "0.0"
@@ -46,15 +48,16 @@ def test_both_chains_go_on_from_the_shipped_policy_round_by_round(tmp_path, monk
         steps = {(_flag(runs[run.format(r)], "--fallback-step"), _flag(runs[run.format(r)],
                  "--steps")) for r in (2, 3)}  # fmt: skip
         assert steps == {("1.0", "1000")}
-    # The control is the study's own rounds 2 and 3, with the same arguments.
+    # The control is the study's own round 2, with the same arguments.
+    n = len(calls)
     control = study.dagger_rounds(out, study.SHIPPED, out / "demos-wide",
-                                  probe_v12.chain_scale(SCALE, study.Scale().rounds[1:]), 0,
+                                  probe_v12.chain_scale(SCALE, study.Scale().rounds[1:2]), 0,
                                   ["--workers", "1"], name="dagger-grow", first=2)  # fmt: skip
-    assert control == out / "dagger-grow-s0-r3"
-    assert calls[-2:] == [runs[grow.format(2)], runs[grow.format(3)]]
-    # The ensemble of the three ends, chosen before any was evaluated.
+    assert control == out / "dagger-grow-s0-r2"
+    assert calls[n:] == [runs[grow.format(2)]]
+    # The ensemble of the three chains' ends, chosen before any was evaluated.
     ensemble = [c for c in calls if c[0] == "ensemble"]
-    ends = [c.format(3) for c in (small, mix, grow)]
+    ends = [small.format(3), mix.format(3), grow.format(2)]
     assert ensemble == [("ensemble", *ends, "--out", str(out / "ensemble-ends"))]
     suites = study.SUITES
     assert evals == [
@@ -62,10 +65,9 @@ def test_both_chains_go_on_from_the_shipped_policy_round_by_round(tmp_path, monk
         ("shipped", str(study.SHIPPED), suites),
         ("dagger-small-it4", small.format(2), suites),
         ("dagger-small-mix-it4", mix.format(2), suites),
-        ("dagger-grow-it4", grow.format(2), ("heldout",)),
+        ("dagger-grow", grow.format(2), ("heldout",)),
         ("dagger-small", small.format(3), suites),
         ("dagger-small-mix", mix.format(3), suites),
-        ("dagger-grow", grow.format(3), ("heldout",)),
         ("ensemble-ends", str(out / "ensemble-ends"), suites),
     ]
 
@@ -100,5 +102,6 @@ def test_the_probe_writes_each_chains_curve_beside_probe_v11s(tmp_path):
     data = json.loads((docs / "probe_v12.json").read_text())
     assert data["curves"]["dagger-small"] == {"2": 0.75, "4": 1.0, "6": 0.5}
     assert data["curves"]["dagger-small-mix"] == {"2": 0.75, "4": 0.5, "6": 0.25}
+    assert data["curves"]["dagger-grow"] == {"2": 0.75, "4": 1.0}  # one round
     assert "`ensemble-ends` flies 75% of held-out scenes (mean of rows); its members alone: " \
         "`dagger-small` 50%, `dagger-small-mix` 25%, `dagger-grow` 100%." in text  # fmt: skip
