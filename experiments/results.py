@@ -502,6 +502,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v12.md`](probe_v12.md): three chains go on from the shipped policy (77%",
+        "  held-out). At round 1's fallback radius the later rounds hold their ground (77% ->",
+        "  73% -> 78% on `cylinders`; 77% -> 72% -> 77% on `columns`, then `cylinders`); the",
+        "  study's growing radius falls to 65% in one round. The ends as one ensemble: 76%.",
         "- [`probe_v11.md`](probe_v11.md): DAgger relabelled by the 0.35 m expert, from",
         "  both `bc-taut-wide` seeds, ends at 69% held-out on each; seed 0's curve peaks after",
         "  round 1 (69% -> 77% -> 73% -> 69%), as probes v8's and v9's did. Round 1's policy",
