@@ -1,11 +1,12 @@
 """`toolkit ensemble RUN... --out DIR`: several trained actors as one policy that flies
 the mean of their commands.
 
-Runs of the same recipe that differ only in their last rounds (or seeds) make different
-mistakes on unseen shapes; averaging their commands is the cheapest way to trade K times
-the forward passes for less of that variance. DIR is a self-contained run: each member's
-weights, normaliser and config are copied under DIR/members/K, so `load_policy(DIR)`,
-`toolkit eval --policy DIR` and the collectors' `--learner DIR` work as for one actor.
+Runs that differ in their seeds or last training rounds may err on different unseen
+scenes; averaging their commands trades K times the forward passes for less of that
+variance (probe v12: three DAgger chains from one policy flew 76% held-out as an
+ensemble, their best member alone 78%). DIR is a self-contained run: each member's
+weights, normaliser and config are copied under DIR/members/K, so `load_policy(DIR)` and
+`toolkit eval --policy DIR` take it as they take one actor.
 """
 
 from __future__ import annotations
