@@ -61,7 +61,7 @@ from experiments.study import (
     toolkit,
 )
 
-# chain -> its two rounds (after the shipped policy's round 1)
+# chain -> its rounds (after the shipped policy's round 1)
 SMALL = Round(2, 1.0, 1000)  # round 1's recipe: 2 iterations, +1 m per iteration
 CHAINS = {
     "dagger-small": (replace(SMALL, family="cylinders"),) * 2,
@@ -110,7 +110,7 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     )
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
     evaluate(out, "shipped", SEED, str(SHIPPED), SUITES, s, workers)
-    # Round by round across the chains, so a stopped probe has both chains' round 2.
+    # Round by round across the chains, so a stopped probe has every chain's round 2.
     for k in range(1, max(map(len, CHAINS.values())) + 1):
         for chain, rounds in CHAINS.items():
             if k > len(rounds):
@@ -120,8 +120,8 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
             suites = ("heldout",) if chain in HELDOUT_ONLY else SUITES
             evaluate(out, arm_after(chain, k), SEED, str(run), suites, s, workers)
     # The three ends as one policy: do chains that differ in their last rounds err apart?
-    ends_ = [str(out / f"{c}-s{SEED}-r{FIRST - 1 + len(r)}") for c, r in CHAINS.items()]
-    toolkit(out, "ensemble", *ends_, "--out", str(out / ENSEMBLE))
+    last = [str(out / f"{c}-s{SEED}-r{FIRST - 1 + len(r)}") for c, r in CHAINS.items()]
+    toolkit(out, "ensemble", *last, "--out", str(out / ENSEMBLE))
     evaluate(out, ENSEMBLE, SEED, str(out / ENSEMBLE), SUITES, s, workers)
 
 
@@ -171,10 +171,10 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
            if int(k) >= FIRST}  # fmt: skip
     if old:
         lines += ["", f"(probe v11's seed 0, rounds 2-3 on `cylinders`: {flight_rates(old)})"]
-    ends_ = {c: heldout_by_seed(out, c).get(SEED) for c in CHAINS}
+    members = {c: heldout_by_seed(out, c).get(SEED) for c in CHAINS}
     held = heldout_by_seed(out, ENSEMBLE).get(SEED)
-    if held is not None and None not in ends_.values():
-        parts = ", ".join(f"`{c}` {100 * x:.0f}%" for c, x in ends_.items())
+    if held is not None and None not in members.values():
+        parts = ", ".join(f"`{c}` {100 * x:.0f}%" for c, x in members.items())
         lines += ["", f"`{ENSEMBLE}` flies {100 * held:.0f}% of held-out scenes (mean of rows); "
                   f"its members alone: {parts}."]  # fmt: skip
     lines += ["", "Failed flights that crashed out of the flight volume (floor, ceiling or "
