@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -69,6 +69,11 @@ probe-v11: $(STAMP)
 # policy at round 1's radius or a growing one, on one family or two. docs/probe_v12.md.
 probe-v12: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v12
+
+# Probe v13 (out/probe-v13, about 90 min; resumes): BC at 12000 steps on the wide demos, with
+# and without augmentation, then the shipped policy's DAgger round 1. docs/probe_v13.md.
+probe-v13: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v13
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -141,9 +141,11 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     return write_probe_docs(docs, "probe_v10", lines, data)
 
 
-def reference(v9: dict, straight: dict, arm: str = REFERENCE, what: str = "") -> list[str]:
-    """Probe v9's run of `arm` (by default this probe's recipe), as it recorded it (the
-    same suite scenes), marked against this run's straight line."""
+def reference(
+    v9: dict, straight: dict, arm: str = REFERENCE, what: str = "", source: str = "v9"
+) -> list[str]:
+    """An earlier probe's run of `arm` (by default probe v9's of this probe's recipe), as
+    it recorded it (the same suite scenes), marked against this run's straight line."""
     rows = v9.get("arms", {}).get(arm, {}).get("rows", {})
     if not rows:
         return []
@@ -152,11 +154,11 @@ def reference(v9: dict, straight: dict, arm: str = REFERENCE, what: str = "") ->
     what = what or "200 flights, the default expert margin, 6000 steps"
     return [
         "",
-        f"Probe v9's `{arm}` ({what}):",
+        f"Probe {source}'s `{arm}` ({what}):",
         "",
         "| arm | " + " | ".join(ROW_ORDER) + " | held-out mean |",
         "|---|" + "---|" * (len(ROW_ORDER) + 1),
-        f"| {arm} (v9) | " + " | ".join(cells) + f" | {100 * np.mean(held):.0f}% |",
+        f"| {arm} ({source}) | " + " | ".join(cells) + f" | {100 * np.mean(held):.0f}% |",
     ]
 
 
