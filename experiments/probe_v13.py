@@ -2,23 +2,25 @@
 (`bc-taut-wide`, probe v10) ran 6000 steps of 64 on the wide demos' 15.8k frames: about
 24 epochs, where the anchors train 100-150. Probe v7 found 3000 -> 6000 steps worth 6-34
 held-out points, and at 6000 the demo validation loss (0.0064) was still three times the
-training loss (0.0021). Augmentation (`--augment`) lost 10 points in probe v4, but that BC
-ran 3000 steps, too short to pay for the harder task. Here, on the same demos and seed:
+training loss (0.0021): the net fits its demos better than it generalises from them.
+Augmentation (`--augment`) lost 10 points in probe v4, on BC that ran 3000 steps. Here,
+on the same demos and seed:
 
   bc-wide-12k       probe v10's recipe at 12000 steps (the cosine schedule stretched)
-  bc-wide-12k-aug   the same with camera-like augmentation (brightness, contrast, noise,
-                    shifts)
   dagger-12k-it2    round 1 of the shipped policy's DAgger (2 iterations of 30 learner
                     flights on `cylinders`, +1 m per iteration, 1000 updates, relabelled
                     at 0.35 m, the same seeds and scenes) from bc-wide-12k: the shipped
-                    policy's chain with the one change.
+                    policy's chain with the one change
+  bc-wide-aug       probe v10's recipe (6000 steps) with camera-like augmentation
+                    (brightness, contrast, noise, shifts): against the gap between the
+                    training and validation losses
 
 BC keeps its best-validation weights and stops after 30 evaluations without improvement,
 as every BC run here does. The references are probe v10's 6000-step BC on seed 0 and the
 shipped policy as probe v12 evaluated it, on the same suite scenes. No held-out shape is
 trained on.
 
-    python -m experiments.probe_v13   # about 90 min on 2 cores; it resumes
+    python -m experiments.probe_v13   # about 110 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -42,8 +44,8 @@ from experiments.study import ROOT, SUITES, Round, Scale, collect_demos, dagger_
 from experiments.study import pretrain as run_pretrain
 from toolkit.agents.checkpoint import read_metrics
 
-STEPS = 12000
-ARMS_BC = {"bc-wide-12k": (), "bc-wide-12k-aug": ("--augment",)}  # arm -> extra BC flags
+# arm -> (BC steps, extra BC flags)
+ARMS_BC = {"bc-wide-12k": (12000, ()), "bc-wide-aug": (6000, ("--augment",))}
 DAGGER = "dagger-12k"
 REFERENCE_BC = probe_v10.WIDE_ARM  # its seed 0 ran 6000 steps
 
@@ -56,18 +58,19 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
         out, name, tuple((f, 0) for f in probe_v10.FAMILIES), labels, w, prefix=prefix
     )
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
-    recipe = replace(s, bc_steps=steps(s), bc_schedule="cosine")
-    # The plain arm, its DAgger round, then the augmented arm: the shipped chain with the
+    # The long arm, its DAgger round, then the augmented arm: the shipped chain with the
     # one change first, so a stopped probe has the answer to its main question.
-    bc = train_bc(out, "bc-wide-12k", demos, recipe, s, workers)
+    bc = train_bc(out, "bc-wide-12k", demos, s, workers)
     c = probe_v12.chain_scale(s, (round_one(s),))
     run = dagger_rounds(out, bc, demos, c, SEED, w, name=DAGGER)
     evaluate(out, dagger_arm(s), SEED, str(run), SUITES, s, workers)
-    train_bc(out, "bc-wide-12k-aug", demos, recipe, s, workers)
+    train_bc(out, "bc-wide-aug", demos, s, workers)
 
 
-def train_bc(out: Path, arm: str, demos: Path, recipe: Scale, s: Scale, workers: int) -> Path:
-    run = run_pretrain(out, out / f"{arm}-s{SEED}", demos, recipe, SEED, *ARMS_BC[arm])
+def train_bc(out: Path, arm: str, demos: Path, s: Scale, workers: int) -> Path:
+    _, extra = ARMS_BC[arm]
+    recipe = replace(s, bc_steps=steps(s, arm), bc_schedule="cosine")
+    run = run_pretrain(out, out / f"{arm}-s{SEED}", demos, recipe, SEED, *extra)
     evaluate(out, arm, SEED, str(run), SUITES, s, workers)
     return run
 
@@ -81,9 +84,9 @@ def dagger_arm(s: Scale) -> str:
     return f"{DAGGER}-it{s.rounds[0].iterations}"
 
 
-def steps(s: Scale) -> int:
-    """12000 at full scale; the smoke scale keeps its own tiny count."""
-    return STEPS if s.bc_steps == Scale.bc_steps else s.bc_steps
+def steps(s: Scale, arm: str) -> int:
+    """The arm's BC steps at full scale; the smoke scale keeps its own tiny count."""
+    return ARMS_BC[arm][0] if s.bc_steps == Scale.bc_steps else s.bc_steps
 
 
 def val_losses(run: Path) -> dict[str, float | int] | None:
@@ -109,14 +112,15 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     v10, v12 = read_json(docs / "probe_v10.json"), read_json(docs / "probe_v12.json")
     straight = arms["straight"]["rows"]
     lines = [
-        "# Probe v13: BC at twice the steps, with and without augmentation",
+        "# Probe v13: BC at twice the steps, and BC with augmentation",
         "",
         "Written by `python -m experiments.probe_v13` from a real run on a 2-core CPU.",
         "",
         f"Both BC arms are probe v10's `{REFERENCE_BC}` recipe (100 `columns` + 100 "
-        f"`cylinders` DART flights labelled by the {probe_v10.WIDE} m expert, batches of 64, "
-        f"cosine rate from {s.bc_lr}) at {steps(s)} steps in place of 6000, BC seed {SEED}; "
-        "`-aug` adds camera-like augmentation. "
+        f"`cylinders` DART flights labelled by the {probe_v10.WIDE} m expert, 6000 steps of "
+        f"64, cosine rate from {s.bc_lr}, BC seed {SEED}) with one change: "
+        f"`bc-wide-12k` runs {steps(s, 'bc-wide-12k')} steps, `bc-wide-aug` adds "
+        f"camera-like augmentation ({steps(s, 'bc-wide-aug')} steps). "
         f"`{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the same seeds and scenes) "
         "from `bc-wide-12k`. "
         f"Success, seed {SEED}, {s.eval_episodes} episodes per row (Wilson 95% interval). "

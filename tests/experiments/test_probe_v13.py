@@ -29,16 +29,18 @@ def test_the_dagger_round_starts_from_the_bc_with_the_lower_validation_loss(tmp_
     bc = [c for c in calls if c[0] == "pretrain"]
     assert [_flag(c, "--out") for c in bc] == [
         str(out / "bc-wide-12k-s0"),
-        str(out / "bc-wide-12k-aug-s0"),
+        str(out / "bc-wide-aug-s0"),
     ]
-    for c in bc:  # only the steps (and the augmentation) differ from probe v10's recipe
-        assert (_flag(c, "--steps"), _flag(c, "--schedule"), _flag(c, "--seed")) == (
-            "12000",
+    # Each arm changes one thing in probe v10's recipe: the steps, or the augmentation.
+    assert [_flag(c, "--steps") for c in bc] == ["12000", "6000"]
+    assert ["--augment" in c for c in bc] == [False, True]
+    for c in bc:
+        assert (_flag(c, "--schedule"), _flag(c, "--seed"), _flag(c, "--lr")) == (
             "cosine",
             "0",
+            "0.0003",
         )
         assert _flag(c, "--dataset") == str(out / "demos-wide")
-    assert ["--augment" in c for c in bc] == [False, True]
     (dagger,) = [c for c in calls if c[0] == "dagger"]
     assert _flag(dagger, "--init") == str(out / "bc-wide-12k-s0")
     assert _flag(dagger, "--dataset") == str(out / "demos-wide")
@@ -51,17 +53,17 @@ def test_the_dagger_round_starts_from_the_bc_with_the_lower_validation_loss(tmp_
         ("straight", "straight"),
         ("bc-wide-12k", str(out / "bc-wide-12k-s0")),
         ("dagger-12k-it2", str(out / "dagger-12k-s0-r1")),
-        ("bc-wide-12k-aug", str(out / "bc-wide-12k-aug-s0")),
+        ("bc-wide-aug", str(out / "bc-wide-aug-s0")),
     ]
 
 
 def test_the_probe_writes_its_table_losses_and_references(tmp_path):
     out = tmp_path / "out"
-    for arm, wins in (("straight", 1), ("bc-wide-12k", 2), ("bc-wide-12k-aug", 3),
+    for arm, wins in (("straight", 1), ("bc-wide-12k", 2), ("bc-wide-aug", 3),
                       ("dagger-12k-it2", 4)):  # fmt: skip
         _eval(out, arm, wins)
     _losses(out / "bc-wide-12k-s0", {100: 0.02, 6000: 0.0061, 9000: 0.0052, 12000: 0.0055})
-    _losses(out / "bc-wide-12k-aug-s0", {100: 0.02, 6000: 0.0070, 12000: 0.0060})
+    _losses(out / "bc-wide-aug-s0", {100: 0.02, 6000: 0.0070, 12000: 0.0060})
     docs = tmp_path / "docs"
     docs.mkdir()
     v10 = {
@@ -84,5 +86,5 @@ def test_the_probe_writes_its_table_losses_and_references(tmp_path):
     )
     assert "- bc-taut-wide (6000 steps): last 0.0064 at step 6000" in text
     data = json.loads((docs / "probe_v13.json").read_text())
-    assert data["losses"]["bc-wide-12k-aug"]["best_step"] == 12000
-    assert data["heldout"] == {"bc-wide-12k": 0.5, "bc-wide-12k-aug": 0.75, "dagger-12k-it2": 1.0}
+    assert data["losses"]["bc-wide-aug"]["best_step"] == 12000
+    assert data["heldout"] == {"bc-wide-12k": 0.5, "bc-wide-aug": 0.75, "dagger-12k-it2": 1.0}
