@@ -2,25 +2,20 @@
 (`bc-taut-wide`, probe v10) ran 6000 steps of 64 on the wide demos' 15.8k frames: about
 24 epochs, where the anchors train 100-150. Probe v7 found 3000 -> 6000 steps worth 6-34
 held-out points, and at 6000 the demo validation loss (0.0064) was still three times the
-training loss (0.0021): the net fits its demos better than it generalises from them.
-Augmentation (`--augment`) lost 10 points in probe v4, on BC that ran 3000 steps. Here,
-on the same demos and seed:
+training loss (0.0021). Here, on the same demos and seed:
 
   bc-wide-12k       probe v10's recipe at 12000 steps (the cosine schedule stretched)
   dagger-12k-it2    round 1 of the shipped policy's DAgger (2 iterations of 30 learner
                     flights on `cylinders`, +1 m per iteration, 1000 updates, relabelled
                     at 0.35 m, the same seeds and scenes) from bc-wide-12k: the shipped
                     policy's chain with the one change
-  bc-wide-aug       probe v10's recipe (6000 steps) with camera-like augmentation
-                    (brightness, contrast, noise, shifts): against the gap between the
-                    training and validation losses
 
 BC keeps its best-validation weights and stops after 30 evaluations without improvement,
 as every BC run here does. The references are probe v10's 6000-step BC on seed 0 and the
 shipped policy as probe v12 evaluated it, on the same suite scenes. No held-out shape is
 trained on.
 
-    python -m experiments.probe_v13   # about 110 min on 2 cores; it resumes
+    python -m experiments.probe_v13   # about 85 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -33,7 +28,10 @@ from experiments.probe_v7 import SEED
 from experiments.probes import probe_main
 from experiments.results import (
     compute_spent,
+    exit_faces,
+    flight_rates,
     heldout_by_seed,
+    learner_success,
     left_bounds_line,
     minutes_line,
     probe_table,
@@ -44,8 +42,7 @@ from experiments.study import ROOT, SUITES, Round, Scale, collect_demos, dagger_
 from experiments.study import pretrain as run_pretrain
 from toolkit.agents.checkpoint import read_metrics
 
-# arm -> (BC steps, extra BC flags)
-ARMS_BC = {"bc-wide-12k": (12000, ()), "bc-wide-aug": (6000, ("--augment",))}
+BC_ARM, STEPS = "bc-wide-12k", 12000
 DAGGER = "dagger-12k"
 REFERENCE_BC = probe_v10.WIDE_ARM  # its seed 0 ran 6000 steps
 
@@ -58,21 +55,12 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
         out, name, tuple((f, 0) for f in probe_v10.FAMILIES), labels, w, prefix=prefix
     )
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
-    # The long arm, its DAgger round, then the augmented arm: the shipped chain with the
-    # one change first, so a stopped probe has the answer to its main question.
-    bc = train_bc(out, "bc-wide-12k", demos, s, workers)
+    recipe = replace(s, bc_steps=steps(s), bc_schedule="cosine")
+    bc = run_pretrain(out, out / f"{BC_ARM}-s{SEED}", demos, recipe, SEED)
+    evaluate(out, BC_ARM, SEED, str(bc), SUITES, s, workers)
     c = probe_v12.chain_scale(s, (round_one(s),))
     run = dagger_rounds(out, bc, demos, c, SEED, w, name=DAGGER)
     evaluate(out, dagger_arm(s), SEED, str(run), SUITES, s, workers)
-    train_bc(out, "bc-wide-aug", demos, s, workers)
-
-
-def train_bc(out: Path, arm: str, demos: Path, s: Scale, workers: int) -> Path:
-    _, extra = ARMS_BC[arm]
-    recipe = replace(s, bc_steps=steps(s, arm), bc_schedule="cosine")
-    run = run_pretrain(out, out / f"{arm}-s{SEED}", demos, recipe, SEED, *extra)
-    evaluate(out, arm, SEED, str(run), SUITES, s, workers)
-    return run
 
 
 def round_one(s: Scale) -> Round:
@@ -84,9 +72,9 @@ def dagger_arm(s: Scale) -> str:
     return f"{DAGGER}-it{s.rounds[0].iterations}"
 
 
-def steps(s: Scale, arm: str) -> int:
-    """The arm's BC steps at full scale; the smoke scale keeps its own tiny count."""
-    return ARMS_BC[arm][0] if s.bc_steps == Scale.bc_steps else s.bc_steps
+def steps(s: Scale) -> int:
+    """12000 at full scale; the smoke scale keeps its own tiny count."""
+    return STEPS if s.bc_steps == Scale.bc_steps else s.bc_steps
 
 
 def val_losses(run: Path) -> dict[str, float | int] | None:
@@ -97,10 +85,17 @@ def val_losses(run: Path) -> dict[str, float | int] | None:
         return None
     best = min(rows, key=lambda m: m["val_loss"])
     at = {m["step"]: m["val_loss"] for m in rows}
+    # a resumed run logs the steps since its last checkpoint twice: keep the later row
+    per_step = {m["step"]: m for m in read_metrics(run) if "samples_per_s" in m}
+    bc = read_json(run / "config.json").get("bc", {})
+    samples = bc.get("batch_size", 64) * bc.get("eval_every", 100)  # per metrics row
+    seconds = sum(samples / m["samples_per_s"] for m in per_step.values())
     out = {
         "best_val_loss": best["val_loss"],
         "best_step": best["step"],
+        "train_loss_at_best": best["train_loss"],
         "last_step": rows[-1]["step"],
+        "minutes": round(seconds / 60, 1),
     }
     if 6000 in at:
         out["val_loss_at_6000"] = at[6000]
@@ -108,21 +103,19 @@ def val_losses(run: Path) -> dict[str, float | int] | None:
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
-    arms, table = probe_table(out, ("straight", *ARMS_BC, dagger_arm(s)))
+    arms, table = probe_table(out, ("straight", BC_ARM, dagger_arm(s)))
     v10, v12 = read_json(docs / "probe_v10.json"), read_json(docs / "probe_v12.json")
     straight = arms["straight"]["rows"]
     lines = [
-        "# Probe v13: BC at twice the steps, and BC with augmentation",
+        "# Probe v13: BC at twice the steps",
         "",
         "Written by `python -m experiments.probe_v13` from a real run on a 2-core CPU.",
         "",
-        f"Both BC arms are probe v10's `{REFERENCE_BC}` recipe (100 `columns` + 100 "
-        f"`cylinders` DART flights labelled by the {probe_v10.WIDE} m expert, 6000 steps of "
-        f"64, cosine rate from {s.bc_lr}, BC seed {SEED}) with one change: "
-        f"`bc-wide-12k` runs {steps(s, 'bc-wide-12k')} steps, `bc-wide-aug` adds "
-        f"camera-like augmentation ({steps(s, 'bc-wide-aug')} steps). "
+        f"`{BC_ARM}` is probe v10's `{REFERENCE_BC}` recipe (100 `columns` + 100 "
+        f"`cylinders` DART flights labelled by the {probe_v10.WIDE} m expert, batches of 64, "
+        f"cosine rate from {s.bc_lr}, BC seed {SEED}) at {steps(s)} steps in place of 6000. "
         f"`{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the same seeds and scenes) "
-        "from `bc-wide-12k`. "
+        f"from `{BC_ARM}`. "
         f"Success, seed {SEED}, {s.eval_episodes} episodes per row (Wilson 95% interval). "
         "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
@@ -139,7 +132,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     if ref is not None:
         lines += ["", f"Probe v10's `{REFERENCE_BC}` seed {SEED} (6000 steps) flew "
                   f"{100 * ref:.0f}% held-out (mean of rows) on these scenes."]  # fmt: skip
-    losses = {a: val_losses(out / f"{a}-s{SEED}") for a in ARMS_BC}
+    losses = {BC_ARM: val_losses(out / f"{BC_ARM}-s{SEED}")}
     lines += ["", "Demo validation loss (MSE to the expert's label on held-back demo "
               "episodes; BC keeps the best weights):", ""]  # fmt: skip
     old = v10.get("losses", {}).get(REFERENCE_BC)
@@ -151,14 +144,25 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         if m:
             mid = f"; {m['val_loss_at_6000']:.4f} at step 6000" if "val_loss_at_6000" in m else ""
             lines.append(f"- {arm}: best {m['best_val_loss']:.4f} at step {m['best_step']} "
-                         f"(ran to step {m['last_step']}){mid}")  # fmt: skip
-    held = {a: heldout_by_seed(out, a).get(SEED) for a in (*ARMS_BC, dagger_arm(s))}
+                         f"(training loss {m['train_loss_at_best']:.4f}; ran to step "
+                         f"{m['last_step']} in {m['minutes']:g} min){mid}")  # fmt: skip
+    flights = learner_success(out, DAGGER, SEED, 1).get(1)
+    shipped = read_json(docs / "probe_v11.json").get("learner_success", {}).get(str(SEED), {})
+    if flights:
+        was = f" (the shipped policy's round 1: {flight_rates({1: shipped['1']})})"
+        rates = flight_rates({1: flights}) + (was if "1" in shipped else "")
+        lines += ["", f"`{DAGGER}`'s learner-flight success per iteration on new training "
+                  f"scenes: {rates}"]  # fmt: skip
+    held = {a: heldout_by_seed(out, a).get(SEED) for a in (BC_ARM, dagger_arm(s))}
     data_held = {a: x for a, x in held.items() if x is not None}
     lines += ["", "Failed flights that crashed out of the flight volume rather than into an "
-              "obstacle, all rows pooled:", ""]  # fmt: skip
-    lines += [f"- {a}: {left_bounds_line(p)}" for a, p in arms.items() if a != "straight"]
+              "obstacle, all rows pooled, and the bounds they crossed:", ""]  # fmt: skip
+    lines += [f"- {a}: {left_bounds_line(p)}{probe_v12.faces(exit_faces(out, a))}"
+              for a, p in arms.items() if a != "straight"]  # fmt: skip
     minutes = compute_spent(out)
-    lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
+    lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command") + " A "
+              "resumed command's row times its last part only; the BC's whole time is on its "
+              "loss line above."]  # fmt: skip
     data = {"arms": arms, "losses": losses, "heldout": data_held,
             "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v13", lines, data)
