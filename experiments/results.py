@@ -502,6 +502,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v13.md`](probe_v13.md): BC at 12000 steps in place of 6000 flies 67%",
+        "  held-out against 69% (its demo validation loss stops falling near step 4000). The",
+        "  shipped policy's DAgger round 1 from it collapses to 37%, under the straight line:",
+        "  most of its failures fly past the goal and out of the far end.",
         "- [`probe_v12.md`](probe_v12.md): three chains go on from the shipped policy (77%",
         "  held-out). At round 1's fallback radius the later rounds hold their ground (77% ->",
         "  73% -> 78% on `cylinders`; 77% -> 72% -> 77% on `columns`, then `cylinders`); the",

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from toolkit.agents.bc import resolve_precision
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.ddpg import (
@@ -104,11 +105,15 @@ def run(quick: bool = False) -> list[dict]:
         bc_ours, bc_bare = _interleaved(our_bc, bare_bc, bc_batch, seconds, repeats)
 
         # -- BC as `toolkit pretrain` trains: 16 windows of 4 frames, each distinct frame
-        # encoded once, bf16 autocast; against the per-sample fp32 step, interleaved.
+        # encoded once, in the precision `--precision auto` picks (bf16 autocast only where
+        # the CPU runs it natively; emulated it is slower than fp32); against the
+        # per-sample fp32 step, interleaved.
+        precision = resolve_precision("auto")
+
         def fast_bc():
             starts = sampler.indices[sampler.rng.integers(0, len(sampler.indices), 16)]
             targets = window_targets(store, starts, 4)
-            with torch.autocast("cpu", dtype=torch.bfloat16):
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
                 loss = windowed_bc_loss(actor, sampler, targets, norm)
             opt.zero_grad(set_to_none=True)
             loss.backward()
@@ -179,7 +184,11 @@ def run(quick: bool = False) -> list[dict]:
         {"name": "agents/bc_bare_b64", "value": bc_bare, "unit": "samples/s"},
         {"name": "agents/bc_b64", "value": bc_ours, "unit": "samples/s"},
         {"name": "agents/bc_vs_bare", "value": bc_ours / bc_bare, "unit": "ratio", "target": 0.85},
-        {"name": "agents/bc_fast_b64", "value": statistics.median(fast_rates), "unit": "samples/s"},
+        {
+            "name": "agents/bc_fast_b64",
+            "value": statistics.median(fast_rates),
+            "unit": f"samples/s ({precision})",
+        },
         {
             "name": "agents/bc_fast_vs_per_sample",
             "value": fast_over_slow,
