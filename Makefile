@@ -70,8 +70,8 @@ probe-v11: $(STAMP)
 probe-v12: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v12
 
-# Probe v13 (out/probe-v13, about 90 min; resumes): BC at 12000 steps on the wide demos, with
-# and without augmentation, then the shipped policy's DAgger round 1. docs/probe_v13.md.
+# Probe v13 (out/probe-v13, about 85 min; resumes): BC at 12000 steps on the wide demos, then
+# the shipped policy's DAgger round 1 from it. docs/probe_v13.md.
 probe-v13: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v13
 

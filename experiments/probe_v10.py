@@ -142,11 +142,11 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
 
 
 def reference(
-    v9: dict, straight: dict, arm: str = REFERENCE, what: str = "", source: str = "v9"
+    earlier: dict, straight: dict, arm: str = REFERENCE, what: str = "", source: str = "v9"
 ) -> list[str]:
     """An earlier probe's run of `arm` (by default probe v9's of this probe's recipe), as
     it recorded it (the same suite scenes), marked against this run's straight line."""
-    rows = v9.get("arms", {}).get(arm, {}).get("rows", {})
+    rows = earlier.get("arms", {}).get(arm, {}).get("rows", {})
     if not rows:
         return []
     cells = [marked_cell(rows[r], straight[r]) if r in rows else "" for r in ROW_ORDER]
