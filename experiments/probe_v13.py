@@ -80,13 +80,14 @@ def steps(s: Scale) -> int:
 def val_losses(run: Path) -> dict[str, float | int] | None:
     """The BC run's best demo validation loss and its step, its last step, and its
     validation loss at step 6000 (where the reference run ended; mid-schedule here)."""
-    rows = [m for m in read_metrics(run) if "val_loss" in m]
+    metrics = read_metrics(run)
+    rows = [m for m in metrics if "val_loss" in m]
     if not rows:
         return None
     best = min(rows, key=lambda m: m["val_loss"])
     at = {m["step"]: m["val_loss"] for m in rows}
     # a resumed run logs the steps since its last checkpoint twice: keep the later row
-    per_step = {m["step"]: m for m in read_metrics(run) if "samples_per_s" in m}
+    per_step = {m["step"]: m for m in metrics if "samples_per_s" in m}
     bc = read_json(run / "config.json").get("bc", {})
     samples = bc.get("batch_size", 64) * bc.get("eval_every", 100)  # per metrics row
     seconds = sum(samples / m["samples_per_s"] for m in per_step.values())
@@ -132,7 +133,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     if ref is not None:
         lines += ["", f"Probe v10's `{REFERENCE_BC}` seed {SEED} (6000 steps) flew "
                   f"{100 * ref:.0f}% held-out (mean of rows) on these scenes."]  # fmt: skip
-    losses = {BC_ARM: val_losses(out / f"{BC_ARM}-s{SEED}")}
+    loss = val_losses(out / f"{BC_ARM}-s{SEED}")
     lines += ["", "Demo validation loss (MSE to the expert's label on held-back demo "
               "episodes; BC keeps the best weights):", ""]  # fmt: skip
     old = v10.get("losses", {}).get(REFERENCE_BC)
@@ -140,17 +141,18 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         lines.append(
             f"- {REFERENCE_BC} (6000 steps): last {old['val_loss']:.4f} at step {old['step']}"
         )
-    for arm, m in losses.items():
-        if m:
-            mid = f"; {m['val_loss_at_6000']:.4f} at step 6000" if "val_loss_at_6000" in m else ""
-            lines.append(f"- {arm}: best {m['best_val_loss']:.4f} at step {m['best_step']} "
-                         f"(training loss {m['train_loss_at_best']:.4f}; ran to step "
-                         f"{m['last_step']} in {m['minutes']:g} min){mid}")  # fmt: skip
+    if loss:
+        m = loss
+        mid = f"; {m['val_loss_at_6000']:.4f} at step 6000" if "val_loss_at_6000" in m else ""
+        lines.append(f"- {BC_ARM}: best {m['best_val_loss']:.4f} at step {m['best_step']} "
+                     f"(training loss {m['train_loss_at_best']:.4f}; ran to step "
+                     f"{m['last_step']} in {m['minutes']:g} min){mid}")  # fmt: skip
     flights = learner_success(out, DAGGER, SEED, 1).get(1)
     shipped = read_json(docs / "probe_v11.json").get("learner_success", {}).get(str(SEED), {})
     if flights:
-        was = f" (the shipped policy's round 1: {flight_rates({1: shipped['1']})})"
-        rates = flight_rates({1: flights}) + (was if "1" in shipped else "")
+        rates = flight_rates({1: flights})
+        if "1" in shipped:
+            rates += f" (the shipped policy's round 1: {flight_rates({1: shipped['1']})})"
         lines += ["", f"`{DAGGER}`'s learner-flight success per iteration on new training "
                   f"scenes: {rates}"]  # fmt: skip
     held = {a: heldout_by_seed(out, a).get(SEED) for a in (BC_ARM, dagger_arm(s))}
@@ -163,7 +165,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command") + " A "
               "resumed command's row times its last part only; the BC's whole time is on its "
               "loss line above."]  # fmt: skip
-    data = {"arms": arms, "losses": losses, "heldout": data_held,
+    data = {"arms": arms, "losses": {BC_ARM: loss} if loss else {}, "heldout": data_held,
             "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v13", lines, data)
 
