@@ -1,0 +1,85 @@
+"""Probe v14: probe v10's BC recipe with camera augmentation, then the shipped policy's
+DAgger round 1 from it. The `toolkit` calls are recorded, not run."""
+
+import json
+
+from experiments import probe_v14, study
+from experiments.results import ROW_ORDER
+from tests.experiments.test_probe_v5 import SCALE, _flag
+from tests.experiments.test_probe_v13 import _losses
+from tests.experiments.test_results import _eval, _flights
+
+
+def test_the_shipped_chain_runs_from_an_augmented_bc(tmp_path, monkeypatch):
+    calls, evals = [], []
+    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
+    monkeypatch.setattr(
+        probe_v14, "evaluate", lambda out, arm, seed, policy, *a: evals.append((arm, policy))
+    )
+    out = tmp_path / "out"
+    probe_v14.run_probe(out, SCALE, workers=1)
+    collects = [c for c in calls if c[0] == "collect"]
+    assert [_flag(c, "--family") for c in collects] == ["columns", "cylinders"]
+    assert {_flag(c, "--expert-margin") for c in collects} == {"0.35"}  # probe v10's wide demos
+    (bc,) = [c for c in calls if c[0] == "pretrain"]
+    # probe v10's recipe, augmented
+    assert _flag(bc, "--out") == str(out / "bc-wide-aug-s0")
+    assert _flag(bc, "--dataset") == str(out / "demos-wide")
+    assert _flag(bc, "--schedule") == "cosine"
+    assert (_flag(bc, "--seed"), _flag(bc, "--lr")) == ("0", "0.0003")
+    assert "--augment" in bc
+    (dagger,) = [c for c in calls if c[0] == "dagger"]
+    assert _flag(dagger, "--init") == str(out / "bc-wide-aug-s0")
+    assert _flag(dagger, "--dataset") == str(out / "demos-wide")
+    assert _flag(dagger, "--out") == str(out / "dagger-aug-s0-r1")
+    # the shipped policy's round 1: the same seed, family, radius and relabelling expert,
+    # retrained without augmentation
+    assert (_flag(dagger, "--seed"), _flag(dagger, "--family")) == ("0", "cylinders")
+    assert (_flag(dagger, "--fallback-step"), _flag(dagger, "--steps")) == ("1.0", "10")
+    assert (_flag(dagger, "--expert-margin"), _flag(dagger, "--velocity-gain")) == ("0.35", "0.0")
+    assert "--augment" not in dagger
+    assert evals == [
+        ("straight", "straight"),
+        ("bc-wide-aug", str(out / "bc-wide-aug-s0")),
+        ("dagger-aug-it2", str(out / "dagger-aug-s0-r1")),
+    ]
+
+
+def test_full_scale_bc_runs_the_reference_steps():
+    assert probe_v14.steps(SCALE) == 6000
+    assert probe_v14.steps(study.SCALES["smoke"]) == study.SCALES["smoke"].bc_steps
+
+
+def test_the_probe_writes_its_table_losses_and_references(tmp_path):
+    out = tmp_path / "out"
+    for arm, wins in (("straight", 1), ("bc-wide-aug", 3), ("dagger-aug-it2", 4)):
+        _eval(out, arm, wins)
+    _losses(out / "bc-wide-aug-s0", {100: 0.02, 3000: 0.0051, 6000: 0.0055})
+    _flights(out / "dagger-aug-s0-r1", (0.75, 0.5))
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    loss = {"step": 6000, "train_loss": 0.0021, "val_loss": 0.0064}
+    v10 = {"wide_by_seed": {"0": 0.69, "1": 0.62}, "losses": {"bc-taut-wide": loss}}
+    row = {"episodes": 20, "success_rate": 0.6, "success_ci": [0.39, 0.78]}
+    v12 = {"arms": {"shipped": {"rows": {r: row for r in ROW_ORDER}}}}
+    low = {"episodes": 20, "success_rate": 0.4, "success_ci": [0.19, 0.64]}
+    v13 = {"arms": {"bc-wide-12k": {"rows": {r: low for r in ROW_ORDER}}}}
+    v11 = {"learner_success": {"0": {"1": [0.83, 0.54]}}}
+    for name, data in (("probe_v10", v10), ("probe_v11", v11), ("probe_v12", v12),
+                       ("probe_v13", v13)):  # fmt: skip
+        (docs / f"{name}.json").write_text(json.dumps(data))
+    text = probe_v14.write_probe(out, docs, SCALE).read_text()
+    table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
+    assert table["bc-wide-aug"].endswith("| 75% |")
+    assert table["dagger-aug-it2"].endswith("| 100% |")
+    assert table["shipped (v12)"].endswith("| 60% |")
+    assert table["bc-wide-12k (v13)"].endswith("| 40% |")
+    assert "with `--augment`" in text
+    assert "seed 0 (the same recipe without augmentation) flew 69% held-out" in text
+    assert "- bc-wide-aug: best 0.0051 at step 3000 (training loss 0.0005" in text
+    assert "- bc-taut-wide: last 0.0064 at step 6000 (training loss 0.0021)" in text
+    assert "per iteration on new training scenes: 75%, 50% (the shipped policy's round 1: " \
+        "83%, 54%)" in text  # fmt: skip
+    data = json.loads((docs / "probe_v14.json").read_text())
+    assert data["losses"]["bc-wide-aug"]["best_step"] == 3000
+    assert data["heldout"] == {"bc-wide-aug": 0.75, "dagger-aug-it2": 1.0}
