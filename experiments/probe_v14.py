@@ -12,12 +12,16 @@ learned from. Here, on the same demos and seed:
                     relabelled at 0.35 m, the same seeds and scenes) from bc-wide-aug.
                     Retraining keeps DAgger's own recipe (no augmentation), so the chain
                     differs from the shipped one in its BC only
+  ensemble-lineages the shipped policy and dagger-aug-it2 as one policy flying their mean
+                    command (`toolkit ensemble`; chosen before dagger-aug-it2 was
+                    evaluated). Probe v12's ensemble of one lineage's chain ends did not
+                    beat its best member; these two members come from different BCs
 
 BC keeps its best-validation weights (validation frames are not augmented). The references
 are probe v10's BC on seed 0, probe v13's 12000-step BC and the shipped policy as probe v12
 evaluated it, on the same suite scenes. No held-out shape is trained on.
 
-    python -m experiments.probe_v14   # about 70 min on 2 cores; it resumes
+    python -m experiments.probe_v14   # about 75 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -40,11 +44,21 @@ from experiments.results import (
     read_json,
     write_probe_docs,
 )
-from experiments.study import ROOT, SUITES, Scale, collect_demos, dagger_rounds, evaluate
+from experiments.study import (
+    ROOT,
+    SHIPPED,
+    SUITES,
+    Scale,
+    collect_demos,
+    dagger_rounds,
+    evaluate,
+    toolkit,
+)
 from experiments.study import pretrain as run_pretrain
 
 BC_ARM, STEPS = "bc-wide-aug", 6000
 DAGGER = "dagger-aug"
+ENSEMBLE = "ensemble-lineages"  # shipped + DAGGER's end, chosen up front
 REFERENCE_BC = probe_v10.WIDE_ARM  # its seed 0: the same recipe without augmentation
 
 
@@ -62,6 +76,9 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     c = probe_v12.chain_scale(s, (probe_v13.round_one(s),))
     run = dagger_rounds(out, bc, demos, c, SEED, w, name=DAGGER)
     evaluate(out, dagger_arm(s), SEED, str(run), SUITES, s, workers)
+    # Do policies from two BCs err apart? (probe v12's one-lineage ensemble did not gain)
+    toolkit(out, "ensemble", str(SHIPPED), str(run), "--out", str(out / ENSEMBLE))
+    evaluate(out, ENSEMBLE, SEED, str(out / ENSEMBLE), SUITES, s, workers)
 
 
 def dagger_arm(s: Scale) -> str:
@@ -74,7 +91,7 @@ def steps(s: Scale) -> int:
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
-    arms, table = probe_table(out, ("straight", BC_ARM, dagger_arm(s)))
+    arms, table = probe_table(out, ("straight", BC_ARM, dagger_arm(s), ENSEMBLE))
     v10, v12, v13 = (read_json(docs / f"probe_v{k}.json") for k in (10, 12, 13))
     straight = arms["straight"]["rows"]
     lines = [
@@ -87,7 +104,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         f"steps of 64, cosine rate from {s.bc_lr}, BC seed {SEED}) with `--augment` "
         "(brightness and contrast ±15%, sensor noise, shifts of up to 4 px). "
         f"`{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the same seeds and scenes, "
-        f"retrained without augmentation) from `{BC_ARM}`. "
+        f"retrained without augmentation) from `{BC_ARM}`. `{ENSEMBLE}` flies the mean "
+        f"command of the shipped policy and `{dagger_arm(s)}` (chosen before "
+        f"`{dagger_arm(s)}` was evaluated). "
         f"Success, seed {SEED}, {s.eval_episodes} episodes per row (Wilson 95% interval). "
         "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
@@ -128,7 +147,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             rates += f" (the shipped policy's round 1: {flight_rates({1: shipped['1']})})"
         lines += ["", f"`{DAGGER}`'s learner-flight success per iteration on new training "
                   f"scenes: {rates}"]  # fmt: skip
-    held = {a: heldout_by_seed(out, a).get(SEED) for a in (BC_ARM, dagger_arm(s))}
+    held = {a: heldout_by_seed(out, a).get(SEED) for a in (BC_ARM, dagger_arm(s), ENSEMBLE)}
     lines += ["", "Failed flights that crashed out of the flight volume rather than into an "
               "obstacle, all rows pooled, and the bounds they crossed:", ""]  # fmt: skip
     lines += [f"- {a}: {left_bounds_line(p)}{probe_v12.faces(exit_faces(out, a))}"

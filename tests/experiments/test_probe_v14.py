@@ -13,6 +13,7 @@ from tests.experiments.test_results import _eval, _flights
 def test_the_shipped_chain_runs_from_an_augmented_bc(tmp_path, monkeypatch):
     calls, evals = [], []
     monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
+    monkeypatch.setattr(probe_v14, "toolkit", lambda out, *args: calls.append(args))
     monkeypatch.setattr(
         probe_v14, "evaluate", lambda out, arm, seed, policy, *a: evals.append((arm, policy))
     )
@@ -38,10 +39,15 @@ def test_the_shipped_chain_runs_from_an_augmented_bc(tmp_path, monkeypatch):
     assert (_flag(dagger, "--fallback-step"), _flag(dagger, "--steps")) == ("1.0", "10")
     assert (_flag(dagger, "--expert-margin"), _flag(dagger, "--velocity-gain")) == ("0.35", "0.0")
     assert "--augment" not in dagger
+    # the ensemble: the shipped policy and the augmented chain's end
+    (ensemble,) = [c for c in calls if c[0] == "ensemble"]
+    assert ensemble == ("ensemble", str(study.SHIPPED), str(out / "dagger-aug-s0-r1"), "--out",
+                        str(out / "ensemble-lineages"))  # fmt: skip
     assert evals == [
         ("straight", "straight"),
         ("bc-wide-aug", str(out / "bc-wide-aug-s0")),
         ("dagger-aug-it2", str(out / "dagger-aug-s0-r1")),
+        ("ensemble-lineages", str(out / "ensemble-lineages")),
     ]
 
 
@@ -52,7 +58,8 @@ def test_full_scale_bc_runs_the_reference_steps():
 
 def test_the_probe_writes_its_table_losses_and_references(tmp_path):
     out = tmp_path / "out"
-    for arm, wins in (("straight", 1), ("bc-wide-aug", 3), ("dagger-aug-it2", 4)):
+    arms = (("straight", 1), ("bc-wide-aug", 3), ("dagger-aug-it2", 4), ("ensemble-lineages", 2))
+    for arm, wins in arms:
         _eval(out, arm, wins)
     _losses(out / "bc-wide-aug-s0", {100: 0.02, 3000: 0.0051, 6000: 0.0055})
     _flights(out / "dagger-aug-s0-r1", (0.75, 0.5))
@@ -72,6 +79,7 @@ def test_the_probe_writes_its_table_losses_and_references(tmp_path):
     table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
     assert table["bc-wide-aug"].endswith("| 75% |")
     assert table["dagger-aug-it2"].endswith("| 100% |")
+    assert table["ensemble-lineages"].endswith("| 50% |")
     assert table["shipped (v12)"].endswith("| 60% |")
     assert table["bc-wide-12k (v13)"].endswith("| 40% |")
     assert "with `--augment`" in text
@@ -82,4 +90,4 @@ def test_the_probe_writes_its_table_losses_and_references(tmp_path):
         "83%, 54%)" in text  # fmt: skip
     data = json.loads((docs / "probe_v14.json").read_text())
     assert data["losses"]["bc-wide-aug"]["best_step"] == 3000
-    assert data["heldout"] == {"bc-wide-aug": 0.75, "dagger-aug-it2": 1.0}
+    assert data["heldout"] == {"bc-wide-aug": 0.75, "dagger-aug-it2": 1.0, "ensemble-lineages": 0.5}
