@@ -75,7 +75,7 @@ probe-v12: $(STAMP)
 probe-v13: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v13
 
-# Probe v14 (out/probe-v14, about 70 min; resumes): probe v10's BC with camera augmentation,
+# Probe v14 (out/probe-v14, about 65 min; resumes): probe v10's BC with camera augmentation,
 # then the shipped policy's DAgger round 1 from it. docs/probe_v14.md.
 probe-v14: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v14

@@ -21,7 +21,7 @@ BC keeps its best-validation weights (validation frames are not augmented). The 
 are probe v10's BC on seed 0, probe v13's 12000-step BC and the shipped policy as probe v12
 evaluated it, on the same suite scenes. No held-out shape is trained on.
 
-    python -m experiments.probe_v14   # about 75 min on 2 cores; it resumes
+    python -m experiments.probe_v14   # about 65 min on 2 cores; it resumes
 """
 
 from __future__ import annotations

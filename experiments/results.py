@@ -502,6 +502,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v14.md`](probe_v14.md): BC with camera augmentation flies 61% held-out",
+        "  against 69% unaugmented (its validation loss is no lower), and the shipped policy's",
+        "  DAgger round 1 from it 68% against 77%. The shipped policy and that round as one",
+        "  ensemble: 73%.",
         "- [`probe_v13.md`](probe_v13.md): BC at 12000 steps in place of 6000 flies 67%",
         "  held-out against 69% (its demo validation loss stops falling near step 4000). The",
         "  shipped policy's DAgger round 1 from it collapses to 37%, under the straight line:",
