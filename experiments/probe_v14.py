@@ -2,8 +2,8 @@
 policy's BC (`bc-taut-wide`, probe v10; 6000 steps on the wide demos' 15.8k frames) ended
 with a demo validation loss of 0.0064, three times its training loss. Probe v13 trained it
 twice as long: the validation loss stopped falling near step 4000 while the training loss
-fell to 0.0008, and held-out success did not rise. The demos are memorised rather than
-learned from. Here, on the same demos and seed:
+fell to 0.0008, and held-out success did not rise: more steps fit the demos closer
+without flying better. Here, on the same demos and seed:
 
   bc-wide-aug       probe v10's recipe (6000 steps, cosine rate) with `--augment`:
                     brightness and contrast +-15%, sensor noise and shifts of up to 4 px
