@@ -49,11 +49,7 @@ REFERENCE_BC = probe_v10.WIDE_ARM  # its seed 0 ran 6000 steps
 
 def run_probe(out: Path, s: Scale, workers: int) -> None:
     w = ["--workers", str(workers)]
-    labels = replace(s, velocity_gain=0.0, expert_margin=probe_v10.WIDE)
-    name, prefix = probe_v10.demos_of(REFERENCE_BC)
-    demos = collect_demos(
-        out, name, tuple((f, 0) for f in probe_v10.FAMILIES), labels, w, prefix=prefix
-    )
+    demos = wide_demos(out, s, w)
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
     recipe = replace(s, bc_steps=steps(s), bc_schedule="cosine")
     bc = run_pretrain(out, out / f"{BC_ARM}-s{SEED}", demos, recipe, SEED)
@@ -61,6 +57,16 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     c = probe_v12.chain_scale(s, (round_one(s),))
     run = dagger_rounds(out, bc, demos, c, SEED, w, name=DAGGER)
     evaluate(out, dagger_arm(s), SEED, str(run), SUITES, s, workers)
+
+
+def wide_demos(out: Path, s: Scale, w: list[str]) -> Path:
+    """Probe v10's wide demos (the shipped policy's): 100 `columns` + 100 `cylinders` DART
+    flights, velocity-free labels from the 0.35 m expert."""
+    labels = replace(s, velocity_gain=0.0, expert_margin=probe_v10.WIDE)
+    name, prefix = probe_v10.demos_of(REFERENCE_BC)
+    return collect_demos(
+        out, name, tuple((f, 0) for f in probe_v10.FAMILIES), labels, w, prefix=prefix
+    )
 
 
 def round_one(s: Scale) -> Round:
@@ -147,16 +153,30 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         lines.append(f"- {BC_ARM}: best {m['best_val_loss']:.4f} at step {m['best_step']} "
                      f"(training loss {m['train_loss_at_best']:.4f}; ran to step "
                      f"{m['last_step']} in {m['minutes']:g} min){mid}")  # fmt: skip
-    flights = learner_success(out, DAGGER, SEED, 1).get(1)
+    tail, minutes = chain_lines(out, docs, DAGGER, arms)
+    lines += tail
+    held = {a: heldout_by_seed(out, a).get(SEED) for a in (BC_ARM, dagger_arm(s))}
+    data_held = {a: x for a, x in held.items() if x is not None}
+    data = {"arms": arms, "losses": {BC_ARM: loss} if loss else {}, "heldout": data_held,
+            "minutes": minutes}  # fmt: skip
+    return write_probe_docs(docs, "probe_v13", lines, data)
+
+
+def chain_lines(
+    out: Path, docs: Path, dagger: str, arms: dict[str, dict]
+) -> tuple[list[str], dict[str, float]]:
+    """The doc lines that follow a BC arm's losses: `dagger`'s round-1 learner flights
+    beside the shipped policy's, the failures of every arm but `straight` that left the
+    flight volume, and the compute spent (also returned)."""
+    lines = []
+    flights = learner_success(out, dagger, SEED, 1).get(1)
     shipped = read_json(docs / "probe_v11.json").get("learner_success", {}).get(str(SEED), {})
     if flights:
         rates = flight_rates({1: flights})
         if "1" in shipped:
             rates += f" (the shipped policy's round 1: {flight_rates({1: shipped['1']})})"
-        lines += ["", f"`{DAGGER}`'s learner-flight success per iteration on new training "
+        lines += ["", f"`{dagger}`'s learner-flight success per iteration on new training "
                   f"scenes: {rates}"]  # fmt: skip
-    held = {a: heldout_by_seed(out, a).get(SEED) for a in (BC_ARM, dagger_arm(s))}
-    data_held = {a: x for a, x in held.items() if x is not None}
     lines += ["", "Failed flights that crashed out of the flight volume rather than into an "
               "obstacle, all rows pooled, and the bounds they crossed:", ""]  # fmt: skip
     lines += [f"- {a}: {left_bounds_line(p)}{probe_v12.faces(exit_faces(out, a))}"
@@ -165,9 +185,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command") + " A "
               "resumed command's row times its last part only; the BC's whole time is on its "
               "loss line above."]  # fmt: skip
-    data = {"arms": arms, "losses": {BC_ARM: loss} if loss else {}, "heldout": data_held,
-            "minutes": minutes}  # fmt: skip
-    return write_probe_docs(docs, "probe_v13", lines, data)
+    return lines, minutes
 
 
 def main() -> None:

@@ -33,13 +33,7 @@ from experiments import probe_v10, probe_v12, probe_v13
 from experiments.probe_v7 import SEED
 from experiments.probes import probe_main
 from experiments.results import (
-    compute_spent,
-    exit_faces,
-    flight_rates,
     heldout_by_seed,
-    learner_success,
-    left_bounds_line,
-    minutes_line,
     probe_table,
     read_json,
     write_probe_docs,
@@ -49,7 +43,6 @@ from experiments.study import (
     SHIPPED,
     SUITES,
     Scale,
-    collect_demos,
     dagger_rounds,
     evaluate,
     toolkit,
@@ -64,11 +57,7 @@ REFERENCE_BC = probe_v10.WIDE_ARM  # its seed 0: the same recipe without augment
 
 def run_probe(out: Path, s: Scale, workers: int) -> None:
     w = ["--workers", str(workers)]
-    labels = replace(s, velocity_gain=0.0, expert_margin=probe_v10.WIDE)
-    name, prefix = probe_v10.demos_of(REFERENCE_BC)
-    demos = collect_demos(
-        out, name, tuple((f, 0) for f in probe_v10.FAMILIES), labels, w, prefix=prefix
-    )
+    demos = probe_v13.wide_demos(out, s, w)
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
     recipe = replace(s, bc_steps=steps(s), bc_schedule="cosine")
     bc = run_pretrain(out, out / f"{BC_ARM}-s{SEED}", demos, recipe, SEED, "--augment")
@@ -139,23 +128,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         lines.append(f"- {BC_ARM}: best {m['best_val_loss']:.4f} at step {m['best_step']} "
                      f"(training loss {m['train_loss_at_best']:.4f}, on augmented frames; "
                      f"ran to step {m['last_step']} in {m['minutes']:g} min)")  # fmt: skip
-    flights = learner_success(out, DAGGER, SEED, 1).get(1)
-    shipped = read_json(docs / "probe_v11.json").get("learner_success", {}).get(str(SEED), {})
-    if flights:
-        rates = flight_rates({1: flights})
-        if "1" in shipped:
-            rates += f" (the shipped policy's round 1: {flight_rates({1: shipped['1']})})"
-        lines += ["", f"`{DAGGER}`'s learner-flight success per iteration on new training "
-                  f"scenes: {rates}"]  # fmt: skip
+    tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms)
+    lines += tail
     held = {a: heldout_by_seed(out, a).get(SEED) for a in (BC_ARM, dagger_arm(s), ENSEMBLE)}
-    lines += ["", "Failed flights that crashed out of the flight volume rather than into an "
-              "obstacle, all rows pooled, and the bounds they crossed:", ""]  # fmt: skip
-    lines += [f"- {a}: {left_bounds_line(p)}{probe_v12.faces(exit_faces(out, a))}"
-              for a, p in arms.items() if a != "straight"]  # fmt: skip
-    minutes = compute_spent(out)
-    lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command") + " A "
-              "resumed command's row times its last part only; the BC's whole time is on its "
-              "loss line above."]  # fmt: skip
     data = {"arms": arms, "losses": {BC_ARM: loss} if loss else {},
             "heldout": {a: x for a, x in held.items() if x is not None},
             "minutes": minutes}  # fmt: skip
