@@ -19,17 +19,26 @@ def _losses(run, val_by_step, samples_per_s=640.0):
     (run / "config.json").write_text(json.dumps({"bc": {"batch_size": 64, "eval_every": 100}}))
 
 
-def test_the_shipped_chain_runs_with_twice_the_bc_steps(tmp_path, monkeypatch):
+def run_recorded(probe, tmp_path, monkeypatch):
+    """Run `probe.run_probe` with its `toolkit` calls and evaluations recorded; check that
+    it collects probe v10's wide demos. Returns (out, calls, evals)."""
     calls, evals = [], []
-    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
+    for module in (study, probe):
+        if hasattr(module, "toolkit"):
+            monkeypatch.setattr(module, "toolkit", lambda out, *args: calls.append(args))
     monkeypatch.setattr(
-        probe_v13, "evaluate", lambda out, arm, seed, policy, *a: evals.append((arm, policy))
+        probe, "evaluate", lambda out, arm, seed, policy, *a: evals.append((arm, policy))
     )
     out = tmp_path / "out"
-    probe_v13.run_probe(out, SCALE, workers=1)
+    probe.run_probe(out, SCALE, workers=1)
     collects = [c for c in calls if c[0] == "collect"]
     assert [_flag(c, "--family") for c in collects] == ["columns", "cylinders"]
     assert {_flag(c, "--expert-margin") for c in collects} == {"0.35"}  # probe v10's wide demos
+    return out, calls, evals
+
+
+def test_the_shipped_chain_runs_with_twice_the_bc_steps(tmp_path, monkeypatch):
+    out, calls, evals = run_recorded(probe_v13, tmp_path, monkeypatch)
     (bc,) = [c for c in calls if c[0] == "pretrain"]
     # probe v10's recipe but the steps
     assert _flag(bc, "--out") == str(out / "bc-wide-12k-s0")

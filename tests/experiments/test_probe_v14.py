@@ -6,22 +6,12 @@ import json
 from experiments import probe_v14, study
 from experiments.results import ROW_ORDER
 from tests.experiments.test_probe_v5 import SCALE, _flag
-from tests.experiments.test_probe_v13 import _losses
+from tests.experiments.test_probe_v13 import _losses, run_recorded
 from tests.experiments.test_results import _eval, _flights
 
 
 def test_the_shipped_chain_runs_from_an_augmented_bc(tmp_path, monkeypatch):
-    calls, evals = [], []
-    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
-    monkeypatch.setattr(probe_v14, "toolkit", lambda out, *args: calls.append(args))
-    monkeypatch.setattr(
-        probe_v14, "evaluate", lambda out, arm, seed, policy, *a: evals.append((arm, policy))
-    )
-    out = tmp_path / "out"
-    probe_v14.run_probe(out, SCALE, workers=1)
-    collects = [c for c in calls if c[0] == "collect"]
-    assert [_flag(c, "--family") for c in collects] == ["columns", "cylinders"]
-    assert {_flag(c, "--expert-margin") for c in collects} == {"0.35"}  # probe v10's wide demos
+    out, calls, evals = run_recorded(probe_v14, tmp_path, monkeypatch)
     (bc,) = [c for c in calls if c[0] == "pretrain"]
     # probe v10's recipe, augmented
     assert _flag(bc, "--out") == str(out / "bc-wide-aug-s0")
