@@ -1,0 +1,135 @@
+"""Probe v15 (issue 13): does a third training family close BC's generalisation gap?
+Probes v13 and v14 found that neither more BC steps nor camera augmentation lowers the
+validation loss on held-back demos of the training families, nor lifts held-out success;
+probe v10 found four times the flights of the same two families worth nothing at the
+default expert margin. What is left is scene-level variety. Here the shipped policy's
+demos (100 `columns` + 100 `cylinders` DART flights, 0.35 m expert) gain 100 `forest`
+flights with the same labels: cylinders again (no held-out shape is trained on), but each
+scene draws its own density (0.5-2.5x) and size scale (0.6-1.8x), from sparse to thick.
+
+  bc-wide-forest     probe v10's recipe (6000 steps, cosine rate from 3e-4, seed 0) on the
+                     300 flights: the flights are the one change, at two thirds the epochs
+  dagger-forest-it2  round 1 of the shipped policy's DAgger (2 iterations of 30 learner
+                     flights on `cylinders`, +1 m per iteration, 1000 updates, relabelled
+                     at 0.35 m, the same seeds and scenes) from bc-wide-forest, retraining
+                     on the 300 flights plus its own
+
+The data grows with the variety (1.5x the frames), so a gain here is variety or size;
+probe v10's x4 arm is the reading on size alone. The references are probe v10's BC on
+seed 0 (the same recipe on the 200 flights) and the shipped policy as probe v12 evaluated
+it, on the same suite scenes.
+
+    python -m experiments.probe_v15   # about 60 min on 2 cores; it resumes
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from experiments import probe_v10, probe_v12, probe_v13
+from experiments.probe_v7 import SEED
+from experiments.probes import probe_main
+from experiments.results import heldout_by_seed, probe_table, read_json, write_probe_docs
+from experiments.study import ROOT, SUITES, Scale, dagger_rounds, evaluate
+from experiments.study import pretrain as run_pretrain
+
+FAMILIES = (*probe_v10.FAMILIES, "forest")
+BC_ARM = "bc-wide-forest"
+DAGGER = "dagger-forest"
+REFERENCE_BC = probe_v10.WIDE_ARM  # its seed 0: the same recipe on the first two families
+
+
+def run_probe(out: Path, s: Scale, workers: int) -> None:
+    w = ["--workers", str(workers)]
+    demos = probe_v13.wide_demos(out, s, w, FAMILIES)
+    evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
+    recipe = replace(s, bc_steps=steps(s), bc_schedule="cosine")
+    bc = run_pretrain(out, out / f"{BC_ARM}-s{SEED}", demos, recipe, SEED)
+    evaluate(out, BC_ARM, SEED, str(bc), SUITES, s, workers)
+    c = probe_v12.chain_scale(s, (probe_v13.round_one(s),))
+    run = dagger_rounds(out, bc, demos, c, SEED, w, name=DAGGER)
+    evaluate(out, dagger_arm(s), SEED, str(run), SUITES, s, workers)
+
+
+def dagger_arm(s: Scale) -> str:
+    return f"{DAGGER}-it{s.rounds[0].iterations}"
+
+
+def steps(s: Scale) -> int:
+    """Probe v10's 6000 at full scale; the smoke scale keeps its own tiny count."""
+    return 6000 if s.bc_steps == Scale.bc_steps else s.bc_steps
+
+
+def collected(out: Path, family: str) -> dict:
+    """A wide collection's summary: episodes, frames and attempt outcomes."""
+    return read_json(out / f"demos-wide-{family}" / "collect.json").get("complete", {})
+
+
+def write_probe(out: Path, docs: Path, s: Scale) -> Path:
+    arms, table = probe_table(out, ("straight", BC_ARM, dagger_arm(s)))
+    v10, v12 = read_json(docs / "probe_v10.json"), read_json(docs / "probe_v12.json")
+    straight = arms["straight"]["rows"]
+    lines = [
+        "# Probe v15: a third training family",
+        "",
+        "Written by `python -m experiments.probe_v15` from a real run on a 2-core CPU.",
+        "",
+        f"`{BC_ARM}` is probe v10's `{REFERENCE_BC}` recipe ({steps(s)} steps of 64, cosine "
+        f"rate from {s.bc_lr}, BC seed {SEED}; velocity-free labels from the "
+        f"{probe_v10.WIDE} m expert) on its 100 `columns` + 100 `cylinders` DART flights "
+        "and 100 `forest` flights (cylinders at a density and size scale drawn per scene). "
+        f"`{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the same seeds and "
+        f"scenes) from `{BC_ARM}`. "
+        f"Success, seed {SEED}, {s.eval_episodes} episodes per row (Wilson 95% interval). "
+        "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
+        "",
+        *table,
+        *probe_v10.reference(
+            v12,
+            straight,
+            "shipped",
+            "probe v10's BC on 200 flights, then this DAgger round; probe v12's evaluation",
+            source="v12",
+        ),
+    ]
+    ref = v10.get("wide_by_seed", {}).get(str(SEED))
+    if ref is not None:
+        lines += ["", f"Probe v10's `{REFERENCE_BC}` seed {SEED} (the same recipe on the "
+                  f"`columns` and `cylinders` flights alone) flew {100 * ref:.0f}% held-out "
+                  "(mean of rows) on these scenes."]  # fmt: skip
+    per_family = {f: collected(out, f) for f in FAMILIES}
+    lines += ["", "The demos, per family (DART attempts; a crashed one is not kept):", ""]
+    for f, c in per_family.items():
+        if c:
+            crashed = c.get("outcomes", {}).get("crash", 0)
+            lines.append(f"- {f}: {c.get('episodes')} flights, {c.get('frames')} frames, "
+                         f"{crashed} of {c.get('attempts')} attempts crashed")  # fmt: skip
+    loss = probe_v13.val_losses(out / f"{BC_ARM}-s{SEED}")
+    lines += ["", "Demo validation loss (MSE to the expert's label on held-back demo "
+              "episodes, which here include `forest` flights, so the two are not the same "
+              "measure; BC keeps the best weights):", ""]  # fmt: skip
+    old = v10.get("losses", {}).get(REFERENCE_BC)
+    if old:
+        lines.append(f"- {REFERENCE_BC}: last {old['val_loss']:.4f} at step {old['step']} "
+                     f"(training loss {old['train_loss']:.4f})")  # fmt: skip
+    if loss:
+        m = loss
+        lines.append(f"- {BC_ARM}: best {m['best_val_loss']:.4f} at step {m['best_step']} "
+                     f"(training loss {m['train_loss_at_best']:.4f}; ran to step "
+                     f"{m['last_step']} in {m['minutes']:g} min)")  # fmt: skip
+    tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms)
+    lines += tail
+    held = {a: heldout_by_seed(out, a).get(SEED) for a in (BC_ARM, dagger_arm(s))}
+    data = {"arms": arms, "demos": per_family, "losses": {BC_ARM: loss} if loss else {},
+            "heldout": {a: x for a, x in held.items() if x is not None},
+            "minutes": minutes}  # fmt: skip
+    return write_probe_docs(docs, "probe_v15", lines, data)
+
+
+def main() -> None:
+    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v15")
+
+
+if __name__ == "__main__":
+    main()
