@@ -7,8 +7,9 @@ demos (100 `columns` + 100 `cylinders` DART flights, 0.35 m expert) gain 100 `fo
 flights with the same labels: cylinders again (no held-out shape is trained on), but each
 scene draws its own density (0.5-2.5x) and size scale (0.6-1.8x), from sparse to thick.
 
-  bc-wide-forest     probe v10's recipe (6000 steps, cosine rate from 3e-4, seed 0) on the
-                     300 flights: the flights are the one change, at two thirds the epochs
+  bc-wide-forest     probe v10's recipe (6000 steps, cosine rate from 3e-4) on the 300
+                     flights: the flights are the one change, at two thirds the epochs.
+                     BC seeds 0 and 1 on the same demos, as probe v10 ran its arm
   dagger-forest-it2  round 1 of the shipped policy's DAgger (2 iterations of 30 learner
                      flights on `cylinders`, +1 m per iteration, 1000 updates, relabelled
                      at 0.35 m, the same seeds and scenes) from bc-wide-forest, retraining
@@ -16,10 +17,10 @@ scene draws its own density (0.5-2.5x) and size scale (0.6-1.8x), from sparse to
 
 The data grows with the variety (1.5x the frames), so a gain here is variety or size;
 probe v10's x4 arm is the reading on size alone. The references are probe v10's BC on
-seed 0 (the same recipe on the 200 flights) and the shipped policy as probe v12 evaluated
-it, on the same suite scenes.
+seeds 0 and 1 (the same recipe on the 200 flights) and the shipped policy as probe v12
+evaluated it, on the same suite scenes.
 
-    python -m experiments.probe_v15   # about 60 min on 2 cores; it resumes
+    python -m experiments.probe_v15   # about 90 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ from experiments.study import pretrain as run_pretrain
 FAMILIES = (*probe_v10.FAMILIES, "forest")
 BC_ARM = "bc-wide-forest"
 DAGGER = "dagger-forest"
-REFERENCE_BC = probe_v10.WIDE_ARM  # its seed 0: the same recipe on the first two families
+REFERENCE_BC = probe_v10.WIDE_ARM  # the same recipe on the first two families
+BC_SEEDS = probe_v10.WIDE_SEEDS  # the DAgger round runs from the first
 
 
 def run_probe(out: Path, s: Scale, workers: int) -> None:
@@ -50,6 +52,9 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     c = probe_v12.chain_scale(s, (probe_v13.round_one(s),))
     run = dagger_rounds(out, bc, demos, c, SEED, w, name=DAGGER)
     evaluate(out, dagger_arm(s), SEED, str(run), SUITES, s, workers)
+    for seed in BC_SEEDS[1:]:  # is BC's reading more than one run's luck?
+        bc = run_pretrain(out, out / f"{BC_ARM}-s{seed}", demos, recipe, seed)
+        evaluate(out, BC_ARM, seed, str(bc), SUITES, s, workers)
 
 
 def dagger_arm(s: Scale) -> str:
@@ -76,12 +81,13 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "Written by `python -m experiments.probe_v15` from a real run on a 2-core CPU.",
         "",
         f"`{BC_ARM}` is probe v10's `{REFERENCE_BC}` recipe ({steps(s)} steps of 64, cosine "
-        f"rate from {s.bc_lr}, BC seed {SEED}; velocity-free labels from the "
+        f"rate from {s.bc_lr}; velocity-free labels from the "
         f"{probe_v10.WIDE} m expert) on its 100 `columns` + 100 `cylinders` DART flights "
         "and 100 `forest` flights (cylinders at a density and size scale drawn per scene). "
         f"`{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the same seeds and "
-        f"scenes) from `{BC_ARM}`. "
-        f"Success, seed {SEED}, {s.eval_episodes} episodes per row (Wilson 95% interval). "
+        f"scenes) from BC seed {SEED}'s `{BC_ARM}`. "
+        f"Success, {s.eval_episodes} episodes per row and seed (Wilson 95% interval); "
+        f"`{BC_ARM}` pools the BC seeds that ran (of {', '.join(map(str, BC_SEEDS))}). "
         "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
         *table,
@@ -93,11 +99,15 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             source="v12",
         ),
     ]
-    ref = v10.get("wide_by_seed", {}).get(str(SEED))
-    if ref is not None:
-        lines += ["", f"Probe v10's `{REFERENCE_BC}` seed {SEED} (the same recipe on the "
-                  f"`columns` and `cylinders` flights alone) flew {100 * ref:.0f}% held-out "
-                  "(mean of rows) on these scenes."]  # fmt: skip
+    ref = v10.get("wide_by_seed", {})
+    by_seed = heldout_by_seed(out, BC_ARM)
+    if by_seed:
+        lines += ["", f"Held-out mean of rows, BC seed by seed (probe v10's `{REFERENCE_BC}`, "
+                  "the same recipe on the `columns` and `cylinders` flights alone, in "
+                  "brackets): " + ", ".join(
+                      f"seed {k} {100 * x:.0f}%"
+                      + (f" ({100 * ref[str(k)]:.0f}%)" if str(k) in ref else "")
+                      for k, x in sorted(by_seed.items()))]  # fmt: skip
     per_family = {f: collected(out, f) for f in FAMILIES}
     lines += ["", "The demos, per family (DART attempts; a crashed one is not kept):", ""]
     for f, c in per_family.items():
@@ -105,24 +115,24 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             crashed = c.get("outcomes", {}).get("crash", 0)
             lines.append(f"- {f}: {c.get('episodes')} flights, {c.get('frames')} frames, "
                          f"{crashed} of {c.get('attempts')} attempts crashed")  # fmt: skip
-    loss = probe_v13.val_losses(out / f"{BC_ARM}-s{SEED}")
+    loss = {k: probe_v13.val_losses(out / f"{BC_ARM}-s{k}") for k in BC_SEEDS}
+    loss = {k: m for k, m in loss.items() if m}
     lines += ["", "Demo validation loss (MSE to the expert's label on held-back demo "
               "episodes, which here include `forest` flights, so the two are not the same "
               "measure; BC keeps the best weights):", ""]  # fmt: skip
     old = v10.get("losses", {}).get(REFERENCE_BC)
     if old:
-        lines.append(f"- {REFERENCE_BC}: last {old['val_loss']:.4f} at step {old['step']} "
-                     f"(training loss {old['train_loss']:.4f})")  # fmt: skip
-    if loss:
-        m = loss
-        lines.append(f"- {BC_ARM}: best {m['best_val_loss']:.4f} at step {m['best_step']} "
-                     f"(training loss {m['train_loss_at_best']:.4f}; ran to step "
-                     f"{m['last_step']} in {m['minutes']:g} min)")  # fmt: skip
+        lines.append(f"- {REFERENCE_BC} (seed 0): last {old['val_loss']:.4f} at step "
+                     f"{old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
+    for k, m in loss.items():
+        lines.append(f"- {BC_ARM} (seed {k}): best {m['best_val_loss']:.4f} at step "
+                     f"{m['best_step']} (training loss {m['train_loss_at_best']:.4f}; ran to "
+                     f"step {m['last_step']} in {m['minutes']:g} min)")  # fmt: skip
     tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms)
     lines += tail
-    held = {a: heldout_by_seed(out, a).get(SEED) for a in (BC_ARM, dagger_arm(s))}
-    data = {"arms": arms, "demos": per_family, "losses": {BC_ARM: loss} if loss else {},
-            "heldout": {a: x for a, x in held.items() if x is not None},
+    held = {BC_ARM: by_seed, dagger_arm(s): heldout_by_seed(out, dagger_arm(s))}
+    data = {"arms": arms, "demos": per_family, "losses": {BC_ARM: loss},
+            "heldout_by_seed": {a: x for a, x in held.items() if x},
             "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v15", lines, data)
 

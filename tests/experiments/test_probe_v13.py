@@ -38,6 +38,23 @@ def run_recorded(probe, tmp_path, monkeypatch, families=("columns", "cylinders")
     return out, calls, evals
 
 
+def reference_docs(tmp_path, **extra):
+    """docs/ with the probe v10-v12 records that the later probes quote (v10's
+    `bc-taut-wide` 69% and 62% held-out, v11's round-1 flights 83% and 54%, v12's shipped
+    policy 60% on every row), and `extra` records by name."""
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    loss = {"step": 6000, "train_loss": 0.0021, "val_loss": 0.0064}
+    v10 = {"wide_by_seed": {"0": 0.69, "1": 0.62}, "losses": {"bc-taut-wide": loss}}
+    row = {"episodes": 20, "success_rate": 0.6, "success_ci": [0.39, 0.78]}
+    v12 = {"arms": {"shipped": {"rows": {r: row for r in ROW_ORDER}}}}
+    v11 = {"learner_success": {"0": {"1": [0.83, 0.54]}}}
+    records = {"probe_v10": v10, "probe_v11": v11, "probe_v12": v12, **extra}
+    for name, data in records.items():
+        (docs / f"{name}.json").write_text(json.dumps(data))
+    return docs
+
+
 def test_the_shipped_chain_runs_with_twice_the_bc_steps(tmp_path, monkeypatch):
     out, calls, evals = run_recorded(probe_v13, tmp_path, monkeypatch)
     (bc,) = [c for c in calls if c[0] == "pretrain"]
@@ -71,15 +88,7 @@ def test_the_probe_writes_its_table_losses_and_references(tmp_path):
     with (out / "bc-wide-12k-s0" / "metrics.jsonl").open("a") as f:
         f.write(json.dumps({"step": 9000, "train_loss": 0.001, "samples_per_s": 640.0}) + "\n")
     _flights(out / "dagger-12k-s0-r1", (0.75, 0.25))
-    docs = tmp_path / "docs"
-    docs.mkdir()
-    loss = {"step": 6000, "train_loss": 0.0021, "val_loss": 0.0064}
-    v10 = {"wide_by_seed": {"0": 0.69, "1": 0.62}, "losses": {"bc-taut-wide": loss}}
-    row = {"episodes": 20, "success_rate": 0.6, "success_ci": [0.39, 0.78]}
-    v12 = {"arms": {"shipped": {"rows": {r: row for r in ROW_ORDER}}}}
-    v11 = {"learner_success": {"0": {"1": [0.83, 0.54]}}}
-    for name, data in (("probe_v10", v10), ("probe_v11", v11), ("probe_v12", v12)):
-        (docs / f"{name}.json").write_text(json.dumps(data))
+    docs = reference_docs(tmp_path)
     text = probe_v13.write_probe(out, docs, SCALE).read_text()
     table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
     assert table["bc-wide-12k"].endswith("| 50% |")

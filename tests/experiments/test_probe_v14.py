@@ -6,7 +6,7 @@ import json
 from experiments import probe_v14, study
 from experiments.results import ROW_ORDER
 from tests.experiments.test_probe_v5 import SCALE, _flag
-from tests.experiments.test_probe_v13 import _losses, run_recorded
+from tests.experiments.test_probe_v13 import _losses, reference_docs, run_recorded
 from tests.experiments.test_results import _eval, _flights
 
 
@@ -53,18 +53,9 @@ def test_the_probe_writes_its_table_losses_and_references(tmp_path):
         _eval(out, arm, wins)
     _losses(out / "bc-wide-aug-s0", {100: 0.02, 3000: 0.0051, 6000: 0.0055})
     _flights(out / "dagger-aug-s0-r1", (0.75, 0.5))
-    docs = tmp_path / "docs"
-    docs.mkdir()
-    loss = {"step": 6000, "train_loss": 0.0021, "val_loss": 0.0064}
-    v10 = {"wide_by_seed": {"0": 0.69, "1": 0.62}, "losses": {"bc-taut-wide": loss}}
-    row = {"episodes": 20, "success_rate": 0.6, "success_ci": [0.39, 0.78]}
-    v12 = {"arms": {"shipped": {"rows": {r: row for r in ROW_ORDER}}}}
     low = {"episodes": 20, "success_rate": 0.4, "success_ci": [0.19, 0.64]}
     v13 = {"arms": {"bc-wide-12k": {"rows": {r: low for r in ROW_ORDER}}}}
-    v11 = {"learner_success": {"0": {"1": [0.83, 0.54]}}}
-    for name, data in (("probe_v10", v10), ("probe_v11", v11), ("probe_v12", v12),
-                       ("probe_v13", v13)):  # fmt: skip
-        (docs / f"{name}.json").write_text(json.dumps(data))
+    docs = reference_docs(tmp_path, probe_v13=v13)
     text = probe_v14.write_probe(out, docs, SCALE).read_text()
     table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
     assert table["bc-wide-aug"].endswith("| 75% |")

@@ -4,9 +4,8 @@ shipped policy's DAgger round 1 from it. The `toolkit` calls are recorded, not r
 import json
 
 from experiments import probe_v13, probe_v15, study
-from experiments.results import ROW_ORDER
 from tests.experiments.test_probe_v5 import SCALE, _flag
-from tests.experiments.test_probe_v13 import _losses, run_recorded
+from tests.experiments.test_probe_v13 import _losses, reference_docs, run_recorded
 from tests.experiments.test_results import _eval, _flights
 
 FAMILIES = ("columns", "cylinders", "forest")
@@ -18,12 +17,14 @@ def test_the_shipped_chain_runs_on_three_families(tmp_path, monkeypatch):
     (merge,) = [c for c in calls if c[0] == "dataset"]
     assert merge == ("dataset", "merge", demos,
                      *(str(out / f"demos-wide-{f}") for f in FAMILIES))  # fmt: skip
-    (bc,) = [c for c in calls if c[0] == "pretrain"]
-    # probe v10's recipe, on the three families' flights
-    assert (_flag(bc, "--out"), _flag(bc, "--dataset")) == (str(out / "bc-wide-forest-s0"), demos)
-    assert (_flag(bc, "--schedule"), _flag(bc, "--seed"), _flag(bc, "--lr")) == (
-        "cosine", "0", "0.0003")  # fmt: skip
-    assert "--augment" not in bc
+    bcs = [c for c in calls if c[0] == "pretrain"]
+    # probe v10's recipe, on the three families' flights, BC seeds 0 and 1
+    assert [(_flag(bc, "--out"), _flag(bc, "--seed")) for bc in bcs] == [
+        (str(out / "bc-wide-forest-s0"), "0"), (str(out / "bc-wide-forest-s1"), "1")]  # fmt: skip
+    for bc in bcs:
+        assert _flag(bc, "--dataset") == demos
+        assert (_flag(bc, "--schedule"), _flag(bc, "--lr")) == ("cosine", "0.0003")
+        assert "--augment" not in bc
     (dagger,) = [c for c in calls if c[0] == "dagger"]
     assert (_flag(dagger, "--init"), _flag(dagger, "--dataset")) == (str(out / "bc-wide-forest-s0"),
                                                                      demos)  # fmt: skip
@@ -36,6 +37,7 @@ def test_the_shipped_chain_runs_on_three_families(tmp_path, monkeypatch):
         ("straight", "straight"),
         ("bc-wide-forest", str(out / "bc-wide-forest-s0")),
         ("dagger-forest-it2", str(out / "dagger-forest-s0-r1")),
+        ("bc-wide-forest", str(out / "bc-wide-forest-s1")),
     ]
 
 
@@ -54,6 +56,7 @@ def test_the_probe_writes_its_table_demos_losses_and_references(tmp_path):
     out = tmp_path / "out"
     for arm, wins in (("straight", 1), ("bc-wide-forest", 3), ("dagger-forest-it2", 4)):
         _eval(out, arm, wins)
+    _eval(out, "bc-wide-forest", 1, seed=1)
     for family, frames, crashed in (("columns", 7966, 0), ("cylinders", 7837, 0),
                                     ("forest", 8100, 2)):  # fmt: skip
         where = out / f"demos-wide-{family}"
@@ -64,29 +67,23 @@ def test_the_probe_writes_its_table_demos_losses_and_references(tmp_path):
         (where / "collect.json").write_text(json.dumps({"complete": summary}))
     _losses(out / "bc-wide-forest-s0", {100: 0.02, 3000: 0.0051, 6000: 0.0055})
     _flights(out / "dagger-forest-s0-r1", (0.75, 0.5))
-    docs = tmp_path / "docs"
-    docs.mkdir()
-    loss = {"step": 6000, "train_loss": 0.0021, "val_loss": 0.0064}
-    v10 = {"wide_by_seed": {"0": 0.69, "1": 0.62}, "losses": {"bc-taut-wide": loss}}
-    row = {"episodes": 20, "success_rate": 0.6, "success_ci": [0.39, 0.78]}
-    v12 = {"arms": {"shipped": {"rows": {r: row for r in ROW_ORDER}}}}
-    v11 = {"learner_success": {"0": {"1": [0.83, 0.54]}}}
-    for name, data in (("probe_v10", v10), ("probe_v11", v11), ("probe_v12", v12)):
-        (docs / f"{name}.json").write_text(json.dumps(data))
+    docs = reference_docs(tmp_path)
     text = probe_v15.write_probe(out, docs, SCALE).read_text()
     table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
-    assert table["bc-wide-forest"].endswith("| 75% |")
+    assert table["bc-wide-forest"].endswith("| 50% |")  # seeds 0 and 1 pooled
     assert table["dagger-forest-it2"].endswith("| 100% |")
     assert table["shipped (v12)"].endswith("| 60% |")
     assert "and 100 `forest` flights" in text
-    assert "seed 0 (the same recipe on the `columns` and `cylinders` flights alone) flew 69%" \
-        in text  # fmt: skip
+    assert "`cylinders` flights alone, in brackets): seed 0 75% (69%), seed 1 25% (62%)" in text
     assert "- forest: 100 flights, 8100 frames, 2 of 102 attempts crashed" in text
     assert "- cylinders: 100 flights, 7837 frames, 0 of 100 attempts crashed" in text
-    assert "- bc-wide-forest: best 0.0051 at step 3000 (training loss 0.0005" in text
-    assert "- bc-taut-wide: last 0.0064 at step 6000 (training loss 0.0021)" in text
+    assert "- bc-wide-forest (seed 0): best 0.0051 at step 3000 (training loss 0.0005" in text
+    assert "bc-wide-forest (seed 1)" not in text  # no metrics: not written
+    assert "- bc-taut-wide (seed 0): last 0.0064 at step 6000 (training loss 0.0021)" in text
     assert "per iteration on new training scenes: 75%, 50% (the shipped policy's round 1: " \
         "83%, 54%)" in text  # fmt: skip
     data = json.loads((docs / "probe_v15.json").read_text())
     assert data["demos"]["forest"]["frames"] == 8100
-    assert data["heldout"] == {"bc-wide-forest": 0.75, "dagger-forest-it2": 1.0}
+    assert data["heldout_by_seed"] == {"bc-wide-forest": {"0": 0.75, "1": 0.25},
+                                       "dagger-forest-it2": {"0": 1.0}}  # fmt: skip
+    assert data["losses"]["bc-wide-forest"]["0"]["best_step"] == 3000
