@@ -167,20 +167,26 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
 
 
 def chain_lines(
-    out: Path, docs: Path, dagger: str, arms: dict[str, dict]
+    out: Path, docs: Path, dagger: str, arms: dict[str, dict], seeds: tuple[int, ...] = (SEED,)
 ) -> tuple[list[str], dict[str, float]]:
-    """The doc lines that follow a BC arm's losses: `dagger`'s round-1 learner flights
-    beside the shipped policy's, the failures of every arm but `straight` that left the
-    flight volume, and the compute spent (also returned)."""
+    """The doc lines that follow a BC arm's losses: `dagger`'s round-1 learner flights per
+    seed beside probe v11's on that seed (on seed 0 the shipped policy's), the failures of
+    every arm but `straight` that left the flight volume, and the compute spent (also
+    returned)."""
     lines = []
-    flights = learner_success(out, dagger, SEED, 1).get(1)
-    shipped = read_json(docs / "probe_v11.json").get("learner_success", {}).get(str(SEED), {})
-    if flights:
+    v11 = read_json(docs / "probe_v11.json").get("learner_success", {})
+    for seed in seeds:
+        flights = learner_success(out, dagger, seed, 1).get(1)
+        if not flights:
+            continue
         rates = flight_rates({1: flights})
-        if "1" in shipped:
-            rates += f" (the shipped policy's round 1: {flight_rates({1: shipped['1']})})"
+        ref = v11.get(str(seed), {}).get("1")
+        if ref:
+            whose = "the shipped policy's" if seed == SEED else f"probe v11's seed-{seed}"
+            rates += f" ({whose} round 1: {flight_rates({1: ref})})"
+        on = f", seed {seed}" if len(seeds) > 1 else ""
         lines += ["", f"`{dagger}`'s learner-flight success per iteration on new training "
-                  f"scenes: {rates}"]  # fmt: skip
+                  f"scenes{on}: {rates}"]  # fmt: skip
     lines += ["", "Failed flights that crashed out of the flight volume rather than into an "
               "obstacle, all rows pooled, and the bounds they crossed:", ""]  # fmt: skip
     lines += [f"- {a}: {left_bounds_line(p)}{probe_v12.faces(exit_faces(out, a))}"

@@ -12,15 +12,16 @@ scene draws its own density (0.5-2.5x) and size scale (0.6-1.8x), from sparse to
                      BC seeds 0 and 1 on the same demos, as probe v10 ran its arm
   dagger-forest-it2  round 1 of the shipped policy's DAgger (2 iterations of 30 learner
                      flights on `cylinders`, +1 m per iteration, 1000 updates, relabelled
-                     at 0.35 m, the same seeds and scenes) from bc-wide-forest, retraining
-                     on the 300 flights plus its own
+                     at 0.35 m) from each BC seed, on the scenes that probe v11's round 1
+                     flew on that seed, retraining on the 300 flights plus its own
 
 The data grows with the variety (1.5x the frames), so a gain here is variety or size;
-probe v10's x4 arm is the reading on size alone. The references are probe v10's BC on
-seeds 0 and 1 (the same recipe on the 200 flights) and the shipped policy as probe v12
-evaluated it, on the same suite scenes.
+probe v10's x4 arm is the reading on size alone. The references are probe v10's BC and
+probe v11's round 1 on seeds 0 and 1 (the same recipes on the 200 flights; seed 0's round
+1 is the shipped policy) and the shipped policy as probe v12 evaluated it, on the same
+suite scenes.
 
-    python -m experiments.probe_v15   # about 90 min on 2 cores; it resumes
+    python -m experiments.probe_v15   # about 110 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -47,14 +48,12 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     demos = probe_v13.wide_demos(out, s, w, FAMILIES)
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
     recipe = replace(s, bc_steps=steps(s), bc_schedule="cosine")
-    bc = run_pretrain(out, out / f"{BC_ARM}-s{SEED}", demos, recipe, SEED)
-    evaluate(out, BC_ARM, SEED, str(bc), SUITES, s, workers)
     c = probe_v12.chain_scale(s, (probe_v13.round_one(s),))
-    run = dagger_rounds(out, bc, demos, c, SEED, w, name=DAGGER)
-    evaluate(out, dagger_arm(s), SEED, str(run), SUITES, s, workers)
-    for seed in BC_SEEDS[1:]:  # is BC's reading more than one run's luck?
+    for seed in BC_SEEDS:  # the second seed: is a reading more than one run's luck?
         bc = run_pretrain(out, out / f"{BC_ARM}-s{seed}", demos, recipe, seed)
         evaluate(out, BC_ARM, seed, str(bc), SUITES, s, workers)
+        run = dagger_rounds(out, bc, demos, c, seed, w, name=DAGGER)
+        evaluate(out, dagger_arm(s), seed, str(run), SUITES, s, workers)
 
 
 def dagger_arm(s: Scale) -> str:
@@ -73,7 +72,7 @@ def collected(out: Path, family: str) -> dict:
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arms, table = probe_table(out, ("straight", BC_ARM, dagger_arm(s)))
-    v10, v12 = read_json(docs / "probe_v10.json"), read_json(docs / "probe_v12.json")
+    v10, v11, v12 = (read_json(docs / f"probe_v{k}.json") for k in (10, 11, 12))
     straight = arms["straight"]["rows"]
     lines = [
         "# Probe v15: a third training family",
@@ -84,10 +83,10 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         f"rate from {s.bc_lr}; velocity-free labels from the "
         f"{probe_v10.WIDE} m expert) on its 100 `columns` + 100 `cylinders` DART flights "
         "and 100 `forest` flights (cylinders at a density and size scale drawn per scene). "
-        f"`{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the same seeds and "
-        f"scenes) from BC seed {SEED}'s `{BC_ARM}`. "
+        f"`{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the seeds and scenes of "
+        f"probe v11's round 1 on each seed) from each BC seed's `{BC_ARM}`. "
         f"Success, {s.eval_episodes} episodes per row and seed (Wilson 95% interval); "
-        f"`{BC_ARM}` pools the BC seeds that ran (of {', '.join(map(str, BC_SEEDS))}). "
+        f"both arms pool the seeds that ran (of {', '.join(map(str, BC_SEEDS))}). "
         "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
         *table,
@@ -99,15 +98,21 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             source="v12",
         ),
     ]
-    ref = v10.get("wide_by_seed", {})
-    by_seed = heldout_by_seed(out, BC_ARM)
-    if by_seed:
-        lines += ["", f"Held-out mean of rows, BC seed by seed (probe v10's `{REFERENCE_BC}`, "
-                  "the same recipe on the `columns` and `cylinders` flights alone, in "
-                  "brackets): " + ", ".join(
-                      f"seed {k} {100 * x:.0f}%"
-                      + (f" ({100 * ref[str(k)]:.0f}%)" if str(k) in ref else "")
-                      for k, x in sorted(by_seed.items()))]  # fmt: skip
+    held = {
+        BC_ARM: heldout_by_seed(out, BC_ARM),
+        dagger_arm(s): heldout_by_seed(out, dagger_arm(s)),
+    }
+    refs = {BC_ARM: (v10.get("wide_by_seed", {}), f"probe v10's `{REFERENCE_BC}`"),
+            dagger_arm(s): (v11.get("by_seed", {}).get("dagger-wide-it2", {}),
+                            "probe v11's round 1 from it")}  # fmt: skip
+    lines += ["", "Held-out mean of rows, seed by seed (in brackets the same recipe on the "
+              "`columns` and `cylinders` flights alone, on the same seed):", ""]  # fmt: skip
+    for arm, by_seed in held.items():
+        ref, whose = refs[arm]
+        cells = [f"seed {k} {100 * x:.0f}%" + (f" ({100 * ref[str(k)]:.0f}%)" if str(k) in ref
+                 else "") for k, x in sorted(by_seed.items())]  # fmt: skip
+        if cells:
+            lines.append(f"- {arm}: " + ", ".join(cells) + f"; brackets: {whose}")
     per_family = {f: collected(out, f) for f in FAMILIES}
     lines += ["", "The demos, per family (DART attempts; a crashed one is not kept):", ""]
     for f, c in per_family.items():
@@ -128,9 +133,8 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         lines.append(f"- {BC_ARM} (seed {k}): best {m['best_val_loss']:.4f} at step "
                      f"{m['best_step']} (training loss {m['train_loss_at_best']:.4f}; ran to "
                      f"step {m['last_step']} in {m['minutes']:g} min)")  # fmt: skip
-    tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms)
+    tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms, BC_SEEDS)
     lines += tail
-    held = {BC_ARM: by_seed, dagger_arm(s): heldout_by_seed(out, dagger_arm(s))}
     data = {"arms": arms, "demos": per_family, "losses": {BC_ARM: loss},
             "heldout_by_seed": {a: x for a, x in held.items() if x},
             "minutes": minutes}  # fmt: skip
