@@ -65,7 +65,7 @@ def wide_demos(
     """Probe v10's wide demos (the shipped policy's): 100 `columns` + 100 `cylinders` DART
     flights, velocity-free labels from the 0.35 m expert. Other `families` (the same
     labels, 100 flights each on collect seed 0, so the same flights of a family they
-    share) merge into demos-wide-mix-FAMILY-...."""
+    share) merge into demos-wide-mix-<the families joined by dashes>."""
     labels = replace(s, velocity_gain=0.0, expert_margin=probe_v10.WIDE)
     name, prefix = probe_v10.demos_of(REFERENCE_BC)
     if families != probe_v10.FAMILIES:
