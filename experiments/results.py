@@ -502,6 +502,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v15.md`](probe_v15.md): BC on the wide demos plus 100 `forest` flights",
+        "  flies 72% and 71% held-out on BC seeds 0 and 1 (the two-family demos: 69% and 62%),",
+        "  but the shipped policy's DAgger round 1 from it 57% and 73% (from the two-family BC:",
+        "  77% and 70%). The shipped policy is unchanged.",
         "- [`probe_v14.md`](probe_v14.md): BC with camera augmentation flies 61% held-out",
         "  against 69% unaugmented (its validation loss is no lower), and the shipped policy's",
         "  DAgger round 1 from it 68% against 77%. The shipped policy and that round as one",
