@@ -40,7 +40,7 @@ FAMILIES = (*probe_v10.FAMILIES, "forest")
 BC_ARM = "bc-wide-forest"
 DAGGER = "dagger-forest"
 REFERENCE_BC = probe_v10.WIDE_ARM  # the same recipe on the first two families
-BC_SEEDS = probe_v10.WIDE_SEEDS  # the DAgger round runs from the first
+BC_SEEDS = probe_v10.WIDE_SEEDS  # probe v10 and v11 ran these; BC and its round 1 per seed
 
 
 def run_probe(out: Path, s: Scale, workers: int) -> None:
