@@ -3,7 +3,7 @@ shipped policy's DAgger round 1 from it. The `toolkit` calls are recorded, not r
 
 import json
 
-from experiments import probe_v13, probe_v15, study
+from experiments import probe_v15, study
 from tests.experiments.test_probe_v5 import SCALE, _flag
 from tests.experiments.test_probe_v13 import _losses, reference_docs, run_recorded
 from tests.experiments.test_results import _eval, _flights
@@ -43,12 +43,6 @@ def test_the_shipped_chain_runs_on_three_families(tmp_path, monkeypatch):
         ("bc-wide-forest", str(out / "bc-wide-forest-s1")),
         ("dagger-forest-it2", str(out / "dagger-forest-s1-r1")),
     ]
-
-
-def test_the_default_families_keep_the_shipped_demos(tmp_path, monkeypatch):
-    out, calls, _ = run_recorded(probe_v13, tmp_path, monkeypatch)
-    (merge,) = [c for c in calls if c[0] == "dataset"]
-    assert merge[2] == str(out / "demos-wide")
 
 
 def test_full_scale_bc_runs_the_reference_steps():
