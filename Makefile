@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -84,6 +84,11 @@ probe-v14: $(STAMP)
 # 100 `forest` flights, then the shipped policy's DAgger round 1 from it. docs/probe_v15.md.
 probe-v15: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v15
+
+# Probe v16 (out/probe-v16, about 80 min; resumes): probe v10's BC with an auxiliary depth
+# head, then the shipped policy's DAgger round 1 from it. docs/probe_v16.md.
+probe-v16: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v16
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -55,6 +55,14 @@ ARMS_BC = {
 WIDE_ARM = "bc-taut-wide"
 WIDE_SEEDS = (0, 1)  # BC seeds of WIDE_ARM (one set of demos)
 ARMS = ("straight", "expert", "expert-wide", *ARMS_BC)
+
+
+def wide_steps(s: Scale) -> int:
+    """WIDE_ARM's BC steps at full scale (the recipe the later probes change one thing of);
+    the smoke scale keeps its own tiny count."""
+    return ARMS_BC[WIDE_ARM][2] if s.bc_steps == Scale.bc_steps else s.bc_steps
+
+
 REFERENCE = "bc-taut-long"  # probe v9's arm: the same recipe on seed 0's flights alone
 
 

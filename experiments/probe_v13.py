@@ -60,17 +60,25 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
 
 
 def wide_demos(
-    out: Path, s: Scale, w: list[str], families: tuple[str, ...] = probe_v10.FAMILIES
+    out: Path,
+    s: Scale,
+    w: list[str],
+    families: tuple[str, ...] = probe_v10.FAMILIES,
+    image: str = "gray",
 ) -> Path:
     """Probe v10's wide demos (the shipped policy's): 100 `columns` + 100 `cylinders` DART
     flights, velocity-free labels from the 0.35 m expert. Other `families` (the same
     labels, 100 flights each on collect seed 0, so the same flights of a family they
-    share) merge into demos-wide-mix-<the families joined by dashes>."""
+    share) merge into demos-wide-mix-<the families joined by dashes>. Other `image` kinds
+    render the same flights into names ending -<image>."""
     labels = replace(s, velocity_gain=0.0, expert_margin=probe_v10.WIDE)
     name, prefix = probe_v10.demos_of(REFERENCE_BC)
     if families != probe_v10.FAMILIES:
         name = f"{name}-mix-{'-'.join(families)}"
-    return collect_demos(out, name, tuple((f, 0) for f in families), labels, w, prefix=prefix)
+    if image != "gray":
+        name, prefix = f"{name}-{image}", f"{prefix}-{image}"
+    parts = tuple((f, 0) for f in families)
+    return collect_demos(out, name, parts, labels, w, image=image, prefix=prefix)
 
 
 def round_one(s: Scale) -> Round:

@@ -31,6 +31,7 @@ from pathlib import Path
 
 from experiments import probe_v10, probe_v12, probe_v13
 from experiments.probe_v7 import SEED
+from experiments.probe_v10 import wide_steps
 from experiments.probes import probe_main
 from experiments.results import (
     heldout_by_seed,
@@ -49,7 +50,7 @@ from experiments.study import (
 )
 from experiments.study import pretrain as run_pretrain
 
-BC_ARM, STEPS = "bc-wide-aug", 6000
+BC_ARM = "bc-wide-aug"
 DAGGER = "dagger-aug"
 ENSEMBLE = "ensemble-lineages"  # shipped + DAGGER's end, chosen up front
 REFERENCE_BC = probe_v10.WIDE_ARM  # its seed 0: the same recipe without augmentation
@@ -59,7 +60,7 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     w = ["--workers", str(workers)]
     demos = probe_v13.wide_demos(out, s, w)
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
-    recipe = replace(s, bc_steps=steps(s), bc_schedule="cosine")
+    recipe = replace(s, bc_steps=wide_steps(s), bc_schedule="cosine")
     bc = run_pretrain(out, out / f"{BC_ARM}-s{SEED}", demos, recipe, SEED, "--augment")
     evaluate(out, BC_ARM, SEED, str(bc), SUITES, s, workers)
     c = probe_v12.chain_scale(s, (probe_v13.round_one(s),))
@@ -74,11 +75,6 @@ def dagger_arm(s: Scale) -> str:
     return f"{DAGGER}-it{s.rounds[0].iterations}"
 
 
-def steps(s: Scale) -> int:
-    """6000 at full scale; the smoke scale keeps its own tiny count."""
-    return STEPS if s.bc_steps == Scale.bc_steps else s.bc_steps
-
-
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arms, table = probe_table(out, ("straight", BC_ARM, dagger_arm(s), ENSEMBLE))
     v10, v12, v13 = (read_json(docs / f"probe_v{k}.json") for k in (10, 12, 13))
@@ -89,7 +85,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "Written by `python -m experiments.probe_v14` from a real run on a 2-core CPU.",
         "",
         f"`{BC_ARM}` is probe v10's `{REFERENCE_BC}` recipe (100 `columns` + 100 "
-        f"`cylinders` DART flights labelled by the {probe_v10.WIDE} m expert, {steps(s)} "
+        f"`cylinders` DART flights labelled by the {probe_v10.WIDE} m expert, {wide_steps(s)} "
         f"steps of 64, cosine rate from {s.bc_lr}, BC seed {SEED}) with `--augment` "
         "(brightness and contrast ±15%, sensor noise, shifts of up to 4 px). "
         f"`{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the same seeds and scenes, "

@@ -31,6 +31,7 @@ from pathlib import Path
 
 from experiments import probe_v10, probe_v12, probe_v13
 from experiments.probe_v7 import SEED
+from experiments.probe_v10 import wide_steps
 from experiments.probes import probe_main
 from experiments.results import heldout_by_seed, probe_table, read_json, write_probe_docs
 from experiments.study import ROOT, SUITES, Scale, dagger_rounds, evaluate
@@ -47,7 +48,7 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     w = ["--workers", str(workers)]
     demos = probe_v13.wide_demos(out, s, w, FAMILIES)
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
-    recipe = replace(s, bc_steps=steps(s), bc_schedule="cosine")
+    recipe = replace(s, bc_steps=wide_steps(s), bc_schedule="cosine")
     c = probe_v12.chain_scale(s, (probe_v13.round_one(s),))
     for seed in BC_SEEDS:  # the second seed: is a reading more than one run's luck?
         bc = run_pretrain(out, out / f"{BC_ARM}-s{seed}", demos, recipe, seed)
@@ -58,11 +59,6 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
 
 def dagger_arm(s: Scale) -> str:
     return f"{DAGGER}-it{s.rounds[0].iterations}"
-
-
-def steps(s: Scale) -> int:
-    """Probe v10's 6000 at full scale; the smoke scale keeps its own tiny count."""
-    return 6000 if s.bc_steps == Scale.bc_steps else s.bc_steps
 
 
 def collected(out: Path, family: str) -> dict:
@@ -79,7 +75,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "",
         "Written by `python -m experiments.probe_v15` from a real run on a 2-core CPU.",
         "",
-        f"`{BC_ARM}` is probe v10's `{REFERENCE_BC}` recipe ({steps(s)} steps of 64, cosine "
+        f"`{BC_ARM}` is probe v10's `{REFERENCE_BC}` recipe ({wide_steps(s)} steps of 64, cosine "
         f"rate from {s.bc_lr}; velocity-free labels from the "
         f"{probe_v10.WIDE} m expert) on its 100 `columns` + 100 `cylinders` DART flights "
         "and 100 `forest` flights (cylinders at a density and size scale drawn per scene). "

@@ -231,6 +231,14 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument(
         "--init", type=Path, default=None, help="continue from this run's weights and normaliser"
     )
+    pre.add_argument(
+        "--depth-aux",
+        type=Path,
+        default=None,
+        metavar="DEPTH_DATASET",
+        help="a depth collection of the same flights: a head on the CNN learns their depth",
+    )
+    pre.add_argument("--depth-weight", type=float, default=1.0, help="the depth head's loss weight")
     from toolkit.agents.bc import BCConfig
 
     bc_args(pre, BCConfig())
@@ -458,7 +466,12 @@ def _pretrain(args) -> None:
 
         ck.require_kind(args.init, ck.read_config(args.init), ck.ACTOR_RUNS, "pretrain --init")
     net = NetworkConfig(use_gru=not args.no_gru)
-    result = pretrain(args.dataset, args.out, cfg, net, init=args.init)
+    depth_aux = None
+    if args.depth_aux is not None:
+        from toolkit.agents.depth_aux import DepthAuxConfig
+
+        depth_aux = DepthAuxConfig(str(args.depth_aux), weight=args.depth_weight)
+    result = pretrain(args.dataset, args.out, cfg, net, init=args.init, depth_aux=depth_aux)
     how = "stopped early" if result["stopped_early"] else "done"
     print(
         f"{args.out}: {how} at step {result['step']}, "

@@ -102,3 +102,9 @@ def test_the_probe_writes_probe_v9s_row_and_losses_beside_its_own(tmp_path):
     written = json.loads((docs / "probe_v10.json").read_text())
     assert written["frames"]["bc-taut-x4"] == 61234 and set(written["losses"]) == {"bc-taut-x4"}
     assert written["arms"]["bc-taut-x4"]["rows"]["heldout/boxes"]["success_rate"] == 0.75
+
+
+def test_full_scale_wide_bc_runs_6000_steps():
+    """The recipe probes v14-v16 change one thing of."""
+    assert probe_v10.wide_steps(SCALE) == 6000
+    assert probe_v10.wide_steps(study.SCALES["smoke"]) == study.SCALES["smoke"].bc_steps

@@ -41,11 +41,6 @@ def test_the_shipped_chain_runs_from_an_augmented_bc(tmp_path, monkeypatch):
     ]
 
 
-def test_full_scale_bc_runs_the_reference_steps():
-    assert probe_v14.steps(SCALE) == 6000
-    assert probe_v14.steps(study.SCALES["smoke"]) == study.SCALES["smoke"].bc_steps
-
-
 def test_the_probe_writes_its_table_losses_and_references(tmp_path):
     out = tmp_path / "out"
     arms = (("straight", 1), ("bc-wide-aug", 3), ("dagger-aug-it2", 4), ("ensemble-lineages", 2))

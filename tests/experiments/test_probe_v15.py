@@ -3,7 +3,7 @@ shipped policy's DAgger round 1 from it. The `toolkit` calls are recorded, not r
 
 import json
 
-from experiments import probe_v15, study
+from experiments import probe_v15
 from tests.experiments.test_probe_v5 import SCALE, _flag
 from tests.experiments.test_probe_v13 import _losses, reference_docs, run_recorded
 from tests.experiments.test_results import _eval, _flights
@@ -43,11 +43,6 @@ def test_the_shipped_chain_runs_on_three_families(tmp_path, monkeypatch):
         ("bc-wide-forest", str(out / "bc-wide-forest-s1")),
         ("dagger-forest-it2", str(out / "dagger-forest-s1-r1")),
     ]
-
-
-def test_full_scale_bc_runs_the_reference_steps():
-    assert probe_v15.steps(SCALE) == 6000
-    assert probe_v15.steps(study.SCALES["smoke"]) == study.SCALES["smoke"].bc_steps
 
 
 def test_the_probe_writes_its_table_demos_losses_and_references(tmp_path):

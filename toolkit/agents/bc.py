@@ -18,7 +18,8 @@ import torch
 
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
-from toolkit.agents.losses import bc_loss, window_targets, windowed_bc_loss
+from toolkit.agents.depth_aux import DepthAuxConfig, DepthHead, depth_targets
+from toolkit.agents.losses import bc_loss, window_targets, windowed_losses
 from toolkit.agents.networks import Actor
 from toolkit.agents.numerics import flush_denormals
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
@@ -118,9 +119,10 @@ def pretrain(
     net: NetworkConfig | None,
     progress: bool = True,
     init: str | Path | None = None,
+    depth_aux: DepthAuxConfig | None = None,
 ) -> dict:
     """Train `net` from scratch, or `init`'s network from its weights and normaliser
-    (DAgger's retraining; `net` is then ignored)."""
+    (DAgger's retraining; `net` is then ignored). `depth_aux` adds a depth head's loss."""
     from tqdm import tqdm
 
     from toolkit.datasets.tools import image_of
@@ -147,6 +149,10 @@ def pretrain(
         config["init"] = str(Path(init).resolve())
     if image != DEFAULT_IMAGE:  # absent for gray, so runs from before depth still resume
         config["image"] = image
+    if depth_aux is not None:
+        if image != "gray" or not (cfg.window > 0 and net.use_gru):
+            raise ConfigError("--depth-aux needs gray frames, the GRU and --window > 0")
+        config["depth_aux"] = depth_aux.to_dict()
     ck.check_same_config(out, config)
     precision = resolve_precision(cfg.precision)
     store = FrameStore.load(dataset)
@@ -163,18 +169,24 @@ def pretrain(
     if init is not None:
         actor.load_state_dict(init_actor.state_dict())
     opt = torch.optim.Adam(actor.parameters(), lr=cfg.lr)
+    modules, optimizers = {"actor": actor}, {"opt": opt}
+    head = None
+    if depth_aux is not None:
+        head = DepthHead(net.feature_dim, depth_targets(store, depth_aux))
+        modules["depth_head"] = head
+        optimizers["depth_opt"] = torch.optim.Adam(head.parameters(), lr=cfg.lr)
     sampler = TransitionSampler(store, train_idx, seed=cfg.seed)
     val_rng = np.random.default_rng(cfg.seed + 1)
     val_idx = (
         np.sort(val_rng.permutation(val_idx)[: cfg.max_val_samples]) if len(val_idx) else val_idx
     )
-    state = ck.TrainingState({"actor": actor}, {"opt": opt}, {"sampler": sampler.rng})
+    state = ck.TrainingState(modules, optimizers, {"sampler": sampler.rng})
     meta = state.restore(out) or {"step": 0, "best": math.inf, "bad": 0}
     step, best, bad = meta["step"], meta["best"], meta["bad"]
 
     actor.train()
     bar = tqdm(total=cfg.steps, initial=step, desc="pretrain", unit="step", disable=not progress)
-    t0, window = time.perf_counter(), []
+    t0, window, depth_window = time.perf_counter(), [], []
     stopped_early = False
     windowed = cfg.window > 0 and net.use_gru
     autocast = torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16")
@@ -187,16 +199,22 @@ def pretrain(
                     )
                 ]
                 targets = window_targets(store, starts, cfg.window)
-                loss = windowed_bc_loss(actor, sampler, targets, normalizer, cfg.augment)
+                loss, depth = windowed_losses(
+                    actor, sampler, targets, normalizer, cfg.augment, head
+                )
             else:
-                loss = bc_loss(actor, sampler.sample(cfg.batch_size), normalizer)
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        for group in opt.param_groups:
-            group["lr"] = learning_rate(cfg, step)
-        opt.step()
+                loss, depth = bc_loss(actor, sampler.sample(cfg.batch_size), normalizer), None
+        for o in optimizers.values():
+            o.zero_grad(set_to_none=True)
+        (loss if depth is None else loss + depth_aux.weight * depth).backward()
+        for o in optimizers.values():
+            for group in o.param_groups:
+                group["lr"] = learning_rate(cfg, step)
+            o.step()
         step += 1
         window.append(loss.detach())
+        if depth is not None:
+            depth_window.append(depth.detach())
         bar.update(1)
         if step % cfg.eval_every == 0 or step == cfg.steps:
             train_loss = float(torch.stack(window).mean())
@@ -208,6 +226,9 @@ def pretrain(
                 * cfg.eval_every
                 / max(time.perf_counter() - t0, 1e-9),
             }
+            if depth_window:
+                row["depth_loss"] = float(torch.stack(depth_window).mean())
+                depth_window = []
             t0 = time.perf_counter()
             if len(val_idx):
                 val = evaluate(actor, sampler, val_idx, normalizer, 256)

@@ -3,9 +3,12 @@ that encode each frame once."""
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import torch
 
+from toolkit.agents.depth_aux import DepthHead
 from toolkit.agents.networks import Actor
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
 
@@ -35,6 +38,38 @@ def window_targets(store: FrameStore, starts: np.ndarray, length: int) -> np.nda
     return idx[keep]
 
 
+class WindowedLoss(NamedTuple):
+    bc: torch.Tensor  # MSE to the expert's label
+    depth: torch.Tensor | None  # the depth head's MSE, when there is one
+
+
+def windowed_losses(
+    actor: Actor,
+    sampler: TransitionSampler,
+    targets: np.ndarray,
+    normalizer: MinMaxNormalizer,
+    augment: bool = False,
+    depth: DepthHead | None = None,
+) -> WindowedLoss:
+    """The BC loss over `targets`, encoding each distinct frame of their 4-stacks once (a
+    batch of windows shares 3 of every 4 frames), then running the GRU over index windows.
+    With BatchNorm in eval mode it equals `bc_loss` on the same targets exactly. `depth`
+    scores the same encodings against each frame's pooled depth."""
+    trunk = actor.trunk
+    stacks = sampler.store.stack_indices(targets)
+    unique, inverse = np.unique(stacks, return_inverse=True)
+    x = trunk.to_float(sampler.frames[torch.from_numpy(unique)]).unsqueeze(1)
+    if augment:
+        x = augment_frames(x)
+    encoded = trunk.encoder(x)
+    feats = encoded[torch.from_numpy(inverse.reshape(stacks.shape))]
+    t = torch.from_numpy(targets)
+    state = normalizer(sampler.states[t])
+    pred = actor.from_trunk(trunk.from_features(feats), state)
+    bc = torch.mean((pred.float() - sampler.expert_actions[t]) ** 2)
+    return WindowedLoss(bc, None if depth is None else depth.loss(encoded, unique))
+
+
 def windowed_bc_loss(
     actor: Actor,
     sampler: TransitionSampler,
@@ -42,17 +77,4 @@ def windowed_bc_loss(
     normalizer: MinMaxNormalizer,
     augment: bool = False,
 ) -> torch.Tensor:
-    """The BC loss over `targets`, encoding each distinct frame of their 4-stacks once (a
-    batch of windows shares 3 of every 4 frames), then running the GRU over index windows.
-    With BatchNorm in eval mode it equals `bc_loss` on the same targets exactly."""
-    trunk = actor.trunk
-    stacks = sampler.store.stack_indices(targets)
-    unique, inverse = np.unique(stacks, return_inverse=True)
-    x = trunk.to_float(sampler.frames[torch.from_numpy(unique)]).unsqueeze(1)
-    if augment:
-        x = augment_frames(x)
-    feats = trunk.encoder(x)[torch.from_numpy(inverse.reshape(stacks.shape))]
-    t = torch.from_numpy(targets)
-    state = normalizer(sampler.states[t])
-    pred = actor.from_trunk(trunk.from_features(feats), state)
-    return torch.mean((pred.float() - sampler.expert_actions[t]) ** 2)
+    return windowed_losses(actor, sampler, targets, normalizer, augment).bc
