@@ -85,7 +85,7 @@ probe-v14: $(STAMP)
 probe-v15: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v15
 
-# Probe v16 (out/probe-v16, about 80 min; resumes): probe v10's BC with an auxiliary depth
+# Probe v16 (out/probe-v16, about 95 min; resumes): probe v10's BC with an auxiliary depth
 # head, then the shipped policy's DAgger round 1 from it. docs/probe_v16.md.
 probe-v16: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v16

@@ -22,7 +22,7 @@ The demos, the BC seeds, the validation episodes and the suite scenes are probe 
 its `bc-taut-wide` (69% and 62% held-out) and its demo validation loss are the reference;
 on seed 0 the DAgger round is the shipped policy's (77%).
 
-    python -m experiments.probe_v16   # about 80 min on 2 cores; it resumes
+    python -m experiments.probe_v16   # about 95 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
@@ -124,10 +124,11 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     lines += ["", "Demo validation loss (MSE to the expert's label on the held-back demo "
               "episodes that probe v10's seed held back; BC keeps the best weights) and "
               "the depth head's MSE:", ""]  # fmt: skip
-    old = v10.get("losses", {}).get(REFERENCE_BC)
-    if old:
-        lines.append(f"- {REFERENCE_BC} (seed 0): last {old['val_loss']:.4f} at step "
-                     f"{old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
+    for k, key in enumerate((REFERENCE_BC, f"{REFERENCE_BC} (seed 1)")):  # probe v10's keys
+        old = v10.get("losses", {}).get(key)
+        if old:
+            lines.append(f"- {REFERENCE_BC} (seed {k}): last {old['val_loss']:.4f} at step "
+                         f"{old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
     for k, m in loss.items():
         line = (f"- {BC_ARM} (seed {k}): best {m['best_val_loss']:.4f} at step "
                 f"{m['best_step']} (training loss {m['train_loss_at_best']:.4f}; ran to "

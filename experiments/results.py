@@ -502,6 +502,11 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v16.md`](probe_v16.md): BC with an auxiliary depth head (gray frames in,",
+        "  pooled inverse depth learned from a depth collection of the same flights) flies 67%",
+        "  and 69% held-out on BC seeds 0 and 1 (without it: 69% and 62%); the shipped",
+        "  policy's DAgger round 1 from seed 0's 62% (the shipped policy: 77%). The shipped",
+        "  policy is unchanged.",
         "- [`probe_v15.md`](probe_v15.md): BC on the wide demos plus 100 `forest` flights",
         "  flies 72% and 71% held-out on BC seeds 0 and 1 (the two-family demos: 69% and 62%),",
         "  but the shipped policy's DAgger round 1 from it 57% and 73% (from the two-family BC:",

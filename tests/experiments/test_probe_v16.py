@@ -65,6 +65,10 @@ def test_the_probe_writes_its_table_losses_and_references(tmp_path):
     v11 = {"by_seed": {"dagger-wide-it2": {"0": 0.77, "1": 0.7}},
            "learner_success": {"0": {"1": [0.83, 0.54]}}}  # fmt: skip
     docs = reference_docs(tmp_path, probe_v11=v11)
+    v10 = json.loads((docs / "probe_v10.json").read_text())
+    seed1 = {"step": 6000, "train_loss": 0.0016, "val_loss": 0.0058}
+    v10["losses"]["bc-taut-wide (seed 1)"] = seed1
+    (docs / "probe_v10.json").write_text(json.dumps(v10))
     text = probe_v16.write_probe(out, docs, SCALE).read_text()
     table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
     assert table["bc-depthaux"].endswith("| 50% |")  # seeds 0 and 1 pooled
@@ -77,6 +81,7 @@ def test_the_probe_writes_its_table_losses_and_references(tmp_path):
     assert "; depth MSE 0.0400 over the first logged steps, 0.0060 over the last" in text
     assert "bc-depthaux (seed 1)" not in text  # no metrics: not written
     assert "- bc-taut-wide (seed 0): last 0.0064 at step 6000 (training loss 0.0021)" in text
+    assert "- bc-taut-wide (seed 1): last 0.0058 at step 6000 (training loss 0.0016)" in text
     assert "per iteration on new training scenes: 75%, 50% (the shipped policy's round 1: " \
         "83%, 54%)" in text  # fmt: skip
     data = json.loads((docs / "probe_v16.json").read_text())
