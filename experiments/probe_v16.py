@@ -1,12 +1,12 @@
 """Probe v16 (issue 13): does learning depth from gray frames lift BC on unseen shapes?
 Probes v13-v15 changed the steps, the camera augmentation and the scene variety; each
-left BC's demo validation loss where it was and moved held-out success by a few points at
-most. The study's depth arm (inverse-depth frames in place of gray) flew 70% held-out
-against gray's 64%, which hints that geometry is what transfers from cylinders to boxes
-and walls. The policy we ship sees gray, so here gray BC gains an auxiliary target: a
-linear head on the CNN's per-frame features predicts the same frame's inverse depth
-max-pooled over 8x8-pixel cells (9x16 numbers: the nearest obstacle in each cell),
-rendered by a depth collection of the same flights. The head is dropped after training:
+left BC's demo validation loss where it was and moved its held-out success by 8 points at
+most. The study's depth arm (inverse-depth frames in place of gray) flew 69% held-out
+against gray's 64% on the same seeds, which hints that geometry is what transfers from
+cylinders to boxes and walls. The policy we ship sees gray, so here gray BC gains an
+auxiliary target: a linear head on the CNN's per-frame features predicts the same frame's
+inverse depth max-pooled over 8x8-pixel cells (9x16 numbers: the nearest obstacle in each
+cell), rendered by a depth collection of the same flights. The head is dropped after training:
 the actor flies from gray alone.
 
   bc-depthaux        probe v10's recipe (6000 steps, cosine rate from 3e-4) on the
