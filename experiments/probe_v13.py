@@ -174,6 +174,26 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     return write_probe_docs(docs, "probe_v13", lines, data)
 
 
+def by_seed_lines(
+    out: Path, docs: Path, bc: str, dagger: str, brackets: str, dagger_whose: str
+) -> tuple[list[str], dict[str, dict]]:
+    """Held-out mean of rows seed by seed for a BC arm and its DAgger round 1, each seed
+    beside probe v10's BC and probe v11's round 1 on it; also returns the arms' numbers."""
+    v10, v11 = read_json(docs / "probe_v10.json"), read_json(docs / "probe_v11.json")
+    refs = {bc: (v10.get("wide_by_seed", {}), f"probe v10's `{REFERENCE_BC}`"),
+            dagger: (v11.get("by_seed", {}).get("dagger-wide-it2", {}), dagger_whose)}  # fmt: skip
+    held = {arm: heldout_by_seed(out, arm) for arm in refs}
+    lines = ["", f"Held-out mean of rows, seed by seed (in brackets {brackets}, on the same "
+             "seed):", ""]  # fmt: skip
+    for arm, by_seed in held.items():
+        ref, whose = refs[arm]
+        cells = [f"seed {k} {100 * x:.0f}%" + (f" ({100 * ref[str(k)]:.0f}%)" if str(k) in ref
+                 else "") for k, x in sorted(by_seed.items())]  # fmt: skip
+        if cells:
+            lines.append(f"- {arm}: " + ", ".join(cells) + f"; brackets: {whose}")
+    return lines, held
+
+
 def chain_lines(
     out: Path, docs: Path, dagger: str, arms: dict[str, dict], seeds: tuple[int, ...] = (SEED,)
 ) -> tuple[list[str], dict[str, float]]:

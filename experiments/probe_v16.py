@@ -34,7 +34,7 @@ from experiments import probe_v10, probe_v12, probe_v13
 from experiments.probe_v7 import SEED
 from experiments.probe_v10 import wide_steps
 from experiments.probes import probe_main
-from experiments.results import heldout_by_seed, probe_table, read_json, write_probe_docs
+from experiments.results import probe_table, read_json, write_probe_docs
 from experiments.study import ROOT, SUITES, Scale, dagger_rounds, evaluate
 from experiments.study import pretrain as run_pretrain
 from toolkit.agents.checkpoint import read_metrics
@@ -77,7 +77,7 @@ def losses(run: Path) -> dict | None:
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arms, table = probe_table(out, ("straight", BC_ARM, dagger_arm(s)))
-    v10, v11, v12 = (read_json(docs / f"probe_v{k}.json") for k in (10, 11, 12))
+    v10, v12 = read_json(docs / "probe_v10.json"), read_json(docs / "probe_v12.json")
     straight = arms["straight"]["rows"]
     lines = [
         "# Probe v16: an auxiliary depth head on gray BC",
@@ -104,21 +104,15 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             source="v12",
         ),
     ]
-    held = {
-        BC_ARM: heldout_by_seed(out, BC_ARM),
-        dagger_arm(s): heldout_by_seed(out, dagger_arm(s)),
-    }
-    refs = {BC_ARM: (v10.get("wide_by_seed", {}), f"probe v10's `{REFERENCE_BC}`"),
-            dagger_arm(s): (v11.get("by_seed", {}).get("dagger-wide-it2", {}),
-                            "probe v11's round 1 from it (the shipped policy)")}  # fmt: skip
-    lines += ["", "Held-out mean of rows, seed by seed (in brackets the same recipe without "
-              "the depth head, on the same seed):", ""]  # fmt: skip
-    for arm, by_seed in held.items():
-        ref, whose = refs[arm]
-        cells = [f"seed {k} {100 * x:.0f}%" + (f" ({100 * ref[str(k)]:.0f}%)" if str(k) in ref
-                 else "") for k, x in sorted(by_seed.items())]  # fmt: skip
-        if cells:
-            lines.append(f"- {arm}: " + ", ".join(cells) + f"; brackets: {whose}")
+    seed_lines, held = probe_v13.by_seed_lines(
+        out,
+        docs,
+        BC_ARM,
+        dagger_arm(s),
+        "the same recipe without the depth head",
+        "probe v11's round 1 from it (the shipped policy)",
+    )
+    lines += seed_lines
     loss = {k: losses(out / f"{BC_ARM}-s{k}") for k in BC_SEEDS}
     loss = {k: m for k, m in loss.items() if m}
     lines += ["", "Demo validation loss (MSE to the expert's label on the held-back demo "
