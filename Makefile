@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -89,6 +89,11 @@ probe-v15: $(STAMP)
 # head, then the shipped policy's DAgger round 1 from it. docs/probe_v16.md.
 probe-v16: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v16
+
+# Probe v17 (out/probe-v17, about 105 min; resumes): the shipped policy's DAgger round 1 at a
+# third of the rate and at half the updates, from probe v14's and v16's BCs. docs/probe_v17.md.
+probe-v17: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v17
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

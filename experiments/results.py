@@ -502,6 +502,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v17.md`](probe_v17.md): the shipped policy's DAgger round 1 at a third of",
+        "  the rate or with half the updates flies 64% and 63% held-out from probe v14's BC",
+        "  (the default round: 68%) and 66% and 74% from probe v16's (62%); neither beats the",
+        "  default from both BCs. The shipped policy is unchanged.",
         "- [`probe_v16.md`](probe_v16.md): BC with an auxiliary depth head (gray frames in,",
         "  pooled inverse depth learned from a depth collection of the same flights) flies 67%",
         "  and 69% held-out on BC seeds 0 and 1 (without it: 69% and 62%); the shipped",
