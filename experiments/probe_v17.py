@@ -19,7 +19,7 @@ BCs with a smaller step, one change at a time:
 The learner flights' scenes, the fallback radii, the relabelling expert (0.35 m) and the
 suite scenes are the shipped policy's, so probes v14 and v16's round-1 arms (and their
 BCs) are the references on the same scenes. Decided before the results: a variant counts
-as better only if it beats the default round from both BCs where it ran.
+as better only if it beats the default round from both BCs.
 
     python -m experiments.probe_v17   # about 105 min on 2 cores; it resumes
 """
@@ -160,7 +160,8 @@ def bc_check(out: Path, docs: Path) -> list[str]:
         old["best_step"], round(old["best_val_loss"], 6))  # fmt: skip
     return ["", f"The retrained `{probe_v16.BC_ARM}` seed {SEED}: best validation loss "
             f"{loss['best_val_loss']:.6f} at step {loss['best_step']} (probe v16: "
-            f"{old['best_val_loss']:.6f} at step {old['best_step']}), "
+            f"{old['best_val_loss']:.6f} at step {old['best_step']}; ran to step "
+            f"{loss['last_step']} in {loss['minutes']:g} min), "
             + ("the same run to six decimals." if same else "not the same run: its "
                "default round is not this BC's.")]  # fmt: skip
 

@@ -70,8 +70,8 @@ def test_the_probe_writes_each_variant_beside_its_bc_and_default_round(tmp_path)
         "`dagger-aug-it2` 68%" in text  # fmt: skip
     assert "- dagger-gentle-depthaux-it2: 100%; `bc-depthaux` 67%, its default round " \
         "`dagger-depthaux-it2` 62%" in text  # fmt: skip
-    assert "0.005100 at step 3000 (probe v16: 0.005100 at step 3000), the same run to " \
-        "six decimals." in text  # fmt: skip
+    assert "0.005100 at step 3000 (probe v16: 0.005100 at step 3000; ran to step 6000 in " \
+        "0.3 min), the same run to six decimals." in text  # fmt: skip
     assert "`dagger-gentle-aug`'s learner-flight success per iteration" in text
     data = json.loads((docs / "probe_v17.json").read_text())
     assert data["heldout"] == {"dagger-gentle-aug-it2": 0.75, "dagger-gentle-depthaux-it2": 1.0}
