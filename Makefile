@@ -90,8 +90,8 @@ probe-v15: $(STAMP)
 probe-v16: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v16
 
-# Probe v17 (out/probe-v17, about 105 min; resumes): the shipped policy's DAgger round 1 at a
-# third of the rate and at half the updates, from probe v14's and v16's BCs. docs/probe_v17.md.
+# Probe v17 (out/probe-v17, about 120 min; resumes): the shipped policy's DAgger round 1 at a
+# third of the rate, at half the updates and rerun as it is, from probe v14's and v16's BCs.
 probe-v17: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v17
 

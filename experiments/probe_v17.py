@@ -15,17 +15,21 @@ BCs with a smaller step, one change at a time:
                           from `bc-depthaux` seed 0
   dagger-short-aug        the same from `bc-wide-aug`: added after dagger-short-depthaux's
                           result, to put that result to the rule below
+  dagger-rerun-depthaux   the default round itself from the retrained `bc-depthaux`: its
+                          gap to probe v16's run is the round's run-to-run noise (added
+                          after the four variants' results)
 
 The learner flights' scenes, the fallback radii, the relabelling expert (0.35 m) and the
 suite scenes are the shipped policy's, so probes v14 and v16's round-1 arms (and their
 BCs) are the references on the same scenes. Decided before the results: a variant counts
 as better only if it beats the default round from both BCs.
 
-    python -m experiments.probe_v17   # about 105 min on 2 cores; it resumes
+    python -m experiments.probe_v17   # about 120 min on 2 cores; it resumes
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -38,12 +42,28 @@ from experiments.study import ROOT, SUITES, Scale, dagger_rounds, evaluate
 from experiments.study import pretrain as run_pretrain
 
 GENTLE_LR = 3e-5  # a third of Scale.dagger_lr: not tuned
-# Each variant -> the BC arm it starts from, in the order they run
-VARIANTS = {
-    "dagger-gentle-aug": probe_v14.BC_ARM,
-    "dagger-gentle-depthaux": probe_v16.BC_ARM,
-    "dagger-short-depthaux": probe_v16.BC_ARM,
-    "dagger-short-aug": probe_v14.BC_ARM,
+
+
+def default(s: Scale) -> Scale:
+    """The shipped policy's round 1 and its relabelling expert."""
+    return probe_v12.chain_scale(s, (probe_v13.round_one(s),))
+
+
+def gentle(s: Scale) -> Scale:
+    return replace(default(s), dagger_lr=GENTLE_LR)
+
+
+def short(s: Scale) -> Scale:
+    return replace(default(s), rounds=(replace(probe_v13.round_one(s), steps=short_steps(s)),))
+
+
+# Each variant -> the BC arm it starts from and its chain, in the order they run
+VARIANTS: dict[str, tuple[str, Callable[[Scale], Scale]]] = {
+    "dagger-gentle-aug": (probe_v14.BC_ARM, gentle),
+    "dagger-gentle-depthaux": (probe_v16.BC_ARM, gentle),
+    "dagger-short-depthaux": (probe_v16.BC_ARM, short),
+    "dagger-short-aug": (probe_v14.BC_ARM, short),
+    "dagger-rerun-depthaux": (probe_v16.BC_ARM, default),  # probe v16's round, run again
 }
 # Each BC's default round 1, as probes v14 and v16 evaluated it
 DEFAULT_ROUND = {probe_v14.BC_ARM: ("v14", "dagger-aug-it2"),
@@ -57,21 +77,13 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     recipe = replace(s, bc_steps=wide_steps(s), bc_schedule="cosine")
     bcs = {probe_v14.BC_ARM: run_pretrain(out, out / f"{probe_v14.BC_ARM}-s{SEED}", demos,
                                           recipe, SEED, "--augment")}  # fmt: skip
-    for name, bc_arm in VARIANTS.items():
+    for name, (bc_arm, chain) in VARIANTS.items():
         if bc_arm not in bcs:  # probe v16's BC, after the round from probe v14's
             depth = probe_v13.wide_demos(out, s, w, image="depth")
             aux = ("--depth-aux", str(depth), "--depth-weight", str(probe_v16.WEIGHT))
             bcs[bc_arm] = run_pretrain(out, out / f"{bc_arm}-s{SEED}", demos, recipe, SEED, *aux)
-        run = dagger_rounds(out, bcs[bc_arm], demos, variant_scale(s, name), SEED, w, name=name)
+        run = dagger_rounds(out, bcs[bc_arm], demos, chain(s), SEED, w, name=name)
         evaluate(out, arm(s, name), SEED, str(run), SUITES, s, workers)
-
-
-def variant_scale(s: Scale, name: str) -> Scale:
-    """The shipped round 1 at GENTLE_LR (`-gentle-`) or with half its updates (`-short-`)."""
-    r = probe_v13.round_one(s)
-    if "-gentle-" in name:
-        return replace(probe_v12.chain_scale(s, (r,)), dagger_lr=GENTLE_LR)
-    return probe_v12.chain_scale(s, (replace(r, steps=short_steps(s)),))
 
 
 def short_steps(s: Scale) -> int:
@@ -84,7 +96,7 @@ def arm(s: Scale, name: str) -> str:
 
 def variants(s: Scale) -> dict[str, str]:
     """Each variant's evaluation arm -> the BC arm it started from."""
-    return {arm(s, name): bc for name, bc in VARIANTS.items()}
+    return {arm(s, name): bc for name, (bc, _) in VARIANTS.items()}
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
@@ -100,12 +112,14 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         f"Every arm is the shipped policy's DAgger round 1 ({r.iterations} iterations of "
         f"{s.dagger_episodes} learner flights on `cylinders`, +{r.fallback_step:g} m of "
         f"fallback radius per iteration, relabelled by the {probe_v10.WIDE} m expert, probe "
-        f"v11's seed-{SEED} scenes, a cosine rate, the last weights kept) with one change: "
+        f"v11's seed-{SEED} scenes, a cosine rate, the last weights kept) with one change or none: "
         f"`-gentle-` starts the rate at {GENTLE_LR:g} instead of {s.dagger_lr:g}; `-short-` "
         f"keeps {s.dagger_lr:g} and runs {short_steps(s)} updates per iteration "
-        f"instead of {r.steps}. `-aug` starts from probe v14's `{probe_v14.BC_ARM}` (seed "
-        f"{SEED}), `-depthaux` from probe v16's `{probe_v16.BC_ARM}` seed {SEED}, retrained "
-        f"here by the same command. Success, seed {SEED}, {s.eval_episodes} episodes per row "
+        f"instead of {r.steps}; `-rerun-` changes nothing (probe v16's round run again, so "
+        "its gap to probe v16's is run-to-run noise). `-aug` starts from probe v14's "
+        f"`{probe_v14.BC_ARM}` (seed {SEED}), `-depthaux` from probe v16's "
+        f"`{probe_v16.BC_ARM}` seed {SEED}, retrained here by the same command. "
+        f"Success, seed {SEED}, {s.eval_episodes} episodes per row "
         "(Wilson 95% interval). **Bold**: better than the obstacle-blind line on that row; "
         "*(≤ straight)*: not.",
         "",

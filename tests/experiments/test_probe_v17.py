@@ -9,7 +9,7 @@ from tests.experiments.test_probe_v13 import _losses, reference_docs, run_record
 from tests.experiments.test_results import _eval, _flights
 
 
-def test_the_round_runs_gentler_from_both_bcs(tmp_path, monkeypatch):
+def test_the_round_runs_gentler_from_both_bcs_and_again_as_it_is(tmp_path, monkeypatch):
     # the gray demos, then the depth targets of the same flights for probe v16's BC
     out, calls, evals = run_recorded(probe_v17, tmp_path, monkeypatch, ("columns", "cylinders") * 2)
     demos = str(out / "demos-wide")
@@ -25,13 +25,15 @@ def test_the_round_runs_gentler_from_both_bcs(tmp_path, monkeypatch):
         (str(out / "bc-depthaux-s0"), str(out / "dagger-gentle-depthaux-s0-r1")),
         (str(out / "bc-depthaux-s0"), str(out / "dagger-short-depthaux-s0-r1")),
         (str(out / "bc-wide-aug-s0"), str(out / "dagger-short-aug-s0-r1")),
+        (str(out / "bc-depthaux-s0"), str(out / "dagger-rerun-depthaux-s0-r1")),
     ]
-    # one change each from the shipped round: the rate, or half the updates
+    # one change each from the shipped round (the rate, or half the updates), or none
     default_lr, default_steps = str(SCALE.dagger_lr), str(SCALE.rounds[0].steps)
     assert [(_flag(d, "--lr"), _flag(d, "--steps")) for d in daggers] == [
         ("3e-05", default_steps), ("3e-05", default_steps),
         (default_lr, str(SCALE.rounds[0].steps // 2)),
-        (default_lr, str(SCALE.rounds[0].steps // 2))]  # fmt: skip
+        (default_lr, str(SCALE.rounds[0].steps // 2)),
+        (default_lr, default_steps)]  # fmt: skip
     for d in daggers:  # the shipped round's scenes, radius and relabelling expert
         assert (_flag(d, "--dataset"), _flag(d, "--family"), _flag(d, "--seed")) == (
             demos, "cylinders", "0")  # fmt: skip
@@ -42,6 +44,7 @@ def test_the_round_runs_gentler_from_both_bcs(tmp_path, monkeypatch):
         ("dagger-gentle-depthaux-it2", str(out / "dagger-gentle-depthaux-s0-r1")),
         ("dagger-short-depthaux-it2", str(out / "dagger-short-depthaux-s0-r1")),
         ("dagger-short-aug-it2", str(out / "dagger-short-aug-s0-r1")),
+        ("dagger-rerun-depthaux-it2", str(out / "dagger-rerun-depthaux-s0-r1")),
     ]
 
 
