@@ -145,7 +145,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     for name in VARIANTS:
         more, _ = probe_v13.chain_lines(out, docs, name, {})
         lines += more[:2] if more[1].startswith(f"`{name}`") else []  # its flights, if any
-    tail, minutes = probe_v13.chain_lines(out, docs, "", arms)  # no flights: the rest
+    tail, minutes = probe_v13.chain_lines(out, docs, "", arms, seeds=())  # no flight lines
     lines += tail
     data = {"arms": arms, "heldout": held, "gentle_lr": GENTLE_LR, "minutes": minutes}
     return write_probe_docs(docs, "probe_v17", lines, data)
