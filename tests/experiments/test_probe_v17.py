@@ -1,5 +1,6 @@
-"""Probe v17: the shipped policy's DAgger round 1 at a third of the rate and at half the
-updates, from probe v14's and probe v16's BCs. The `toolkit` calls are recorded, not run."""
+"""Probe v17: the shipped policy's DAgger round 1 at a third of the rate, at half the
+updates and unchanged, from probe v14's and probe v16's BCs. The `toolkit` calls are
+recorded, not run."""
 
 import json
 
