@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -94,6 +94,11 @@ probe-v16: $(STAMP)
 # third of the rate, at half the updates and rerun as it is, from probe v14's and v16's BCs.
 probe-v17: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v17
+
+# Probe v18 (out/probe-v18, about 65 min; resumes): probe v10's BC and the shipped policy's
+# DAgger round 1 with --no-gru (frames as channels), BC seeds 0 and 1. docs/probe_v18.md.
+probe-v18: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v18
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

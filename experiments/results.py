@@ -70,12 +70,11 @@ FACES = {
 }  # (axis, low 0 / high 1) -> a bound's name
 
 
-def exit_faces(out: Path, arm: str) -> dict[str, dict[str, int]]:
-    """Row -> bound -> how many of the arm's flights (all seeds) left the flight volume
-    through it: the bound nearest their last recorded position."""
+def _left_flights(out: Path, arm: str):
+    """(episode, scene, path, face) for each of the arm's flights (all seeds) that left the
+    flight volume; the face is the bound nearest its last recorded position."""
     from toolkit.eval.suites import suite_rows
 
-    counts: dict[str, dict[str, int]] = {}
     for f in (f for files in _arm_evals(out, arm).values() for f in files):
         left = [e for e in json.loads(f.read_text())["episodes"] if left_bounds(e)]
         if not left:
@@ -84,13 +83,32 @@ def exit_faces(out: Path, arm: str) -> dict[str, dict[str, int]]:
         scenes = suite_rows(f.parent.name, 1 + max(e["index"] for e in left))
         for e in left:
             scene = scenes[e["row"]][e["index"]]
-            last = np.asarray(paths[f"{e['row']}#{e['index']}"][-1])
+            path = np.asarray(paths[f"{e['row']}#{e['index']}"])
+            last = path[-1]
             gaps = np.abs(np.stack([last - scene.bounds_min, scene.bounds_max - last], axis=1))
             axis, side = np.unravel_index(np.argmin(gaps), gaps.shape)
-            row = counts.setdefault(e["row"], {})
-            face = FACES[int(axis), int(side)]
-            row[face] = row.get(face, 0) + 1
+            yield e, scene, path, FACES[int(axis), int(side)]
+
+
+def exit_faces(out: Path, arm: str) -> dict[str, dict[str, int]]:
+    """Row -> bound -> how many of the arm's flights (all seeds) left the flight volume
+    through it."""
+    counts: dict[str, dict[str, int]] = {}
+    for e, _, _, face in _left_flights(out, arm):
+        row = counts.setdefault(e["row"], {})
+        row[face] = row.get(face, 0) + 1
     return counts
+
+
+def goal_misses(out: Path, arm: str) -> np.ndarray:
+    """(N, 2): for each of the arm's flights that left through the far end, its (y, z)
+    offset from the goal's centre where it came closest to the goal."""
+    rows = []
+    for _, scene, path, face in _left_flights(out, arm):
+        if face == "far end":
+            gap = path - np.asarray(scene.goal_position)
+            rows.append(gap[np.argmin(np.linalg.norm(gap, axis=1)), 1:])
+    return np.array(rows).reshape(-1, 2)
 
 
 def _episodes(out: Path, arm: str) -> list[list[dict]]:
@@ -502,6 +520,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v18.md`](probe_v18.md): the shipped recipe with `--no-gru` (frames as",
+        "  channels) flies 53% and 57% held-out as BC (the GRU: 69% and 62%) and 44% and 49%",
+        "  after DAgger round 1 (the GRU: 77% and 70%); most of the round's failures fly past",
+        "  the goal on its +y side and out of the far end. The shipped policy is unchanged.",
         "- [`probe_v17.md`](probe_v17.md): the shipped policy's DAgger round 1 at a third of",
         "  the rate or with half the updates flies 64% and 63% held-out from probe v14's BC",
         "  (the default round: 68%) and 66% and 74% from probe v16's (62%); neither beats the",

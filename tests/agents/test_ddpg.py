@@ -131,6 +131,36 @@ def test_same_seed_same_weights_after_updates(tiny_dataset):
     assert all(torch.equal(states[0][k], states[1][k]) for k in states[0])
 
 
+@pytest.mark.parametrize("end_to_end", [False, True])
+def test_actor_step_leaves_the_critic_alone_and_matches_the_unfrozen_step(tiny_dataset, end_to_end):
+    store = FrameStore.load(tiny_dataset)
+    cfg = DDPGConfig(batch_size=16, bc_weight=0.4, anchor_weight=1.0)
+    ours, demos = _learner(store, seed=5, cfg=cfg, end_to_end=end_to_end)
+    ref, _ = _learner(store, seed=5, cfg=cfg, end_to_end=end_to_end)
+    rng = np.random.default_rng(2)
+    b, demo = demos.sample(rng, 16), demos.sample(rng, 16)
+    ours.update(b, bc_batch=demo)
+    critic_grads = {
+        n: p.grad.clone() for n, p in ours.critic.named_parameters() if p.grad is not None
+    }
+    # the reference: the same step with the critic's gradients flowing (and thrown away)
+    loss = ref.critic_loss(b)
+    ref.critic_opt.zero_grad(set_to_none=True)
+    loss.backward()
+    ref.critic_opt.step()
+    expected = {n: p.grad.clone() for n, p in ref.critic.named_parameters() if p.grad is not None}
+    actor_loss = ref.actor_loss(b, demo)
+    ref.actor_opt.zero_grad(set_to_none=True)
+    actor_loss.backward()
+    ref.actor_opt.step()
+    assert critic_grads.keys() == expected.keys() and critic_grads
+    for n, g in critic_grads.items():  # the critic's own gradients only: none from -Q
+        assert torch.equal(g, expected[n]), n
+    for mine, theirs in zip(ours.actor.parameters(), ref.actor.parameters(), strict=True):
+        torch.testing.assert_close(mine, theirs, rtol=0, atol=1e-7)
+    assert all(p.requires_grad for p in ours.critic_params)  # thawed for the next step
+
+
 def test_replay_stores_each_frame_once():
     replay = FeatureReplay(20, (4,))
     feats = torch.arange(6, dtype=torch.float32)[:, None].repeat(1, 4)

@@ -6,7 +6,14 @@ import json
 import numpy as np
 import pytest
 
-from experiments.results import ROW_ORDER, exit_faces, left_bounds, pool, write_results
+from experiments.results import (
+    ROW_ORDER,
+    exit_faces,
+    goal_misses,
+    left_bounds,
+    pool,
+    write_results,
+)
 from experiments.study import Round, Scale
 
 SCALE = Scale(rounds=(Round(2, 1.0, 10), Round(1, 2.0, 10)), seeds=(0,))
@@ -173,3 +180,26 @@ def test_exit_faces_names_the_bound_nearest_each_out_of_bounds_flights_end(tmp_p
     assert walls[1].bounds_min[1] == lo[1]  # the suite's walls share their bounds
     assert exit_faces(tmp_path, "arm") == {"heldout/walls": {"ceiling": 1, "sides": 1}}
     assert exit_faces(tmp_path, "other") == {}
+
+
+def test_goal_misses_give_each_far_end_exits_offset_where_it_came_closest(tmp_path):
+    from toolkit.eval.suites import suite_rows
+
+    (scene,) = suite_rows("heldout", 1)["heldout/spheres"]
+    goal, hi = np.asarray(scene.goal_position), np.asarray(scene.bounds_max)
+    near = goal + [0.0, 1.4, -0.2]  # 1.4 m to +y of the goal's centre: a miss
+    past = [hi[0] + 0.01, near[1] + 0.1, near[2]]  # then out of the far end
+    where = tmp_path / "eval" / "arm-0" / "heldout"
+    where.mkdir(parents=True)
+    episodes = [
+        {"row": "heldout/spheres", "index": 0, "success": False, "collision": True,
+         "out_of_bounds": True},
+    ]  # fmt: skip
+    (where / "results.json").write_text(json.dumps({"episodes": episodes}))
+    path = [(goal - [6.0, 0.0, 0.0]).tolist(), near.tolist(), past]
+    (where / "trajectories.json").write_text(json.dumps({"heldout/spheres#0": path}))
+    np.testing.assert_allclose(goal_misses(tmp_path, "arm"), [[1.4, -0.2]], atol=1e-9)
+    (where / "trajectories.json").write_text(
+        json.dumps({"heldout/spheres#0": path[:2] + [[near[0], hi[1] + 0.01, near[2]]]})
+    )
+    assert goal_misses(tmp_path, "arm").shape == (0, 2)  # out of a side: not a goal miss

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,6 +125,20 @@ def demo_replay(
     return replay
 
 
+@contextmanager
+def frozen(params: Sequence[nn.Parameter]) -> Iterator[None]:
+    """No gradients for `params` inside: the actor's -Q then backpropagates through the
+    critic's head to the action only, skipping the critic's trunk and weight gradients
+    (which the next critic step would discard)."""
+    for p in params:
+        p.requires_grad_(False)
+    try:
+        yield
+    finally:
+        for p in params:
+            p.requires_grad_(True)
+
+
 # -- the update step --------------------------------------------------------------------------
 class Learner:
     """Actor, critic, their targets and optimisers; `update` is one DDPG step."""
@@ -147,8 +163,9 @@ class Learner:
         self.critic_target = copy.deepcopy(critic).requires_grad_(False)
         trainable = lambda m: [p for p in m.parameters() if p.requires_grad]  # noqa: E731
         self.actor_opt = torch.optim.Adam(trainable(actor), lr=cfg.actor_lr)
+        self.critic_params = trainable(critic)
         self.critic_opt = torch.optim.Adam(
-            trainable(critic), lr=cfg.critic_lr, weight_decay=cfg.critic_l2
+            self.critic_params, lr=cfg.critic_lr, weight_decay=cfg.critic_l2
         )
 
     def rows(self, stacks: np.ndarray) -> torch.Tensor:
@@ -186,6 +203,25 @@ class Learner:
         q = q_from_rows(self.critic, b.feats, self.normalizer(b.state), b.action)
         return torch.mean((q - self.td_target(b)) ** 2)
 
+    def actor_loss(self, b: FeatureBatch, bc_batch: FeatureBatch | None = None) -> torch.Tensor:
+        s = self.normalizer(b.state)
+        a = act_from_rows(self.actor, b.feats, s)
+        q = q_from_rows(self.critic, b.feats, s, a)
+        loss = -q.mean()
+        bc = self.cfg.bc_weight > 0 and bc_batch is not None
+        if bc or self.anchor is not None:
+            # TD3+BC: Q scaled by its mean magnitude, so the weights are 1/alpha whatever
+            # the reward scale (TD3+BC's alpha = 2.5 is a weight of 0.4).
+            loss = loss / q.abs().mean().detach().clamp_min(1e-6)
+        if bc:
+            a_demo = act_from_rows(self.actor, bc_batch.feats, self.normalizer(bc_batch.state))
+            loss = loss + self.cfg.bc_weight * torch.mean((a_demo - bc_batch.action) ** 2)
+        if self.anchor is not None:
+            with torch.no_grad():
+                a0 = act_from_rows(self.anchor, b.feats, s)
+            loss = loss + self.cfg.anchor_weight * torch.mean((a - a0) ** 2)
+        return loss
+
     def update(
         self,
         b: FeatureBatch,
@@ -198,25 +234,10 @@ class Learner:
         self.critic_opt.step()
         out = {"critic_loss": critic_loss.detach()}
         if update_actor:
-            s = self.normalizer(b.state)
-            a = act_from_rows(self.actor, b.feats, s)
-            q = q_from_rows(self.critic, b.feats, s, a)
-            actor_loss = -q.mean()
-            bc = self.cfg.bc_weight > 0 and bc_batch is not None
-            if bc or self.anchor is not None:
-                # TD3+BC: Q scaled by its mean magnitude, so the weights are 1/alpha whatever
-                # the reward scale (TD3+BC's alpha = 2.5 is a weight of 0.4).
-                actor_loss = actor_loss / q.abs().mean().detach().clamp_min(1e-6)
-            if bc:
-                a_demo = act_from_rows(self.actor, bc_batch.feats, self.normalizer(bc_batch.state))
-                bc_loss = torch.mean((a_demo - bc_batch.action) ** 2)
-                actor_loss = actor_loss + self.cfg.bc_weight * bc_loss
-            if self.anchor is not None:
-                with torch.no_grad():
-                    a0 = act_from_rows(self.anchor, b.feats, s)
-                actor_loss = actor_loss + self.cfg.anchor_weight * torch.mean((a - a0) ** 2)
-            self.actor_opt.zero_grad(set_to_none=True)
-            actor_loss.backward()
+            with frozen(self.critic_params):
+                actor_loss = self.actor_loss(b, bc_batch)
+                self.actor_opt.zero_grad(set_to_none=True)
+                actor_loss.backward()
             self.actor_opt.step()
             out["actor_loss"] = actor_loss.detach()
             soft_update(self.actor_target, self.actor, self.cfg.tau)

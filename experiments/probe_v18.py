@@ -1,0 +1,136 @@
+"""Probe v18 (issue 13): does the shipped recipe fly better without the GRU?
+In the results study the `nogru` ablation (the 4 frames stacked as channels, no GRU) flew
+69% of held-out scenes against the GRU's 64% on three seeds (walls 53% against 42%), and
+Agile Autonomy found a reactive student (history 1) best. Since then every probe changed
+the data, the labels or the DAgger step, always with the GRU. Here the shipped policy's
+recipe runs again with `--no-gru` as its one change:
+
+  bc-nogru      probe v10's `bc-taut-wide` recipe (6000 steps, cosine rate from 3e-4, the
+                100 `columns` + 100 `cylinders` DART flights, velocity-free labels from the
+                0.35 m expert) with `--no-gru`, BC seeds 0 and 1 as probe v10 ran
+  dagger-nogru  round 1 of the shipped policy's DAgger (2 iterations of 30 learner flights
+                on `cylinders`, +1 m per iteration, 1000 updates, relabelled at 0.35 m) from
+                each seed's `bc-nogru`, on the scenes probe v11's round 1 flew on that seed
+
+The references are probe v10's BC and probe v11's round 1 on the same seeds (seed 0's
+round 1 is the shipped policy), on the same suite scenes. Decided before the results:
+`--no-gru` counts as better only if its round 1 beats the GRU's round 1 on both seeds.
+Each seed's round is evaluated before the next seed trains, and the BCs last, so a short
+session still has the deciding arm.
+
+    python -m experiments.probe_v18   # about 65 min on 2 cores; it resumes
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from experiments import probe_v10, probe_v12, probe_v13
+from experiments.probe_v7 import SEED
+from experiments.probe_v10 import wide_steps
+from experiments.probes import probe_main
+from experiments.results import goal_misses, probe_table, read_json, write_probe_docs
+from experiments.study import ROOT, SUITES, Scale, dagger_rounds, evaluate
+from experiments.study import pretrain as run_pretrain
+
+BC_ARM = "bc-nogru"
+DAGGER = "dagger-nogru"
+BC_SEEDS = probe_v10.WIDE_SEEDS  # probe v10 and v11 ran these; BC and its round 1 per seed
+
+
+def run_probe(out: Path, s: Scale, workers: int) -> None:
+    w = ["--workers", str(workers)]
+    demos = probe_v13.wide_demos(out, s, w)
+    evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
+    recipe = replace(s, bc_steps=wide_steps(s), bc_schedule="cosine")
+    c = probe_v12.chain_scale(s, (probe_v13.round_one(s),))
+    bcs = {}
+    for seed in BC_SEEDS:
+        bcs[seed] = run_pretrain(out, out / f"{BC_ARM}-s{seed}", demos, recipe, seed, "--no-gru")
+        run = dagger_rounds(out, bcs[seed], demos, c, seed, w, name=DAGGER)
+        evaluate(out, dagger_arm(s), seed, str(run), SUITES, s, workers)
+    for seed, bc in bcs.items():
+        evaluate(out, BC_ARM, seed, str(bc), SUITES, s, workers)
+
+
+def dagger_arm(s: Scale) -> str:
+    return f"{DAGGER}-it{s.rounds[0].iterations}"
+
+
+def write_probe(out: Path, docs: Path, s: Scale) -> Path:
+    arms, table = probe_table(out, ("straight", BC_ARM, dagger_arm(s)))
+    v12 = read_json(docs / "probe_v12.json")
+    lines = [
+        "# Probe v18: the shipped recipe without the GRU",
+        "",
+        "Written by `python -m experiments.probe_v18` from a real run on a 2-core CPU.",
+        "",
+        f"`{BC_ARM}` is probe v10's `{probe_v10.WIDE_ARM}` recipe ({wide_steps(s)} steps of "
+        f"64, cosine rate from {s.bc_lr}; velocity-free labels from the {probe_v10.WIDE} m "
+        "expert on its 100 `columns` + 100 `cylinders` DART flights) with `--no-gru`: the "
+        "4 frames enter the CNN as channels and no GRU follows. "
+        f"`{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the seeds and scenes of "
+        f"probe v11's round 1 on each seed) from each seed's `{BC_ARM}`. "
+        f"Success, {s.eval_episodes} episodes per row and seed (Wilson 95% interval); "
+        f"both arms pool the seeds that ran (of {', '.join(map(str, BC_SEEDS))}). "
+        "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
+        "",
+        *table,
+        *probe_v10.reference(
+            v12,
+            arms["straight"]["rows"],
+            "shipped",
+            "the GRU recipe, seed 0: probe v10's BC, then this DAgger round; probe v12's "
+            "evaluation",
+            source="v12",
+        ),
+    ]
+    seed_lines, held = probe_v13.by_seed_lines(
+        out, docs, BC_ARM, dagger_arm(s), "the same recipe with the GRU",
+        "probe v11's round 1 from it",
+    )  # fmt: skip
+    lines += seed_lines
+    loss = {k: probe_v13.val_losses(out / f"{BC_ARM}-s{k}") for k in BC_SEEDS}
+    loss = {k: m for k, m in loss.items() if m}
+    lines += ["", "Demo validation loss (MSE to the expert's label on held-back demo "
+              "episodes; BC keeps the best weights):", ""]  # fmt: skip
+    old = read_json(docs / "probe_v10.json").get("losses", {}).get(probe_v10.WIDE_ARM)
+    if old:
+        lines.append(f"- {probe_v10.WIDE_ARM}, with the GRU (seed 0): last {old['val_loss']:.4f} "
+                     f"at step {old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
+    for k, m in loss.items():
+        lines.append(f"- {BC_ARM} (seed {k}): best {m['best_val_loss']:.4f} at step "
+                     f"{m['best_step']} (training loss {m['train_loss_at_best']:.4f}; ran to "
+                     f"step {m['last_step']} in {m['minutes']:g} min)")  # fmt: skip
+    tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms, BC_SEEDS)
+    misses = {a: goal_misses(out, a) for a in (BC_ARM, dagger_arm(s))}
+    lines += tail[:-2] + miss_lines(misses) + tail[-2:]  # before the compute line
+    data = {"arms": arms, "losses": {BC_ARM: loss},
+            "heldout_by_seed": {a: x for a, x in held.items() if x},
+            "far_end_misses": {a: m.round(3).tolist() for a, m in misses.items()},
+            "minutes": minutes}  # fmt: skip
+    return write_probe_docs(docs, "probe_v18", lines, data)
+
+
+def miss_lines(misses: dict[str, np.ndarray]) -> list[str]:
+    """Where the far-end exits missed the goal: how far from its centre, and to which side."""
+    lines = [f"- {a}: {len(m)} passed the goal a median {np.median(np.hypot(*m.T)):.2f} m from "
+             f"its centre at their closest (the goal's radius: 1 m), {int((m[:, 0] > 0).sum())} "
+             f"of them to its +y side, {int((m[:, 0] < 0).sum())} to its -y side"
+             for a, m in misses.items() if len(m)]  # fmt: skip
+    return (
+        ["", "The flights that left through the far end flew past the goal:", "", *lines]
+        if lines
+        else []
+    )
+
+
+def main() -> None:
+    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v18")
+
+
+if __name__ == "__main__":
+    main()
