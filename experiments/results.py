@@ -50,7 +50,7 @@ def _arm_evals(out: Path, arm: str) -> dict[int, list[Path]]:
     return dict(sorted(seeds.items()))
 
 
-def _seed_episodes(out: Path, arm: str) -> dict[int, list[dict]]:
+def episodes_by_seed(out: Path, arm: str) -> dict[int, list[dict]]:
     """Seed -> every episode row of the arm's three suite evaluations."""
     seeds = {}
     for seed, files in _arm_evals(out, arm).items():
@@ -112,19 +112,19 @@ def goal_misses(out: Path, arm: str) -> np.ndarray:
 
 
 def _episodes(out: Path, arm: str) -> list[list[dict]]:
-    return list(_seed_episodes(out, arm).values())
+    return list(episodes_by_seed(out, arm).values())
 
 
 def heldout_by_seed(out: Path, arm: str) -> dict[int, float]:
     """Seed -> the arm's held-out mean of rows on that seed."""
-    return {k: _heldout_mean(pool([v])) for k, v in _seed_episodes(out, arm).items()}
+    return {k: _heldout_mean(pool([v])) for k, v in episodes_by_seed(out, arm).items()}
 
 
 def ablations(out: Path) -> dict[str, dict]:
     """Each ablation and its reference arm pooled over the seeds both have."""
     found = {}
     for arm, reference in ABLATIONS.items():
-        a, ref = _seed_episodes(out, arm), _seed_episodes(out, reference)
+        a, ref = episodes_by_seed(out, arm), episodes_by_seed(out, reference)
         seeds = sorted(set(a) & set(ref))
         if seeds:
             found[arm] = {
@@ -137,8 +137,13 @@ def ablations(out: Path) -> dict[str, dict]:
 
 
 def _heldout_mean(p: dict) -> float:
+    return heldout_mean(p["rows"])
+
+
+def heldout_mean(rows: dict[str, dict]) -> float:
+    """The mean over held-out rows of their success rates."""
     held = [r for r in ROW_ORDER if r.startswith("heldout/")]
-    return float(np.mean([p["rows"][r]["success_rate"] for r in held if r in p["rows"]]))
+    return float(np.mean([rows[r]["success_rate"] for r in held if r in rows]))
 
 
 def pool(seeds: list[list[dict]]) -> dict:
@@ -269,24 +274,30 @@ def marked_cell(row: dict, straight: dict | None) -> str:
 
 
 def probe_table(out: Path, arms: tuple[str, ...]) -> tuple[dict[str, dict], list[str]]:
-    """A probe's arms pooled over their seeds, and their markdown table with the held-out
-    mean of rows; every row but `straight`'s is marked against `straight`."""
-    pooled = {a: pool(list(_seed_episodes(out, a).values())) for a in arms}
+    """A probe's arms pooled over their seeds, and their markdown table (`pooled_table`)."""
+    pooled = {a: pool(list(episodes_by_seed(out, a).values())) for a in arms}
     pooled = {a: p for a, p in pooled.items() if p["rows"]}
-    straight = pooled["straight"]["rows"]
+    return pooled, pooled_table(pooled)
+
+
+def pooled_table(pooled: dict[str, dict]) -> list[str]:
+    """The markdown table of pooled arms with the held-out mean of rows; every arm is marked
+    against the obstacle-blind line: the arm `straight`, or else the first."""
+    base = "straight" if "straight" in pooled else next(iter(pooled))
+    straight = pooled[base]["rows"]
     lines = [
         "| arm | " + " | ".join(ROW_ORDER) + " | held-out mean |",
         "|---|" + "---|" * (len(ROW_ORDER) + 1),
     ]
     for arm, p in pooled.items():
         cells = [
-            marked_cell(p["rows"][r], None if arm == "straight" else straight[r])
+            marked_cell(p["rows"][r], None if arm == base else straight[r])
             if r in p["rows"]
             else ""
             for r in ROW_ORDER
         ]
         lines.append(f"| {arm} | " + " | ".join(cells) + f" | {100 * _heldout_mean(p):.0f}% |")
-    return pooled, lines
+    return lines
 
 
 def learner_success(out: Path, name: str, seed: int, rounds: int) -> dict[int, list[float]]:
@@ -520,6 +531,9 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v19.md`](probe_v19.md): the shipped policy on 40 fresh scenes per row, which",
+        "  no pick has seen, flies 76% held-out against 77% on the 20 it was picked on (walls",
+        "  50% against 65%; moved-start 100% on both); the straight line 42% on both.",
         "- [`probe_v18.md`](probe_v18.md): the shipped recipe with `--no-gru` (frames as",
         "  channels) flies 53% and 57% held-out as BC (the GRU: 69% and 62%) and 44% and 49%",
         "  after DAgger round 1 (the GRU: 77% and 70%); most of the round's failures fly past",
