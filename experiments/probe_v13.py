@@ -174,6 +174,16 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     return write_probe_docs(docs, "probe_v13", lines, data)
 
 
+def seed_loss_lines(out: Path, bc: str, seeds: tuple[int, ...]) -> tuple[list[str], dict]:
+    """A line per BC seed on its best demo validation loss, and those seeds' losses."""
+    loss = {k: val_losses(out / f"{bc}-s{k}") for k in seeds}
+    loss = {k: m for k, m in loss.items() if m}
+    lines = [f"- {bc} (seed {k}): best {m['best_val_loss']:.4f} at step {m['best_step']} "
+             f"(training loss {m['train_loss_at_best']:.4f}; ran to step {m['last_step']} in "
+             f"{m['minutes']:g} min)" for k, m in loss.items()]  # fmt: skip
+    return lines, loss
+
+
 def by_seed_lines(
     out: Path, docs: Path, bc: str, dagger: str, brackets: str, dagger_whose: str
 ) -> tuple[list[str], dict[str, dict]]:

@@ -110,8 +110,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             crashed = c.get("outcomes", {}).get("crash", 0)
             lines.append(f"- {f}: {c.get('episodes')} flights, {c.get('frames')} frames, "
                          f"{crashed} of {c.get('attempts')} attempts crashed")  # fmt: skip
-    loss = {k: probe_v13.val_losses(out / f"{BC_ARM}-s{k}") for k in BC_SEEDS}
-    loss = {k: m for k, m in loss.items() if m}
+    loss_lines, loss = probe_v13.seed_loss_lines(out, BC_ARM, BC_SEEDS)
     lines += ["", "Demo validation loss (MSE to the expert's label on held-back demo "
               "episodes, which here include `forest` flights, so the two are not the same "
               "measure; BC keeps the best weights):", ""]  # fmt: skip
@@ -119,10 +118,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     if old:
         lines.append(f"- {REFERENCE_BC} (seed 0): last {old['val_loss']:.4f} at step "
                      f"{old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
-    for k, m in loss.items():
-        lines.append(f"- {BC_ARM} (seed {k}): best {m['best_val_loss']:.4f} at step "
-                     f"{m['best_step']} (training loss {m['train_loss_at_best']:.4f}; ran to "
-                     f"step {m['last_step']} in {m['minutes']:g} min)")  # fmt: skip
+    lines += loss_lines
     tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms, BC_SEEDS)
     lines += tail
     data = {"arms": arms, "demos": per_family, "losses": {BC_ARM: loss},

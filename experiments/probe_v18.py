@@ -93,18 +93,14 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "probe v11's round 1 from it",
     )  # fmt: skip
     lines += seed_lines
-    loss = {k: probe_v13.val_losses(out / f"{BC_ARM}-s{k}") for k in BC_SEEDS}
-    loss = {k: m for k, m in loss.items() if m}
+    loss_lines, loss = probe_v13.seed_loss_lines(out, BC_ARM, BC_SEEDS)
     lines += ["", "Demo validation loss (MSE to the expert's label on held-back demo "
               "episodes; BC keeps the best weights):", ""]  # fmt: skip
     old = read_json(docs / "probe_v10.json").get("losses", {}).get(probe_v10.WIDE_ARM)
     if old:
         lines.append(f"- {probe_v10.WIDE_ARM}, with the GRU (seed 0): last {old['val_loss']:.4f} "
                      f"at step {old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
-    for k, m in loss.items():
-        lines.append(f"- {BC_ARM} (seed {k}): best {m['best_val_loss']:.4f} at step "
-                     f"{m['best_step']} (training loss {m['train_loss_at_best']:.4f}; ran to "
-                     f"step {m['last_step']} in {m['minutes']:g} min)")  # fmt: skip
+    lines += loss_lines
     tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms, BC_SEEDS)
     misses = {a: goal_misses(out, a) for a in (BC_ARM, dagger_arm(s))}
     lines += tail[:-2] + miss_lines(misses) + tail[-2:]  # before the compute line
