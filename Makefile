@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -104,6 +104,12 @@ probe-v18: $(STAMP)
 # on 60 scenes per suite row, the 20 every probe saw and 40 fresh ones. docs/probe_v19.md.
 probe-v19: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v19
+
+# Probe v20 (out/probe-v20, about 45 min per seed; resumes): probe v10's BC and the shipped
+# policy's DAgger round 1 with --modes 3 (action hypotheses), BC seeds 0 and 1.
+# docs/probe_v20.md.
+probe-v20: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v20
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -70,24 +70,46 @@ FACES = {
 }  # (axis, low 0 / high 1) -> a bound's name
 
 
-def _left_flights(out: Path, arm: str):
-    """(episode, scene, path, face) for each of the arm's flights (all seeds) that left the
-    flight volume; the face is the bound nearest its last recorded position."""
+def _flights(out: Path, arm: str, keep):
+    """(episode, scene, path) for each of the arm's flights (all seeds) with keep(episode)."""
     from toolkit.eval.suites import suite_rows
 
     for f in (f for files in _arm_evals(out, arm).values() for f in files):
-        left = [e for e in json.loads(f.read_text())["episodes"] if left_bounds(e)]
-        if not left:
+        kept = [e for e in json.loads(f.read_text())["episodes"] if keep(e)]
+        if not kept:
             continue
         paths = json.loads((f.parent / "trajectories.json").read_text())
-        scenes = suite_rows(f.parent.name, 1 + max(e["index"] for e in left))
-        for e in left:
-            scene = scenes[e["row"]][e["index"]]
-            path = np.asarray(paths[f"{e['row']}#{e['index']}"])
-            last = path[-1]
-            gaps = np.abs(np.stack([last - scene.bounds_min, scene.bounds_max - last], axis=1))
-            axis, side = np.unravel_index(np.argmin(gaps), gaps.shape)
-            yield e, scene, path, FACES[int(axis), int(side)]
+        scenes = suite_rows(f.parent.name, 1 + max(e["index"] for e in kept))
+        for e in kept:
+            yield e, scenes[e["row"]][e["index"]], np.asarray(paths[f"{e['row']}#{e['index']}"])
+
+
+def _left_flights(out: Path, arm: str):
+    """(episode, scene, path, face) for each of the arm's flights (all seeds) that left the
+    flight volume; the face is the bound nearest its last recorded position."""
+    for e, scene, path in _flights(out, arm, left_bounds):
+        last = path[-1]
+        gaps = np.abs(np.stack([last - scene.bounds_min, scene.bounds_max - last], axis=1))
+        axis, side = np.unravel_index(np.argmin(gaps), gaps.shape)
+        yield e, scene, path, FACES[int(axis), int(side)]
+
+
+def crash_approaches(out: Path, arm: str, row: str, fps: int = 10) -> np.ndarray:
+    """(N, 2): for each of the arm's crashes into an obstacle on `row` (all seeds), the
+    angle in degrees between its last second's flight and the direction to the goal then,
+    and its mean speed (m/s) over that second. A small angle and a low speed: it braked,
+    flying at the goal, where a dodge was called for."""
+    rows = []
+    for _, scene, path in _flights(
+        out, arm, lambda e: e["row"] == row and e["collision"] and not left_bounds(e)
+    ):
+        if len(path) <= fps:
+            continue
+        ahead = path[-1] - path[-1 - fps]
+        to_goal = np.asarray(scene.goal_position) - path[-1 - fps]
+        cos = ahead @ to_goal / max(np.linalg.norm(ahead) * np.linalg.norm(to_goal), 1e-9)
+        rows.append((np.degrees(np.arccos(np.clip(cos, -1, 1))), np.linalg.norm(ahead)))
+    return np.array(rows).reshape(-1, 2)
 
 
 def exit_faces(out: Path, arm: str) -> dict[str, dict[str, int]]:

@@ -229,6 +229,12 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--out", required=True, type=Path)
     pre.add_argument("--no-gru", action="store_true", help="frames as channels (the ablation)")
     pre.add_argument(
+        "--modes",
+        type=int,
+        default=1,
+        help="action hypotheses with a score each (relaxed winner-takes-all); 1: one MSE output",
+    )
+    pre.add_argument(
         "--init", type=Path, default=None, help="continue from this run's weights and normaliser"
     )
     pre.add_argument(
@@ -465,7 +471,7 @@ def _pretrain(args) -> None:
         from toolkit.agents import checkpoint as ck
 
         ck.require_kind(args.init, ck.read_config(args.init), ck.ACTOR_RUNS, "pretrain --init")
-    net = NetworkConfig(use_gru=not args.no_gru)
+    net = NetworkConfig(use_gru=not args.no_gru, modes=args.modes)
     depth_aux = None
     if args.depth_aux is not None:
         from toolkit.agents.depth_aux import DepthAuxConfig

@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -114,9 +116,11 @@ def test_bad_runs_and_checkpoints(tiny_dataset, tmp_path, capsys):
     assert exc.value.code == 2 and "not a LeRobot v3 dataset" in capsys.readouterr().err
 
 
-def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset):
+@pytest.mark.parametrize("modes", [1, 3])
+def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset, modes):
     """Encoding each distinct frame once is only a speed-up: in fp32 with BatchNorm in eval
-    mode the loss is the per-sample one, windows crossing episode starts included."""
+    mode the loss is the per-sample one, windows crossing episode starts included, with
+    one action or several hypotheses."""
     from toolkit.agents.losses import bc_loss, window_targets, windowed_bc_loss
     from toolkit.agents.networks import Actor
     from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
@@ -125,7 +129,7 @@ def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset):
     sampler = TransitionSampler(store, seed=0)
     normalizer = MinMaxNormalizer.fit(store.states)
     torch.manual_seed(0)
-    actor = Actor(SMALL).eval()
+    actor = Actor(replace(SMALL, modes=modes)).eval()
     starts = np.array([0, int(store.ends[0]) - 5, int(store.starts[1])])
     targets = window_targets(store, starts, 8)
     # Windows stop at their episode's last frame.
@@ -142,3 +146,32 @@ def test_bad_bc_config_names_the_field():
         BCConfig(precision="fp8")
     with pytest.raises(ValueError, match="BCConfig.window"):
         BCConfig(window=-1)
+
+
+def test_pretrain_modes_from_the_cli_flies_the_top_hypothesis(tiny_dataset, tmp_path, capsys):
+    run = tmp_path / "run"
+    args = ["pretrain", "--dataset", str(tiny_dataset), "--out", str(run), "--steps", "4",
+            "--batch-size", "8", "--modes", "3"]  # fmt: skip
+    assert main(args) == 0
+    actor, normalizer, config = load_actor(run)
+    assert actor.cfg.modes == 3 and config["network"]["modes"] == 3
+    # The validation loss is the flown action's MSE, whatever the number of hypotheses.
+    from toolkit.agents.losses import action_mse
+    from toolkit.datasets.memory import FrameStore, TransitionSampler
+
+    store = FrameStore.load(tiny_dataset)
+    batch = TransitionSampler(store, seed=0).batch(np.arange(6))
+    with torch.no_grad():
+        actions, scores = actor.hypotheses(actor.trunk(batch.image), normalizer(batch.state))
+        flown = actor(batch.image, normalizer(batch.state))
+        mse = action_mse(actor, batch, normalizer)
+    torch.testing.assert_close(flown, actions[torch.arange(6), scores.argmax(1)])
+    torch.testing.assert_close(mse, torch.mean((flown - batch.expert_action) ** 2))
+    policy = load_policy(run)
+    obs, _ = UavAvoidEnv(family="columns").reset(seed=0)
+    assert policy.act(obs).shape == (3,)
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main([*args[:-1], "0"]))
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert exc.value.code == 2
+    assert err == "toolkit: error: --modes must be a positive integer, got 0"

@@ -1,4 +1,5 @@
 import math
+from dataclasses import replace
 
 import pytest
 import torch
@@ -80,3 +81,20 @@ def test_deterministic_construction():
     for pa, pb in zip(a.parameters(), b.parameters(), strict=True):
         assert torch.equal(pa, pb)
     assert all(torch.isfinite(p).all() for p in a.parameters())
+
+
+def test_hypotheses_config_and_one_mode_unchanged():
+    with pytest.raises(ValueError, match="NetworkConfig.modes"):
+        NetworkConfig(modes=0)
+    three = NetworkConfig(modes=3)
+    assert three.to_dict()["modes"] == 3 and NetworkConfig.from_dict(three.to_dict()) == three
+    # One mode leaves the config as before, so older runs load and resume.
+    assert "modes" not in NetworkConfig().to_dict()
+    torch.manual_seed(0)
+    actor = Actor(SMALL).eval()
+    img, state = _inputs(3)
+    visual = actor.trunk(img)
+    actions, scores = actor.hypotheses(visual, state)
+    assert actions.shape == (3, 1, 3) and scores.shape == (3, 1)
+    torch.testing.assert_close(actor(img, state), actions[:, 0])
+    assert Actor(replace(SMALL, modes=3)).head[-1].out_features == 3 * (3 + 1)

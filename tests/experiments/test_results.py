@@ -8,6 +8,7 @@ import pytest
 
 from experiments.results import (
     ROW_ORDER,
+    crash_approaches,
     exit_faces,
     goal_misses,
     left_bounds,
@@ -203,3 +204,36 @@ def test_goal_misses_give_each_far_end_exits_offset_where_it_came_closest(tmp_pa
         json.dumps({"heldout/spheres#0": path[:2] + [[near[0], hi[1] + 0.01, near[2]]]})
     )
     assert goal_misses(tmp_path, "arm").shape == (0, 2)  # out of a side: not a goal miss
+
+
+def crash_path(scene, degrees: float) -> list[list[float]]:
+    """12 steps at 10 Hz: one to start, then 1 s `degrees` off the goal's direction, 2 m."""
+    start = np.asarray(scene.start_position)
+    to_goal = np.asarray(scene.goal_position) - start
+    to_goal /= np.linalg.norm(to_goal)
+    side = np.cross(to_goal, [0.0, 0.0, 1.0])
+    side /= np.linalg.norm(side)
+    turn = np.cos(np.radians(degrees)) * to_goal + np.sin(np.radians(degrees)) * side
+    first = start + 0.1 * to_goal
+    return [start.tolist()] + [(first + 0.2 * k * turn).tolist() for k in range(11)]
+
+
+def write_crashes(where, paths: list) -> None:
+    """An eval of the train row whose flights crash into obstacles along `paths`, and a
+    last one that left the volume."""
+    where.mkdir(parents=True, exist_ok=True)
+    episodes = [{"row": "train/columns", "index": k, "success": False, "collision": True,
+                 "out_of_bounds": k == len(paths)} for k in range(len(paths) + 1)]  # fmt: skip
+    (where / "results.json").write_text(json.dumps({"episodes": episodes}))
+    named = {f"train/columns#{k}": p for k, p in enumerate([*paths, paths[0][:2]])}
+    (where / "trajectories.json").write_text(json.dumps(named))
+
+
+def test_crash_approaches_give_the_last_seconds_heading_and_speed(tmp_path):
+    from toolkit.eval.suites import suite_rows
+
+    (scene,) = suite_rows("train", 1)["train/columns"]
+    write_crashes(tmp_path / "eval" / "arm-0" / "train", [crash_path(scene, 30)])
+    np.testing.assert_allclose(crash_approaches(tmp_path, "arm", "train/columns"),
+                               [[30.0, 2.0]], atol=1e-6)  # fmt: skip
+    assert crash_approaches(tmp_path, "arm", "heldout/walls").shape == (0, 2)

@@ -19,7 +19,7 @@ import torch
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.depth_aux import DepthAuxConfig, DepthHead, depth_targets
-from toolkit.agents.losses import bc_loss, window_targets, windowed_losses
+from toolkit.agents.losses import action_mse, bc_loss, window_targets, windowed_losses
 from toolkit.agents.networks import Actor
 from toolkit.agents.numerics import flush_denormals
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
@@ -106,7 +106,7 @@ def evaluate(
     total = 0.0
     for start in range(0, len(idx), batch_size):
         b = sampler.batch(idx[start : start + batch_size])
-        total += float(bc_loss(actor, b, normalizer)) * len(b.index)
+        total += float(action_mse(actor, b, normalizer)) * len(b.index)
     actor.train()
     return total / len(idx)
 

@@ -25,6 +25,9 @@ class NetworkConfig:
     use_gru: bool = True  # False: frames stacked as channels (the ablation)
     critic_layernorm: bool = False  # off in the paper
     final_init: float = 3e-4  # U[-a, a] for the last layers (pixel case)
+    # Action hypotheses with a score each (Agile Autonomy's multi-hypothesis head): the
+    # expert passes an obstacle on either side, and one MSE output averages the two.
+    modes: int = 1
 
     def __post_init__(self) -> None:
         for name in (
@@ -35,6 +38,7 @@ class NetworkConfig:
             "action_dim",
             "feature_dim",
             "gru_hidden",
+            "modes",
         ):
             value = getattr(self, name)
             if not isinstance(value, int) or value <= 0:
@@ -55,6 +59,8 @@ class NetworkConfig:
     def to_dict(self) -> dict:
         d = asdict(self)
         d["channels"], d["hidden"] = list(self.channels), list(self.hidden)
+        if self.modes == 1:  # absent, so runs from before hypotheses still resume
+            del d["modes"]
         return d
 
     @classmethod

@@ -7,13 +7,47 @@ from typing import NamedTuple
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from toolkit.agents.depth_aux import DepthHead
 from toolkit.agents.networks import Actor
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
 
+# Relaxed winner-takes-all (Agile Autonomy's MixtureSpaceLoss): the hypothesis nearest the
+# label takes 1 - eps of its error and the others share eps, so none is left untrained.
+RWTA_EPS = 0.05
+# The scores learn which hypothesis wins (cross-entropy); 0.1 keeps their gradient on the
+# shared trunk near the size of the action error's.
+SCORE_WEIGHT = 0.1
+
+
+def imitation_loss(
+    actor: Actor, visual: torch.Tensor, state: torch.Tensor, target: torch.Tensor
+) -> torch.Tensor:
+    """MSE of the action to the expert's label; with several hypotheses, relaxed
+    winner-takes-all on them plus the scores' cross-entropy on the winner."""
+    if actor.cfg.modes == 1:
+        return torch.mean((actor.from_trunk(visual, state).float() - target) ** 2)
+    actions, scores = actor.hypotheses(visual, state)
+    err = ((actions.float() - target[:, None]) ** 2).mean(dim=-1)  # (B, M)
+    winner = err.detach().argmin(dim=1)
+    m = actor.cfg.modes
+    weights = torch.full_like(err, RWTA_EPS / (m - 1))
+    weights.scatter_(1, winner[:, None], 1 - RWTA_EPS)
+    score_loss = F.cross_entropy(scores.float(), winner)
+    return (weights * err).sum(dim=1).mean() + SCORE_WEIGHT * score_loss
+
 
 def bc_loss(actor: Actor, batch, normalizer: MinMaxNormalizer) -> torch.Tensor:
+    """The training loss on a batch of samples."""
+    return imitation_loss(
+        actor, actor.trunk(batch.image), normalizer(batch.state), batch.expert_action
+    )
+
+
+def action_mse(actor: Actor, batch, normalizer: MinMaxNormalizer) -> torch.Tensor:
+    """MSE of the action the actor flies (the top hypothesis) to the expert's: the
+    validation loss, the same for any number of hypotheses."""
     return torch.mean((actor(batch.image, normalizer(batch.state)) - batch.expert_action) ** 2)
 
 
@@ -39,7 +73,7 @@ def window_targets(store: FrameStore, starts: np.ndarray, length: int) -> np.nda
 
 
 class WindowedLoss(NamedTuple):
-    bc: torch.Tensor  # MSE to the expert's label
+    bc: torch.Tensor  # the imitation loss (MSE to the expert's label)
     depth: torch.Tensor | None  # the depth head's MSE, when there is one
 
 
@@ -65,8 +99,7 @@ def windowed_losses(
     feats = encoded[torch.from_numpy(inverse.reshape(stacks.shape))]
     t = torch.from_numpy(targets)
     state = normalizer(sampler.states[t])
-    pred = actor.from_trunk(trunk.from_features(feats), state)
-    bc = torch.mean((pred.float() - sampler.expert_actions[t]) ** 2)
+    bc = imitation_loss(actor, trunk.from_features(feats), state, sampler.expert_actions[t])
     return WindowedLoss(bc, None if depth is None else depth.loss(encoded, unique))
 
 

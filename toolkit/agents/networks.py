@@ -123,17 +123,35 @@ def _mlp(
 
 
 class Actor(nn.Module):
+    """The policy. With `cfg.modes` M > 1 the head gives M action hypotheses and a score
+    for each; the action is the top-scoring hypothesis."""
+
     def __init__(self, cfg: NetworkConfig) -> None:
         super().__init__()
         self.cfg = cfg
         self.trunk = VisualTrunk(cfg)
         fan_in_uniform_(self.trunk)
+        out_dim = cfg.action_dim if cfg.modes == 1 else cfg.modes * (cfg.action_dim + 1)
         self.head = _mlp(
-            self.trunk.out_dim + cfg.state_dim, cfg.hidden, cfg.action_dim, False, cfg.final_init
+            self.trunk.out_dim + cfg.state_dim, cfg.hidden, out_dim, False, cfg.final_init
         )
 
+    def hypotheses(
+        self, visual: torch.Tensor, state: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """(actions (B, M, action_dim) in [-1, 1], scores (B, M) as logits)."""
+        out = self.head(torch.cat([visual, state], dim=-1))
+        m, a = self.cfg.modes, self.cfg.action_dim
+        if m == 1:
+            return torch.tanh(out).unsqueeze(1), out.new_zeros(len(out), 1)
+        return torch.tanh(out[:, : m * a]).reshape(-1, m, a), out[:, m * a :]
+
     def from_trunk(self, visual: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(self.head(torch.cat([visual, state], dim=-1)))
+        if self.cfg.modes == 1:
+            return torch.tanh(self.head(torch.cat([visual, state], dim=-1)))
+        actions, scores = self.hypotheses(visual, state)
+        top = scores.argmax(dim=1)
+        return actions[torch.arange(len(actions)), top]
 
     def forward(self, images: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
         return self.from_trunk(self.trunk(images), state)

@@ -1,0 +1,141 @@
+"""Probe v20 (issue 13): do action hypotheses stop the head-on crashes?
+The shipped policy's crashes on its own training shape are head-on: on the first 20
+`columns` scenes of the train row, each of its 8 crashes struck a column that lay within
+11 degrees of its heading one second before, 2-3 m ahead, still flying at the goal and
+slowing. That is what one MSE output does where the expert passes an obstacle on either
+side: it flies the average of left and right, into the obstacle. Agile Autonomy's student
+predicts 3 hypotheses with a score each, trained by relaxed winner-takes-all, and flies the
+best-scoring one. Here the shipped recipe runs again with `--modes 3` as its one change:
+
+  bc-modes      probe v10's `bc-taut-wide` recipe (6000 steps, cosine rate from 3e-4, the
+                100 `columns` + 100 `cylinders` DART flights, velocity-free labels from the
+                0.35 m expert) with 3 hypotheses, BC seeds 0 and 1 as probe v10 ran
+  dagger-modes  round 1 of the shipped policy's DAgger (2 iterations of 30 learner flights
+                on `cylinders`, +1 m per iteration, 1000 updates, relabelled at 0.35 m) from
+                each seed's `bc-modes`, on the scenes probe v11's round 1 flew on that seed
+
+The references are probe v10's BC and probe v11's round 1 on the same seeds (seed 0's
+round 1 is the shipped policy), on the same suite scenes; the shipped policy also flies the
+train row here, for its crashes. Decided before the results: hypotheses count as better
+only if their round 1 beats the one-output round 1 on every seed that ran. Each seed's
+BC and round are evaluated before the next seed trains, so a short session has whole seeds.
+
+    python -m experiments.probe_v20   # about 45 min per seed on 2 cores; it resumes
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from experiments import probe_v10, probe_v12, probe_v13
+from experiments.probe_v7 import SEED
+from experiments.probe_v10 import wide_steps
+from experiments.probes import probe_main
+from experiments.results import crash_approaches, probe_table, read_json, write_probe_docs
+from experiments.study import ROOT, SHIPPED, SUITES, Scale, dagger_rounds, evaluate
+from experiments.study import pretrain as run_pretrain
+
+MODES = 3  # Agile Autonomy's
+BC_ARM = "bc-modes"
+DAGGER = "dagger-modes"
+BC_SEEDS = probe_v10.WIDE_SEEDS  # probe v10 and v11 ran these; BC and its round 1 per seed
+CRASH_ROW = "train/columns"
+
+
+def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = BC_SEEDS) -> None:
+    w = ["--workers", str(workers)]
+    demos = probe_v13.wide_demos(out, s, w)
+    evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
+    evaluate(out, "shipped", SEED, str(SHIPPED), ("train",), s, workers)
+    recipe = replace(s, bc_steps=wide_steps(s), bc_schedule="cosine")
+    c = probe_v12.chain_scale(s, (probe_v13.round_one(s),))
+    for seed in seeds:
+        bc = run_pretrain(out, out / f"{BC_ARM}-s{seed}", demos, recipe, seed,
+                          "--modes", str(MODES))  # fmt: skip
+        run = dagger_rounds(out, bc, demos, c, seed, w, name=DAGGER)
+        evaluate(out, dagger_arm(s), seed, str(run), SUITES, s, workers)
+        evaluate(out, BC_ARM, seed, str(bc), SUITES, s, workers)
+
+
+def dagger_arm(s: Scale) -> str:
+    return f"{DAGGER}-it{s.rounds[0].iterations}"
+
+
+def write_probe(out: Path, docs: Path, s: Scale) -> Path:
+    arms, table = probe_table(out, ("straight", BC_ARM, dagger_arm(s)))
+    v12 = read_json(docs / "probe_v12.json")
+    lines = [
+        "# Probe v20: the shipped recipe with action hypotheses",
+        "",
+        "Written by `python -m experiments.probe_v20` from a real run on a 2-core CPU.",
+        "",
+        f"`{BC_ARM}` is probe v10's `{probe_v10.WIDE_ARM}` recipe ({wide_steps(s)} steps of "
+        f"64, cosine rate from {s.bc_lr}; velocity-free labels from the {probe_v10.WIDE} m "
+        "expert on its 100 `columns` + 100 `cylinders` DART flights) with "
+        f"`--modes {MODES}`: the actor's head gives {MODES} actions and a score for each, "
+        "trained by relaxed winner-takes-all (the nearest hypothesis to the label takes "
+        "0.95 of its error) with the scores' cross-entropy on the winner, and flies the "
+        f"top-scoring one. `{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the "
+        f"seeds and scenes of probe v11's round 1 on each seed) from each seed's `{BC_ARM}`. "
+        f"Success, {s.eval_episodes} episodes per row and seed (Wilson 95% interval); "
+        f"both arms pool the seeds that ran (of {', '.join(map(str, BC_SEEDS))}). "
+        "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
+        "",
+        *table,
+        *probe_v10.reference(
+            v12,
+            arms["straight"]["rows"],
+            "shipped",
+            "one output, seed 0: probe v10's BC, then this DAgger round; probe v12's evaluation",
+            source="v12",
+        ),
+    ]
+    seed_lines, held = probe_v13.by_seed_lines(
+        out, docs, BC_ARM, dagger_arm(s), "the same recipe with one output",
+        "probe v11's round 1 from it",
+    )  # fmt: skip
+    lines += seed_lines
+    crashes = {a: crash_approaches(out, a, CRASH_ROW) for a in ("shipped", BC_ARM, dagger_arm(s))}
+    lines += crash_lines(crashes)
+    loss_lines, loss = probe_v13.seed_loss_lines(out, BC_ARM, BC_SEEDS)
+    lines += ["", "Demo validation loss (MSE of the flown action to the expert's label on "
+              "held-back demo episodes; BC keeps the best weights):", ""]  # fmt: skip
+    old = read_json(docs / "probe_v10.json").get("losses", {}).get(probe_v10.WIDE_ARM)
+    if old:
+        lines.append(f"- {probe_v10.WIDE_ARM}, one output (seed 0): last {old['val_loss']:.4f} "
+                     f"at step {old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
+    lines += loss_lines
+    lines.append("- the training loss of the hypotheses is their relaxed winner-takes-all "
+                 "error plus 0.1 x the scores' cross-entropy, not an MSE")  # fmt: skip
+    tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms, BC_SEEDS)
+    lines += tail
+    data = {"arms": arms, "losses": {BC_ARM: loss},
+            "heldout_by_seed": {a: x for a, x in held.items() if x},
+            "crash_approaches": {a: c.round(2).tolist() for a, c in crashes.items()},
+            "minutes": minutes}  # fmt: skip
+    return write_probe_docs(docs, "probe_v20", lines, data)
+
+
+def crash_lines(crashes: dict[str, np.ndarray]) -> list[str]:
+    """How each arm flew in the last second before its crashes into obstacles."""
+    lines = [f"- {a}: {len(c)} crashes; over the last second the flight was a median "
+             f"{np.median(c[:, 0]):.0f} degrees off the direction to the goal, at a median "
+             f"{np.median(c[:, 1]):.1f} m/s (top speed 3), {int((c[:, 0] < 15).sum())} of "
+             "them within 15 degrees" for a, c in crashes.items() if len(c)]  # fmt: skip
+    return (
+        ["", f"The crashes into obstacles on {CRASH_ROW} (all seeds; the flights that left "
+         "the volume are not counted):", "", *lines]
+        if lines
+        else []
+    )  # fmt: skip
+
+
+def main() -> None:
+    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v20", seeds=BC_SEEDS)
+
+
+if __name__ == "__main__":
+    main()
