@@ -15,10 +15,12 @@ best-scoring one. Here the shipped recipe runs again with `--modes 3` as its one
                 each seed's `bc-modes`, on the scenes probe v11's round 1 flew on that seed
 
 The references are probe v10's BC and probe v11's round 1 on the same seeds (seed 0's
-round 1 is the shipped policy), on the same suite scenes; the shipped policy also flies the
-train row here, for its crashes. Decided before the results: hypotheses count as better
-only if their round 1 beats the one-output round 1 on every seed that ran. Each seed's
-BC and round are evaluated before the next seed trains, so a short session has whole seeds.
+round 1 is the shipped policy), on the same suite scenes. The shipped policy and each
+trained arm fly the train row once more with `toolkit eval --expert-labels`, the training
+labels' expert labelling every visited state, to see what it asked for before each crash.
+Decided before the results: hypotheses count as better only if their round 1 beats the
+one-output round 1 on every seed that ran. Each seed's BC and round are evaluated before
+the next seed trains, so a short session has whole seeds.
 
     python -m experiments.probe_v20   # about 45 min per seed on 2 cores; it resumes
 """
@@ -34,7 +36,13 @@ from experiments import probe_v10, probe_v12, probe_v13
 from experiments.probe_v7 import SEED
 from experiments.probe_v10 import wide_steps
 from experiments.probes import probe_main
-from experiments.results import crash_approaches, probe_table, read_json, write_probe_docs
+from experiments.results import (
+    crash_approaches,
+    crash_labels,
+    probe_table,
+    read_json,
+    write_probe_docs,
+)
 from experiments.study import ROOT, SHIPPED, SUITES, Scale, dagger_rounds, evaluate
 from experiments.study import pretrain as run_pretrain
 
@@ -43,13 +51,14 @@ BC_ARM = "bc-modes"
 DAGGER = "dagger-modes"
 BC_SEEDS = probe_v10.WIDE_SEEDS  # probe v10 and v11 ran these; BC and its round 1 per seed
 CRASH_ROW = "train/columns"
+LABELLED = "-labelled"  # the train row's evaluation with the expert's labels
 
 
 def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = BC_SEEDS) -> None:
     w = ["--workers", str(workers)]
     demos = probe_v13.wide_demos(out, s, w)
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
-    evaluate(out, "shipped", SEED, str(SHIPPED), ("train",), s, workers)
+    labelled(out, "shipped", SEED, SHIPPED, s, workers)
     recipe = replace(s, bc_steps=wide_steps(s), bc_schedule="cosine")
     c = probe_v12.chain_scale(s, (probe_v13.round_one(s),))
     for seed in seeds:
@@ -58,6 +67,15 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = BC_SEE
         run = dagger_rounds(out, bc, demos, c, seed, w, name=DAGGER)
         evaluate(out, dagger_arm(s), seed, str(run), SUITES, s, workers)
         evaluate(out, BC_ARM, seed, str(bc), SUITES, s, workers)
+        for arm, policy in ((BC_ARM, bc), (dagger_arm(s), run)):
+            labelled(out, arm, seed, policy, s, workers)
+
+
+def labelled(out: Path, arm: str, seed: int, policy: Path, s: Scale, workers: int) -> None:
+    """The train row again with the training labels' expert labelling every visited state
+    (the same flights: labelling does not touch them), as ARM-labelled."""
+    labels = replace(s, expert_margin=probe_v10.WIDE, velocity_gain=0.0)
+    evaluate(out, f"{arm}{LABELLED}", seed, str(policy), ("train",), labels, workers, True)
 
 
 def dagger_arm(s: Scale) -> str:
@@ -98,8 +116,10 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "probe v11's round 1 from it",
     )  # fmt: skip
     lines += seed_lines
-    crashes = {a: crash_approaches(out, a, CRASH_ROW) for a in ("shipped", BC_ARM, dagger_arm(s))}
-    lines += crash_lines(crashes)
+    crash_arms = [a + LABELLED for a in ("shipped", BC_ARM, dagger_arm(s))]
+    crashes = {a: crash_approaches(out, a, CRASH_ROW) for a in crash_arms}
+    labels = {a: crash_labels(out, a, CRASH_ROW) for a in crash_arms}
+    lines += crash_lines(crashes, labels)
     loss_lines, loss = probe_v13.seed_loss_lines(out, BC_ARM, BC_SEEDS)
     lines += ["", "Demo validation loss (MSE of the flown action to the expert's label on "
               "held-back demo episodes; BC keeps the best weights):", ""]  # fmt: skip
@@ -115,19 +135,32 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     data = {"arms": arms, "losses": {BC_ARM: loss},
             "heldout_by_seed": {a: x for a, x in held.items() if x},
             "crash_approaches": {a: c.round(2).tolist() for a, c in crashes.items()},
+            "crash_labels": {a: c.round(3).tolist() for a, c in labels.items()},
             "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v20", lines, data)
 
 
-def crash_lines(crashes: dict[str, np.ndarray]) -> list[str]:
-    """How each arm flew in the last second before its crashes into obstacles."""
-    lines = [f"- {a}: {len(c)} crashes; over the last second the flight was a median "
-             f"{np.median(c[:, 0]):.0f} degrees off the direction to the goal, at a median "
-             f"{np.median(c[:, 1]):.1f} m/s (top speed 3), {int((c[:, 0] < 15).sum())} of "
-             "them within 15 degrees" for a, c in crashes.items() if len(c)]  # fmt: skip
+def crash_lines(crashes: dict[str, np.ndarray], labels: dict[str, np.ndarray]) -> list[str]:
+    """How each arm flew in the last second before its crashes into obstacles, and what the
+    expert's labels said there."""
+    lines = []
+    for a, c in crashes.items():
+        if not len(c):
+            continue
+        lines.append(f"- {a}: {len(c)} crashes; over the last second the flight was a median "
+                     f"{np.median(c[:, 0]):.0f} degrees off the direction to the goal, at a "
+                     f"median {np.median(c[:, 1]):.1f} m/s (top speed 3), "
+                     f"{int((c[:, 0] < 15).sum())} of them within 15 degrees")  # fmt: skip
+        x = labels.get(a, np.zeros((0, 4)))
+        if len(x):
+            f, side, ef, eside = np.median(x, axis=0)
+            lines[-1] += (f"; it commanded a median {f:.2f} forward and {side:.2f} sideways "
+                          f"(units of top speed) where the expert's labels said {ef:.2f} and "
+                          f"{eside:.2f}")  # fmt: skip
     return (
         ["", f"The crashes into obstacles on {CRASH_ROW} (all seeds; the flights that left "
-         "the volume are not counted):", "", *lines]
+         "the volume are not counted), from the row's evaluation with the training labels' "
+         "expert labelling every visited state:", "", *lines]
         if lines
         else []
     )  # fmt: skip

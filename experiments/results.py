@@ -71,7 +71,8 @@ FACES = {
 
 
 def _flights(out: Path, arm: str, keep):
-    """(episode, scene, path) for each of the arm's flights (all seeds) with keep(episode)."""
+    """(episode, scene, path, eval directory) for each of the arm's flights (all seeds)
+    with keep(episode)."""
     from toolkit.eval.suites import suite_rows
 
     for f in (f for files in _arm_evals(out, arm).values() for f in files):
@@ -81,13 +82,14 @@ def _flights(out: Path, arm: str, keep):
         paths = json.loads((f.parent / "trajectories.json").read_text())
         scenes = suite_rows(f.parent.name, 1 + max(e["index"] for e in kept))
         for e in kept:
-            yield e, scenes[e["row"]][e["index"]], np.asarray(paths[f"{e['row']}#{e['index']}"])
+            path = np.asarray(paths[f"{e['row']}#{e['index']}"])
+            yield e, scenes[e["row"]][e["index"]], path, f.parent
 
 
 def _left_flights(out: Path, arm: str):
     """(episode, scene, path, face) for each of the arm's flights (all seeds) that left the
     flight volume; the face is the bound nearest its last recorded position."""
-    for e, scene, path in _flights(out, arm, left_bounds):
+    for e, scene, path, _ in _flights(out, arm, left_bounds):
         last = path[-1]
         gaps = np.abs(np.stack([last - scene.bounds_min, scene.bounds_max - last], axis=1))
         axis, side = np.unravel_index(np.argmin(gaps), gaps.shape)
@@ -100,9 +102,7 @@ def crash_approaches(out: Path, arm: str, row: str, fps: int = 10) -> np.ndarray
     and its mean speed (m/s) over that second. A small angle and a low speed: it braked,
     flying at the goal, where a dodge was called for."""
     rows = []
-    for _, scene, path in _flights(
-        out, arm, lambda e: e["row"] == row and e["collision"] and not left_bounds(e)
-    ):
+    for _, scene, path, _ in _flights(out, arm, _obstacle_crash(row)):
         if len(path) <= fps:
             continue
         ahead = path[-1] - path[-1 - fps]
@@ -110,6 +110,35 @@ def crash_approaches(out: Path, arm: str, row: str, fps: int = 10) -> np.ndarray
         cos = ahead @ to_goal / max(np.linalg.norm(ahead) * np.linalg.norm(to_goal), 1e-9)
         rows.append((np.degrees(np.arccos(np.clip(cos, -1, 1))), np.linalg.norm(ahead)))
     return np.array(rows).reshape(-1, 2)
+
+
+def crash_labels(out: Path, arm: str, row: str, fps: int = 10) -> np.ndarray:
+    """(N, 4): for each of the arm's crashes into an obstacle on `row` (all seeds) in an
+    evaluation with `--expert-labels`, the mean over its last second of the flown command's
+    forward and sideways parts (toward the goal and across it, in units of top speed),
+    then the same of the expert's labels."""
+    rows, files = [], {}
+    for e, scene, path, where in _flights(out, arm, _obstacle_crash(row)):
+        if where not in files:
+            f = where / "labels.json"
+            files[where] = json.loads(f.read_text()) if f.exists() else {}
+        pair = files[where].get(f"{e['row']}#{e['index']}")
+        if pair is None:
+            continue
+        to_goal = np.asarray(scene.goal_position)[:2] - path[:-1][-fps:, :2]
+        ahead = to_goal / np.linalg.norm(to_goal, axis=1, keepdims=True)
+        parts = []
+        for cmd in (pair["actions"], pair["expert"]):
+            xy = np.asarray(cmd)[-fps:, :2]
+            forward = np.sum(xy * ahead, axis=1)
+            side = np.linalg.norm(xy - forward[:, None] * ahead, axis=1)
+            parts += [forward.mean(), side.mean()]
+        rows.append(parts)
+    return np.array(rows).reshape(-1, 4)
+
+
+def _obstacle_crash(row: str):
+    return lambda e: e["row"] == row and e["collision"] and not left_bounds(e)
 
 
 def exit_faces(out: Path, arm: str) -> dict[str, dict[str, int]]:

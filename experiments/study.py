@@ -268,15 +268,26 @@ def run_study(out: Path, s: Scale, workers: int) -> None:
 
 
 def evaluate(
-    out: Path, arm: str, seed: int, policy: str, suites: tuple[str, ...], s: Scale, workers: int
+    out: Path,
+    arm: str,
+    seed: int,
+    policy: str,
+    suites: tuple[str, ...],
+    s: Scale,
+    workers: int,
+    expert_labels: bool = False,
 ) -> None:
+    """Evaluate under out/eval/ARM-SEED/SUITE. With `expert_labels`, s's expert (margin and
+    velocity gain) labels every visited state too."""
     from toolkit.eval.runner import EvalConfig
     from toolkit.eval.runner import evaluate as run_eval
 
     for suite in suites:
         where = out / "eval" / f"{arm}-{seed}" / suite
         if not (where / "results.json").exists():
-            flags = " ".join([f"--suite {suite} --episodes {s.eval_episodes}", *margin_flag(s)])
+            labels = ["--expert-labels", "--velocity-gain", str(s.velocity_gain)]
+            flags = " ".join([f"--suite {suite} --episodes {s.eval_episodes}", *margin_flag(s),
+                              *(labels if expert_labels else [])])  # fmt: skip
             print(f"+ eval {arm}-{seed} on {suite} (toolkit eval --policy {policy} {flags})",
                   flush=True)  # fmt: skip
             start = time.perf_counter()
@@ -289,6 +300,8 @@ def evaluate(
                 videos=False,
                 expert_margin=s.expert_margin,
             )
+            if expert_labels:
+                cfg = replace(cfg, expert_labels=True, velocity_gain=s.velocity_gain)
             run_eval(cfg, where)
             log_compute(out, "eval", where, start)
 

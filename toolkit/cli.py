@@ -51,7 +51,15 @@ COLLECT_FLAGS = (
     "velocity_gain",
     "expert_margin",
 )
-EVAL_FLAGS = ("workers", "camera", "max_episode_steps", "videos", "expert_margin")
+EVAL_FLAGS = (
+    "workers",
+    "camera",
+    "max_episode_steps",
+    "videos",
+    "expert_margin",
+    "velocity_gain",
+    "expert_labels",
+)
 DAGGER_FLAGS = (
     "iterations",
     "episodes",
@@ -346,8 +354,11 @@ def build_parser() -> argparse.ArgumentParser:
         choices={"camera": CAMERAS},
         helps={
             "videos": "a GIF of each row's first episode",
-            "expert_margin": "with --policy expert: m beyond the drone's radius that it plans "
-            "with, as `collect --expert-margin`",
+            "expert_margin": "the expert's (--policy expert, --expert-labels): m beyond the "
+            "drone's radius that it plans with, as `collect --expert-margin`",
+            "velocity_gain": "the expert's velocity-error term, as `collect --velocity-gain`",
+            "expert_labels": "record the expert's label at every visited state (labels.json) "
+            "and its MSE to the flown action",
         },
     )
     backend_args(ev)

@@ -48,6 +48,46 @@ def test_the_expert_flies_its_margin_from_the_cli(tmp_path):
     assert all(w > d + 0.05 for w, d in zip(clear["0.35"], clear["0.2"], strict=True)), clear
 
 
+def test_expert_labels_sit_beside_the_flown_actions_from_the_cli(tmp_path):
+    """The expert labelling its own flight agrees with it exactly; the obstacle-blind line
+    is told to turn where a column stands in its way."""
+    import numpy as np
+
+    from toolkit.cli import main
+    from toolkit.collect.expert import ExpertConfig
+
+    assert EvalConfig(policy="straight", episodes=1, suite="train").velocity_gain == (
+        ExpertConfig.velocity_gain
+    )  # the same default expert
+    found = {}
+    for policy in ("expert", "straight"):
+        out = tmp_path / policy
+        main(["eval", "--policy", policy, "--suite", "train", "--episodes", "1",
+              "--expert-labels", "--expert-margin", "0.35", "--velocity-gain", "0",
+              "--no-videos", "--out", str(out)])  # fmt: skip
+        results = json.loads((out / "results.json").read_text())
+        (episode,) = results["episodes"]
+        labels = json.loads((out / "labels.json").read_text())["train/columns#0"]
+        actions, expert = np.array(labels["actions"]), np.array(labels["expert"])
+        assert actions.shape == expert.shape == (episode["steps"], 3)
+        assert episode["label_mse"] == pytest.approx(np.mean((actions - expert) ** 2), abs=1e-3)
+        assert results["suites"]["train/columns"]["label_mse"] == episode["label_mse"]
+        assert results["config"]["velocity_gain"] == 0.0
+        found[policy] = episode, expert
+    assert found["expert"][0]["label_mse"] == 0.0 and found["expert"][0]["success"]
+    straight, expert = found["straight"]
+    assert straight["label_mse"] > 0.01 and not straight["success"]
+    # velocity-free labels: each at the expert's cruise speed, whatever the drone's velocity
+    speeds = np.linalg.norm(expert, axis=1)
+    np.testing.assert_allclose(speeds, speeds[0], atol=2e-3)
+    plain = evaluate(
+        EvalConfig(policy="straight", suite="moved-start", episodes=1, videos=False),
+        tmp_path / "plain",
+        progress=False,
+    )
+    assert "label_mse" not in plain["episodes"][0] and not (tmp_path / "plain/labels.json").exists()
+
+
 def test_results_json_and_figures(tmp_path):
     out = tmp_path / "ev"
     evaluate(EvalConfig(policy="expert", suite="moved-start", episodes=2), out, progress=False)

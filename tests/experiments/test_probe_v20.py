@@ -2,6 +2,7 @@
 hypotheses. The `toolkit` calls are recorded, not run."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 
@@ -33,18 +34,33 @@ def test_the_shipped_chain_runs_with_hypotheses_each_seed_evaluated_before_the_n
         assert (_flag(dagger, "--fallback-step"), _flag(dagger, "--steps")) == ("1.0", "10")
         assert (_flag(dagger, "--expert-margin"), _flag(dagger, "--velocity-gain")) == (
             "0.35", "0.0")  # fmt: skip
-    shipped = str(probe_v20.SHIPPED)
+    runs = {f"{a}{s}": str(out / f"{a}-modes-s{s}{r}") for a, r in (("bc", ""), ("dagger", "-r1"))
+            for s in "01"}  # fmt: skip
     assert evals == [
         ("straight", "straight"),
-        ("shipped", shipped),  # the train row only, for its crashes
-        ("dagger-modes-it2", str(out / "dagger-modes-s0-r1")),
-        ("bc-modes", str(out / "bc-modes-s0")),
-        ("dagger-modes-it2", str(out / "dagger-modes-s1-r1")),
-        ("bc-modes", str(out / "bc-modes-s1")),
+        ("shipped-labelled", str(probe_v20.SHIPPED)),
+        ("dagger-modes-it2", runs["dagger0"]),
+        ("bc-modes", runs["bc0"]),
+        ("bc-modes-labelled", runs["bc0"]),
+        ("dagger-modes-it2-labelled", runs["dagger0"]),
+        ("dagger-modes-it2", runs["dagger1"]),
+        ("bc-modes", runs["bc1"]),
+        ("bc-modes-labelled", runs["bc1"]),
+        ("dagger-modes-it2-labelled", runs["dagger1"]),
     ]
     calls.clear()
     probe_v20.run_probe(out, SCALE, workers=1, seeds=(1,))
     assert [_flag(c, "--out") for c in calls if c[0] == "pretrain"] == [str(out / "bc-modes-s1")]
+
+
+def test_labelled_evaluations_fly_the_train_row_with_the_training_labels_expert(monkeypatch):
+    seen = []
+    monkeypatch.setattr(probe_v20, "evaluate", lambda *a: seen.append(a))
+    probe_v20.labelled(Path("out"), "bc-modes", 1, Path("run"), SCALE, 2)
+    ((out, arm, seed, policy, suites, s, workers, labels),) = seen
+    assert (arm, seed, policy, suites, labels) == ("bc-modes-labelled", 1, "run", ("train",), True)
+    assert (s.expert_margin, s.velocity_gain) == (0.35, 0.0)
+    assert s.eval_episodes == SCALE.eval_episodes
 
 
 def test_the_probe_writes_its_table_seeds_losses_crashes_and_references(tmp_path):
@@ -55,9 +71,15 @@ def test_the_probe_writes_its_table_seeds_losses_crashes_and_references(tmp_path
     from toolkit.eval.suites import suite_rows
 
     scenes = suite_rows("train", 2)["train/columns"]
-    for run in ("bc-modes-0", "dagger-modes-it2-0", "dagger-modes-it2-1"):  # with their paths
-        write_crashes(out / "eval" / run / "train", [crash_path(x, 8) for x in scenes])
-    write_crashes(out / "eval" / "shipped-0" / "train", [crash_path(scenes[0], 40)])
+    for run in ("bc-modes", "dagger-modes-it2"):  # the labelled train row, with its paths
+        for seed in (0, 1):
+            where = out / "eval" / f"{run}-labelled-{seed}" / "train"
+            write_crashes(where, [crash_path(x, 8) for x in scenes])
+    shipped = out / "eval" / "shipped-labelled-0" / "train"
+    write_crashes(shipped, [crash_path(scenes[0], 40)])
+    steps = len(crash_path(scenes[0], 40)) - 1
+    pair = {"actions": [[0.6, 0.0, 0.0]] * steps, "expert": [[0.2, 0.7, 0.0]] * steps}
+    (shipped / "labels.json").write_text(json.dumps({"train/columns#0": pair}))
     _losses(out / "bc-modes-s0", {100: 0.02, 3000: 0.0049, 6000: 0.0052})
     _flights(out / "dagger-modes-s0-r1", (0.75, 0.5))
     v11 = {"by_seed": {"dagger-wide-it2": {"0": 0.77, "1": 0.7}},
@@ -75,20 +97,31 @@ def test_the_probe_writes_its_table_seeds_losses_crashes_and_references(tmp_path
     assert "one output (seed 0): last 0.0064 at step 6000 (training loss 0.0021)" in text
     assert "seed 0: 75%, 50% (the shipped policy's round 1: 83%, 54%)" in text
     assert "The crashes into obstacles on train/columns (all seeds; the flights" in text
-    assert "- shipped: 1 crashes; over the last second the flight was a median 40 deg" in text
-    assert "- bc-modes: 2 crashes; over the last second the flight was a median 8 deg" in text
+    assert (
+        "- shipped-labelled: 1 crashes; over the last second the flight was a median 40 d" in text
+    )
+    assert "- bc-modes-labelled: 4 crashes; over the last second the flight was a median 8" in text
+    assert "(units of top speed) where the expert's labels said " in text
+    assert "bc-modes-labelled: 4 crashes" in text.split("expert's labels said")[1]  # none there
     data = json.loads((docs / "probe_v20.json").read_text())
     assert data["heldout_by_seed"] == {"bc-modes": {"0": 0.5},
                                        "dagger-modes-it2": {"0": 1.0, "1": 0.5}}  # fmt: skip
-    assert data["crash_approaches"]["shipped"] == [[40.0, 2.0]]
-    assert len(data["crash_approaches"]["dagger-modes-it2"]) == 4  # both seeds
+    assert data["crash_approaches"]["shipped-labelled"] == [[40.0, 2.0]]
+    assert len(data["crash_approaches"]["dagger-modes-it2-labelled"]) == 4  # both seeds
+    assert data["crash_labels"]["bc-modes-labelled"] == []  # no labels.json
 
 
-def test_crash_lines_give_the_median_angle_speed_and_head_on_count():
-    crashes = {"a": np.array([[5.0, 2.0], [12.0, 1.0], [40.0, 3.0]]), "b": np.zeros((0, 2))}
-    (line,) = [x for x in probe_v20.crash_lines(crashes) if x.startswith("- ")]
-    assert line == (
+def test_crash_lines_give_the_median_angle_speed_head_on_count_and_labels():
+    crashes = {"a": np.array([[5.0, 2.0], [12.0, 1.0], [40.0, 3.0]]), "b": np.zeros((0, 2)),
+               "c": np.array([[3.0, 2.5]])}  # fmt: skip
+    labels = {"a": np.array([[0.6, 0.1, 0.2, 0.7]] * 3), "c": np.zeros((0, 4))}
+    lines = [x for x in probe_v20.crash_lines(crashes, labels) if x.startswith("- ")]
+    assert lines == [
         "- a: 3 crashes; over the last second the flight was a median 12 degrees off the "
-        "direction to the goal, at a median 2.0 m/s (top speed 3), 2 of them within 15 degrees"
-    )
-    assert probe_v20.crash_lines({"b": np.zeros((0, 2))}) == []
+        "direction to the goal, at a median 2.0 m/s (top speed 3), 2 of them within 15 degrees; "
+        "it commanded a median 0.60 forward and 0.10 sideways (units of top speed) where the "
+        "expert's labels said 0.20 and 0.70",
+        "- c: 1 crashes; over the last second the flight was a median 3 degrees off the "
+        "direction to the goal, at a median 2.5 m/s (top speed 3), 1 of them within 15 degrees",
+    ]
+    assert probe_v20.crash_lines({"b": np.zeros((0, 2))}, {}) == []

@@ -9,6 +9,7 @@ import pytest
 from experiments.results import (
     ROW_ORDER,
     crash_approaches,
+    crash_labels,
     exit_faces,
     goal_misses,
     left_bounds,
@@ -237,3 +238,25 @@ def test_crash_approaches_give_the_last_seconds_heading_and_speed(tmp_path):
     np.testing.assert_allclose(crash_approaches(tmp_path, "arm", "train/columns"),
                                [[30.0, 2.0]], atol=1e-6)  # fmt: skip
     assert crash_approaches(tmp_path, "arm", "heldout/walls").shape == (0, 2)
+
+
+def test_crash_labels_split_the_last_seconds_commands_along_and_across_the_goal(tmp_path):
+    from toolkit.eval.suites import suite_rows
+
+    (scene,) = suite_rows("train", 1)["train/columns"]
+    path = crash_path(scene, 0)  # straight at the goal
+    where = tmp_path / "eval" / "arm-0" / "train"
+    write_crashes(where, [path])
+    assert crash_labels(tmp_path, "arm", "train/columns").shape == (0, 4)  # no labels.json
+    to_goal = np.subtract(scene.goal_position, scene.start_position)[:2]
+    to_goal /= np.linalg.norm(to_goal)
+    across = np.array([-to_goal[1], to_goal[0]])
+    steps = len(path) - 1
+    early = [[0.0, 0.0, 0.0]] * (steps - 10)  # before the last second: not counted
+    flown = early + [[*(0.6 * to_goal), 0.1]] * 10
+    expert = early + [[*(0.2 * to_goal - 0.7 * across), 0.0]] * 10
+    (where / "labels.json").write_text(
+        json.dumps({"train/columns#0": {"actions": flown, "expert": expert}})
+    )
+    np.testing.assert_allclose(crash_labels(tmp_path, "arm", "train/columns"),
+                               [[0.6, 0.0, 0.2, 0.7]], atol=1e-9)  # fmt: skip

@@ -58,6 +58,11 @@ def summarize(rows: Sequence[dict]) -> dict:
         ),
         "mean_min_clearance": float(np.mean([r["min_clearance"] for r in rows])) if n else 0.0,
         "mean_return": float(np.mean([r["return"] for r in rows])) if n else 0.0,
+        **(
+            {"label_mse": float(np.mean([r["label_mse"] for r in rows]))}
+            if n and "label_mse" in rows[0]
+            else {}
+        ),
     }
 
 

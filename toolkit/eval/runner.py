@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from toolkit.eval.labels import LabelRecorder
 from toolkit.eval.metrics import summarize
 from toolkit.eval.suites import scene_dir_rows, suite_rows
 from toolkit.sim.camera import DEFAULT_CAMERA, DEFAULT_IMAGE
@@ -37,7 +38,11 @@ class EvalConfig:
     camera: str = DEFAULT_CAMERA
     max_episode_steps: int = 300
     videos: bool = True
-    expert_margin: float = PLAN_MARGIN  # m, `--policy expert`'s (expert.with_margin)
+    expert_margin: float = PLAN_MARGIN  # m, the expert's (expert.with_margin)
+    velocity_gain: float = 0.5  # the expert's velocity-error term (ExpertConfig's)
+    # The expert's label at every state the policy visits, beside the policy's action
+    # (labels.json): where and by how much the policy disagrees with its teacher.
+    expert_labels: bool = False
     backend: str = DEFAULT_BACKEND  # or "ray": each episode is a Ray task
     ray_address: str | None = None  # join this cluster; None starts a local Ray
 
@@ -53,8 +58,8 @@ class EvalConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or value <= 0:
                 raise ConfigError(f"EvalConfig.{name} must be a positive integer, got {value!r}")
-        if self.policy == "expert":
-            ExpertPolicy(1.0, self.expert_margin)  # it checks the margin
+        if self.policy == "expert" or self.expert_labels:
+            ExpertPolicy(1.0, self.expert_margin, self.velocity_gain)  # it checks them
         if self.policy not in BASELINES:
             from toolkit.agents.checkpoint import read_config
 
@@ -64,12 +69,15 @@ class EvalConfig:
 class ExpertPolicy:
     """The OMPL expert behind the policy interface; it plans when told the scene."""
 
-    def __init__(self, max_speed: float, margin: float = PLAN_MARGIN) -> None:
+    def __init__(
+        self, max_speed: float, margin: float = PLAN_MARGIN, velocity_gain: float = 0.5
+    ) -> None:
         from toolkit.collect.expert import ExpertConfig, with_margin
         from toolkit.collect.planner import PlannerConfig
 
         self.max_speed = max_speed
-        self.planner, self.expert = with_margin(PlannerConfig(), ExpertConfig(), margin)
+        expert = ExpertConfig(velocity_gain=velocity_gain)
+        self.planner, self.expert = with_margin(PlannerConfig(), expert, margin)
 
     def reset(self, scene: Scene) -> None:
         from toolkit.collect.expert import make_expert
@@ -89,10 +97,12 @@ def policy_image(name: str) -> str:
     return run_image(read_config(Path(name)))
 
 
-def make_policy(name: str, max_speed: float, expert_margin: float = PLAN_MARGIN):
+def make_policy(
+    name: str, max_speed: float, expert_margin: float = PLAN_MARGIN, velocity_gain: float = 0.5
+):
     """A run directory, or one of the built-in `BASELINES`."""
     if name == "expert":
-        return ExpertPolicy(max_speed, expert_margin)
+        return ExpertPolicy(max_speed, expert_margin, velocity_gain)
     if name == "straight":
         return StraightPolicy()
     from toolkit.agents import load_policy
@@ -122,7 +132,8 @@ def _worker(cfg: EvalConfig):
     # One env and policy per process, rebuilt when another evaluation asks for different ones.
     weights = Path(cfg.policy) / "actor.safetensors"
     stamp = weights.stat().st_mtime_ns if weights.exists() else None
-    key = (cfg.policy, stamp, cfg.camera, cfg.max_episode_steps, cfg.expert_margin)
+    key = (cfg.policy, stamp, cfg.camera, cfg.max_episode_steps, cfg.expert_margin,
+           cfg.velocity_gain)  # fmt: skip
     if _WORKER.get("key") != key:
         from toolkit.sim.env import UavAvoidEnv
 
@@ -135,16 +146,23 @@ def _worker(cfg: EvalConfig):
             max_episode_steps=cfg.max_episode_steps,
             render_mode="rgb_array",
         )
-        _WORKER["policy"] = make_policy(cfg.policy, _WORKER["env"].max_speed, cfg.expert_margin)
+        speed = _WORKER["env"].max_speed
+        _WORKER["policy"] = make_policy(cfg.policy, speed, cfg.expert_margin, cfg.velocity_gain)
+        teacher = ExpertPolicy(speed, cfg.expert_margin, cfg.velocity_gain)
+        _WORKER["labels"] = LabelRecorder(teacher)
     return _WORKER["env"], _WORKER["policy"]
 
 
 def eval_episode(cfg: EvalConfig, row: str, index: int, scene: Scene, video: bool) -> dict:
     env, policy = _worker(cfg)
+    recorder = _WORKER["labels"] if cfg.expert_labels else None
+    if recorder is not None:
+        recorder.reset(scene)
     ep = run_episode(
         env,
         policy,
         scene,
+        on_step=None if recorder is None else recorder.on_step,
         video=(lambda obs, e: _video_frame(obs["image"][-1], e.render())) if video else None,
     )
     return {
@@ -163,6 +181,7 @@ def eval_episode(cfg: EvalConfig, row: str, index: int, scene: Scene, video: boo
         "return": ep.ret,
         "trajectory": ep.positions.round(3).tolist(),
         "frames": np.array(ep.frames) if video else None,
+        **({} if recorder is None else recorder.record()),
     }
 
 
@@ -225,12 +244,15 @@ def evaluate(cfg: EvalConfig, out: str | Path, progress: bool = True) -> dict:
             k: v for k, v in asdict(cfg).items() if k not in ("workers", "backend", "ray_address")
         },
         "suites": suites,
-        "episodes": [{k: v for k, v in r.items() if k != "trajectory"} for r in results],
+        "episodes": [
+            {k: v for k, v in r.items() if k not in ("trajectory", "labels")} for r in results
+        ],
     }
     (out / "results.json").write_text(json.dumps(report, indent=2))
-    (out / "trajectories.json").write_text(
-        json.dumps({f"{r['row']}#{r['index']}": r["trajectory"] for r in results})
-    )
+    for name, key in (("trajectories", "trajectory"), ("labels", "labels")):
+        if key in results[0]:
+            named = {f"{r['row']}#{r['index']}": r[key] for r in results}
+            (out / f"{name}.json").write_text(json.dumps(named))
     plot_trajectories(rows, results, out)
     return report
 
