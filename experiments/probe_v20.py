@@ -32,13 +32,15 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments import probe_v10, probe_v12, probe_v13
+from experiments import probe_v10, probe_v12, probe_v13, probe_v18
 from experiments.probe_v7 import SEED
 from experiments.probe_v10 import wide_steps
 from experiments.probes import probe_main
 from experiments.results import (
     crash_approaches,
     crash_labels,
+    episodes_by_seed,
+    goal_misses,
     probe_table,
     read_json,
     write_probe_docs,
@@ -120,6 +122,13 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     crashes = {a: crash_approaches(out, a, CRASH_ROW) for a in crash_arms}
     labels = {a: crash_labels(out, a, CRASH_ROW) for a in crash_arms}
     lines += crash_lines(crashes, labels)
+    label_mse = {a: row_label_mse(out, a) for a in crash_arms}
+    found = [f"{a} {x:.3f}" for a, x in label_mse.items() if x is not None]
+    if found:
+        lines += ["", f"The MSE of the flown commands to the expert's labels over every state "
+                  f"the arm visited on {CRASH_ROW} (DAgger's on-policy error; the demo "
+                  "validation loss below is the same on the expert's own states): "
+                  + ", ".join(found)]  # fmt: skip
     loss_lines, loss = probe_v13.seed_loss_lines(out, BC_ARM, BC_SEEDS)
     lines += ["", "Demo validation loss (MSE of the flown action to the expert's label on "
               "held-back demo episodes; BC keeps the best weights):", ""]  # fmt: skip
@@ -131,13 +140,23 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     lines.append("- the training loss of the hypotheses is their relaxed winner-takes-all "
                  "error plus 0.1 x the scores' cross-entropy, not an MSE")  # fmt: skip
     tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms, BC_SEEDS)
-    lines += tail
+    misses = {a: goal_misses(out, a) for a in (BC_ARM, dagger_arm(s))}
+    lines += tail[:-2] + probe_v18.miss_lines(misses) + tail[-2:]  # before the compute line
     data = {"arms": arms, "losses": {BC_ARM: loss},
             "heldout_by_seed": {a: x for a, x in held.items() if x},
             "crash_approaches": {a: c.round(2).tolist() for a, c in crashes.items()},
             "crash_labels": {a: c.round(3).tolist() for a, c in labels.items()},
+            "label_mse": label_mse,
+            "far_end_misses": {a: m.round(3).tolist() for a, m in misses.items()},
             "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v20", lines, data)
+
+
+def row_label_mse(out: Path, arm: str) -> float | None:
+    """The mean episode `label_mse` on the crash row over the arm's labelled evaluations."""
+    found = [e["label_mse"] for eps in episodes_by_seed(out, arm).values() for e in eps
+             if e["row"] == CRASH_ROW and "label_mse" in e]  # fmt: skip
+    return float(np.mean(found)) if found else None
 
 
 def crash_lines(crashes: dict[str, np.ndarray], labels: dict[str, np.ndarray]) -> list[str]:

@@ -582,6 +582,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v20.md`](probe_v20.md): the shipped recipe with 3 action hypotheses",
+        "  (`--modes 3`, relaxed winner-takes-all) flies 31% held-out as BC (one output: 69%)",
+        "  and 46% after DAgger round 1 (77%) on seed 0, most BC failures flying past the goal; the",
+        "  shipped policy's crashes under-steer (0.16 sideways where the labels ask 0.52).",
         "- [`probe_v19.md`](probe_v19.md): the shipped policy on 40 fresh scenes per row, which",
         "  no pick has seen, flies 76% held-out against 77% on the 20 it was picked on (walls",
         "  50% against 65%; moved-start 100% on both); the straight line 42% on both.",

@@ -80,6 +80,10 @@ def test_the_probe_writes_its_table_seeds_losses_crashes_and_references(tmp_path
     steps = len(crash_path(scenes[0], 40)) - 1
     pair = {"actions": [[0.6, 0.0, 0.0]] * steps, "expert": [[0.2, 0.7, 0.0]] * steps}
     (shipped / "labels.json").write_text(json.dumps({"train/columns#0": pair}))
+    results = json.loads((shipped / "results.json").read_text())
+    for e, mse in zip(results["episodes"], (0.04, 0.06), strict=True):
+        e["label_mse"] = mse
+    (shipped / "results.json").write_text(json.dumps(results))
     _losses(out / "bc-modes-s0", {100: 0.02, 3000: 0.0049, 6000: 0.0052})
     _flights(out / "dagger-modes-s0-r1", (0.75, 0.5))
     v11 = {"by_seed": {"dagger-wide-it2": {"0": 0.77, "1": 0.7}},
@@ -102,6 +106,10 @@ def test_the_probe_writes_its_table_seeds_losses_crashes_and_references(tmp_path
     )
     assert "- bc-modes-labelled: 4 crashes; over the last second the flight was a median 8" in text
     assert "(units of top speed) where the expert's labels said " in text
+    assert (
+        "(DAgger's on-policy error; the demo validation loss below is the same on the "
+        "expert's own states): shipped-labelled 0.050" in text
+    )  # only the shipped has them
     assert "bc-modes-labelled: 4 crashes" in text.split("expert's labels said")[1]  # none there
     data = json.loads((docs / "probe_v20.json").read_text())
     assert data["heldout_by_seed"] == {"bc-modes": {"0": 0.5},
@@ -109,6 +117,9 @@ def test_the_probe_writes_its_table_seeds_losses_crashes_and_references(tmp_path
     assert data["crash_approaches"]["shipped-labelled"] == [[40.0, 2.0]]
     assert len(data["crash_approaches"]["dagger-modes-it2-labelled"]) == 4  # both seeds
     assert data["crash_labels"]["bc-modes-labelled"] == []  # no labels.json
+    assert data["label_mse"] == {"shipped-labelled": 0.05, "bc-modes-labelled": None,
+                                 "dagger-modes-it2-labelled": None}  # fmt: skip
+    assert data["far_end_misses"] == {"bc-modes": [], "dagger-modes-it2": []}
 
 
 def test_crash_lines_give_the_median_angle_speed_head_on_count_and_labels():
