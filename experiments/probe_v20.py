@@ -37,6 +37,7 @@ from experiments.probe_v7 import SEED
 from experiments.probe_v10 import wide_steps
 from experiments.probes import probe_main
 from experiments.results import (
+    ROW_ORDER,
     crash_approaches,
     crash_labels,
     episodes_by_seed,
@@ -53,7 +54,7 @@ BC_ARM = "bc-modes"
 DAGGER = "dagger-modes"
 BC_SEEDS = probe_v10.WIDE_SEEDS  # probe v10 and v11 ran these; BC and its round 1 per seed
 CRASH_ROW = "train/columns"
-LABELLED = "-labelled"  # the train row's evaluation with the expert's labels
+LABELLED = "-labelled"  # an evaluation with the expert's labels
 
 
 def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = BC_SEEDS) -> None:
@@ -71,13 +72,22 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = BC_SEE
         evaluate(out, BC_ARM, seed, str(bc), SUITES, s, workers)
         for arm, policy in ((BC_ARM, bc), (dagger_arm(s), run)):
             labelled(out, arm, seed, policy, s, workers)
+    labelled(out, "shipped", SEED, SHIPPED, s, workers, ("heldout",))
 
 
-def labelled(out: Path, arm: str, seed: int, policy: Path, s: Scale, workers: int) -> None:
-    """The train row again with the training labels' expert labelling every visited state
-    (the same flights: labelling does not touch them), as ARM-labelled."""
+def labelled(
+    out: Path,
+    arm: str,
+    seed: int,
+    policy: Path,
+    s: Scale,
+    workers: int,
+    suites: tuple[str, ...] = ("train",),
+) -> None:
+    """`suites` again with the training labels' expert labelling every visited state (the
+    same flights: labelling does not touch them), as ARM-labelled."""
     labels = replace(s, expert_margin=probe_v10.WIDE, velocity_gain=0.0)
-    evaluate(out, f"{arm}{LABELLED}", seed, str(policy), ("train",), labels, workers, True)
+    evaluate(out, f"{arm}{LABELLED}", seed, str(policy), suites, labels, workers, True)
 
 
 def dagger_arm(s: Scale) -> str:
@@ -122,13 +132,15 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     crashes = {a: crash_approaches(out, a, CRASH_ROW) for a in crash_arms}
     labels = {a: crash_labels(out, a, CRASH_ROW) for a in crash_arms}
     lines += crash_lines(crashes, labels)
-    label_mse = {a: row_label_mse(out, a) for a in crash_arms}
+    label_mse = {a: row_label_mse(out, a, CRASH_ROW) for a in crash_arms}
     found = [f"{a} {x:.3f}" for a, x in label_mse.items() if x is not None]
     if found:
         lines += ["", f"The MSE of the flown commands to the expert's labels over every state "
                   f"the arm visited on {CRASH_ROW} (DAgger's on-policy error; the demo "
                   "validation loss below is the same on the expert's own states): "
                   + ", ".join(found)]  # fmt: skip
+    shipped_lines, shipped = shipped_rows(out)
+    lines += shipped_lines
     loss_lines, loss = probe_v13.seed_loss_lines(out, BC_ARM, BC_SEEDS)
     lines += ["", "Demo validation loss (MSE of the flown action to the expert's label on "
               "held-back demo episodes; BC keeps the best weights):", ""]  # fmt: skip
@@ -147,16 +159,42 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             "crash_approaches": {a: c.round(2).tolist() for a, c in crashes.items()},
             "crash_labels": {a: c.round(3).tolist() for a, c in labels.items()},
             "label_mse": label_mse,
+            "shipped_rows": shipped,
             "far_end_misses": {a: m.round(3).tolist() for a, m in misses.items()},
             "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v20", lines, data)
 
 
-def row_label_mse(out: Path, arm: str) -> float | None:
-    """The mean episode `label_mse` on the crash row over the arm's labelled evaluations."""
+def row_label_mse(out: Path, arm: str, row: str) -> float | None:
+    """The mean episode `label_mse` on `row` over the arm's labelled evaluations."""
     found = [e["label_mse"] for eps in episodes_by_seed(out, arm).values() for e in eps
-             if e["row"] == CRASH_ROW and "label_mse" in e]  # fmt: skip
+             if e["row"] == row and "label_mse" in e]  # fmt: skip
     return float(np.mean(found)) if found else None
+
+
+def shipped_rows(out: Path) -> tuple[list[str], dict[str, dict]]:
+    """The shipped policy's crashes and label error on every row it flew with labels."""
+    arm, rows, data = "shipped" + LABELLED, [], {}
+    for row in ROW_ORDER:
+        mse = row_label_mse(out, arm, row)
+        if mse is None:
+            continue
+        x = crash_labels(out, arm, row)
+        f, side, ef, eside = np.median(x, axis=0) if len(x) else (np.nan,) * 4
+        data[row] = {"crashes": len(x), "label_mse": mse,
+                     "medians": [round(float(v), 3) for v in (f, side, ef, eside)]}  # fmt: skip
+        rows.append(f"| {row} | {len(x)} | {f:.2f} / {side:.2f} | {ef:.2f} / {eside:.2f} | "
+                    f"{mse:.3f} |")  # fmt: skip
+    if not rows:
+        return [], data
+    head = ["", "The shipped policy with the training labels' expert labelling every state "
+            "it visited, row by row: its crashes into obstacles, what it commanded over the "
+            "last second before them against what the labels said (medians, forward / "
+            "sideways, units of top speed), and the MSE of its commands to the labels over "
+            "every visited state:", "",
+            "| row | crashes into obstacles | flown | labels | label MSE |",
+            "|---|---|---|---|---|"]  # fmt: skip
+    return head + rows, data
 
 
 def crash_lines(crashes: dict[str, np.ndarray], labels: dict[str, np.ndarray]) -> list[str]:

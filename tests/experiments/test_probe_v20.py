@@ -47,6 +47,7 @@ def test_the_shipped_chain_runs_with_hypotheses_each_seed_evaluated_before_the_n
         ("bc-modes", runs["bc1"]),
         ("bc-modes-labelled", runs["bc1"]),
         ("dagger-modes-it2-labelled", runs["dagger1"]),
+        ("shipped-labelled", str(probe_v20.SHIPPED)),  # then on the held-out rows too
     ]
     calls.clear()
     probe_v20.run_probe(out, SCALE, workers=1, seeds=(1,))
@@ -120,6 +121,12 @@ def test_the_probe_writes_its_table_seeds_losses_crashes_and_references(tmp_path
     assert data["label_mse"] == {"shipped-labelled": 0.05, "bc-modes-labelled": None,
                                  "dagger-modes-it2-labelled": None}  # fmt: skip
     assert data["far_end_misses"] == {"bc-modes": [], "dagger-modes-it2": []}
+    # the shipped policy row by row: only its labelled train row is there
+    assert "| row | crashes into obstacles | flown | labels | label MSE |" in text
+    (row,) = [x for x in text.splitlines() if x.startswith("| train/columns | 1 |")]
+    assert row.endswith("| 0.050 |")
+    assert list(data["shipped_rows"]) == ["train/columns"]
+    assert data["shipped_rows"]["train/columns"]["crashes"] == 1
 
 
 def test_crash_lines_give_the_median_angle_speed_head_on_count_and_labels():

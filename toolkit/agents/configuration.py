@@ -26,7 +26,8 @@ class NetworkConfig:
     critic_layernorm: bool = False  # off in the paper
     final_init: float = 3e-4  # U[-a, a] for the last layers (pixel case)
     # Action hypotheses with a score each (Agile Autonomy's multi-hypothesis head): the
-    # expert passes an obstacle on either side, and one MSE output averages the two.
+    # expert passes an obstacle on either side, and one MSE output averages the two. On
+    # our consistent labels 3 flew worse than 1 (docs/probe_v20.md).
     modes: int = 1
 
     def __post_init__(self) -> None:
