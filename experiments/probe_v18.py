@@ -61,45 +61,12 @@ def dagger_arm(s: Scale) -> str:
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
-    arms, table = probe_table(out, ("straight", BC_ARM, dagger_arm(s)))
-    v12 = read_json(docs / "probe_v12.json")
-    lines = [
-        "# Probe v18: the shipped recipe without the GRU",
-        "",
-        "Written by `python -m experiments.probe_v18` from a real run on a 2-core CPU.",
-        "",
-        f"`{BC_ARM}` is probe v10's `{probe_v10.WIDE_ARM}` recipe ({wide_steps(s)} steps of "
-        f"64, cosine rate from {s.bc_lr}; velocity-free labels from the {probe_v10.WIDE} m "
-        "expert on its 100 `columns` + 100 `cylinders` DART flights) with `--no-gru`: the "
-        "4 frames enter the CNN as channels and no GRU follows. "
-        f"`{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the seeds and scenes of "
-        f"probe v11's round 1 on each seed) from each seed's `{BC_ARM}`. "
-        f"Success, {s.eval_episodes} episodes per row and seed (Wilson 95% interval); "
-        f"both arms pool the seeds that ran (of {', '.join(map(str, BC_SEEDS))}). "
-        "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
-        "",
-        *table,
-        *probe_v10.reference(
-            v12,
-            arms["straight"]["rows"],
-            "shipped",
-            "the GRU recipe, seed 0: probe v10's BC, then this DAgger round; probe v12's "
-            "evaluation",
-            source="v12",
-        ),
-    ]
-    seed_lines, held = probe_v13.by_seed_lines(
-        out, docs, BC_ARM, dagger_arm(s), "the same recipe with the GRU",
-        "probe v11's round 1 from it",
+    change = "`--no-gru`: the 4 frames enter the CNN as channels and no GRU follows."
+    arms, lines, held = recipe_head(
+        out, docs, s, "Probe v18: the shipped recipe without the GRU", "probe_v18",
+        (BC_ARM, dagger_arm(s)), change, ("the GRU recipe", "the same recipe with the GRU"),
     )  # fmt: skip
-    lines += seed_lines
-    loss_lines, loss = probe_v13.seed_loss_lines(out, BC_ARM, BC_SEEDS)
-    lines += ["", "Demo validation loss (MSE to the expert's label on held-back demo "
-              "episodes; BC keeps the best weights):", ""]  # fmt: skip
-    old = read_json(docs / "probe_v10.json").get("losses", {}).get(probe_v10.WIDE_ARM)
-    if old:
-        lines.append(f"- {probe_v10.WIDE_ARM}, with the GRU (seed 0): last {old['val_loss']:.4f} "
-                     f"at step {old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
+    loss_lines, loss = recipe_losses(out, docs, BC_ARM, "MSE", "with the GRU")
     lines += loss_lines
     tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms, BC_SEEDS)
     misses = {a: goal_misses(out, a) for a in (BC_ARM, dagger_arm(s))}
@@ -109,6 +76,67 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             "far_end_misses": {a: m.round(3).tolist() for a, m in misses.items()},
             "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v18", lines, data)
+
+
+def recipe_head(
+    out: Path,
+    docs: Path,
+    s: Scale,
+    title: str,
+    module: str,
+    arms: tuple[str, str],
+    change: str,
+    reference: tuple[str, str],
+) -> tuple[dict, list[str], dict]:
+    """The opening of a probe that runs the shipped recipe (BC, then DAgger round 1) with
+    one `change`: what ran, its table beside probe v12's shipped policy, and the held-out
+    mean seed by seed beside the recipe without the change (`reference`: its name beside
+    the shipped policy, and in the seed lines' brackets). Returns (arms, lines, held)."""
+    bc, dagger = arms
+    found, table = probe_table(out, ("straight", bc, dagger))
+    lines = [
+        f"# {title}",
+        "",
+        f"Written by `python -m experiments.{module}` from a real run on a 2-core CPU.",
+        "",
+        f"`{bc}` is probe v10's `{probe_v10.WIDE_ARM}` recipe ({wide_steps(s)} steps of "
+        f"64, cosine rate from {s.bc_lr}; velocity-free labels from the {probe_v10.WIDE} m "
+        f"expert on its 100 `columns` + 100 `cylinders` DART flights) with {change} "
+        f"`{dagger}` is the shipped policy's DAgger round 1 (the seeds and scenes of "
+        f"probe v11's round 1 on each seed) from each seed's `{bc}`. "
+        f"Success, {s.eval_episodes} episodes per row and seed (Wilson 95% interval); "
+        f"both arms pool the seeds that ran (of {', '.join(map(str, BC_SEEDS))}). "
+        "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
+        "",
+        *table,
+        *probe_v10.reference(
+            read_json(docs / "probe_v12.json"),
+            found["straight"]["rows"],
+            "shipped",
+            f"{reference[0]}, seed 0: probe v10's BC, then this DAgger round; probe v12's "
+            "evaluation",
+            source="v12",
+        ),
+    ]
+    seed_lines, held = probe_v13.by_seed_lines(
+        out, docs, bc, dagger, reference[1], "probe v11's round 1 from it"
+    )
+    return found, lines + seed_lines, held
+
+
+def recipe_losses(
+    out: Path, docs: Path, bc: str, what: str, reference: str
+) -> tuple[list[str], dict]:
+    """The demo validation loss lines of `bc` per seed (`what` it measures), after probe
+    v10's BC (`reference`: how it differs)."""
+    loss_lines, loss = probe_v13.seed_loss_lines(out, bc, BC_SEEDS)
+    lines = ["", f"Demo validation loss ({what} to the expert's label on held-back demo "
+             "episodes; BC keeps the best weights):", ""]  # fmt: skip
+    old = read_json(docs / "probe_v10.json").get("losses", {}).get(probe_v10.WIDE_ARM)
+    if old:
+        lines.append(f"- {probe_v10.WIDE_ARM}, {reference} (seed 0): last {old['val_loss']:.4f} "
+                     f"at step {old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
+    return lines + loss_lines, loss
 
 
 def miss_lines(misses: dict[str, np.ndarray]) -> list[str]:

@@ -42,8 +42,6 @@ from experiments.results import (
     crash_labels,
     episodes_by_seed,
     goal_misses,
-    probe_table,
-    read_json,
     write_probe_docs,
 )
 from experiments.study import ROOT, SHIPPED, SUITES, Scale, dagger_rounds, evaluate
@@ -95,39 +93,16 @@ def dagger_arm(s: Scale) -> str:
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
-    arms, table = probe_table(out, ("straight", BC_ARM, dagger_arm(s)))
-    v12 = read_json(docs / "probe_v12.json")
-    lines = [
-        "# Probe v20: the shipped recipe with action hypotheses",
-        "",
-        "Written by `python -m experiments.probe_v20` from a real run on a 2-core CPU.",
-        "",
-        f"`{BC_ARM}` is probe v10's `{probe_v10.WIDE_ARM}` recipe ({wide_steps(s)} steps of "
-        f"64, cosine rate from {s.bc_lr}; velocity-free labels from the {probe_v10.WIDE} m "
-        "expert on its 100 `columns` + 100 `cylinders` DART flights) with "
+    change = (
         f"`--modes {MODES}`: the actor's head gives {MODES} actions and a score for each, "
         "trained by relaxed winner-takes-all (the nearest hypothesis to the label takes "
         "0.95 of its error) with the scores' cross-entropy on the winner, and flies the "
-        f"top-scoring one. `{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the "
-        f"seeds and scenes of probe v11's round 1 on each seed) from each seed's `{BC_ARM}`. "
-        f"Success, {s.eval_episodes} episodes per row and seed (Wilson 95% interval); "
-        f"both arms pool the seeds that ran (of {', '.join(map(str, BC_SEEDS))}). "
-        "**Bold**: better than the obstacle-blind line on that row; *(≤ straight)*: not.",
-        "",
-        *table,
-        *probe_v10.reference(
-            v12,
-            arms["straight"]["rows"],
-            "shipped",
-            "one output, seed 0: probe v10's BC, then this DAgger round; probe v12's evaluation",
-            source="v12",
-        ),
-    ]
-    seed_lines, held = probe_v13.by_seed_lines(
-        out, docs, BC_ARM, dagger_arm(s), "the same recipe with one output",
-        "probe v11's round 1 from it",
+        "top-scoring one."
+    )
+    arms, lines, held = probe_v18.recipe_head(
+        out, docs, s, "Probe v20: the shipped recipe with action hypotheses", "probe_v20",
+        (BC_ARM, dagger_arm(s)), change, ("one output", "the same recipe with one output"),
     )  # fmt: skip
-    lines += seed_lines
     crash_arms = [a + LABELLED for a in ("shipped", BC_ARM, dagger_arm(s))]
     crashes = {a: crash_approaches(out, a, CRASH_ROW) for a in crash_arms}
     labels = {a: crash_labels(out, a, CRASH_ROW) for a in crash_arms}
@@ -141,13 +116,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
                   + ", ".join(found)]  # fmt: skip
     shipped_lines, shipped = shipped_rows(out)
     lines += shipped_lines
-    loss_lines, loss = probe_v13.seed_loss_lines(out, BC_ARM, BC_SEEDS)
-    lines += ["", "Demo validation loss (MSE of the flown action to the expert's label on "
-              "held-back demo episodes; BC keeps the best weights):", ""]  # fmt: skip
-    old = read_json(docs / "probe_v10.json").get("losses", {}).get(probe_v10.WIDE_ARM)
-    if old:
-        lines.append(f"- {probe_v10.WIDE_ARM}, one output (seed 0): last {old['val_loss']:.4f} "
-                     f"at step {old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
+    loss_lines, loss = probe_v18.recipe_losses(
+        out, docs, BC_ARM, "MSE of the flown action", "one output"
+    )
     lines += loss_lines
     lines.append("- the training loss of the hypotheses is their relaxed winner-takes-all "
                  "error plus 0.1 x the scores' cross-entropy, not an MSE")  # fmt: skip
