@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -110,6 +110,12 @@ probe-v19: $(STAMP)
 # docs/probe_v20.md.
 probe-v20: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v20
+
+# Probe v21 (out/probe-v21, about 45 min per seed; resumes): probe v10's BC and the shipped
+# policy's DAgger round 1 with --dodge-weight 8 (steering labels weighed up), BC seeds 0
+# and 1. docs/probe_v21.md.
+probe-v21: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v21
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

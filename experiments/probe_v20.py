@@ -84,8 +84,12 @@ def labelled(
 ) -> None:
     """`suites` again with the training labels' expert labelling every visited state (the
     same flights: labelling does not touch them), as ARM-labelled."""
-    labels = replace(s, expert_margin=probe_v10.WIDE, velocity_gain=0.0)
-    evaluate(out, f"{arm}{LABELLED}", seed, str(policy), suites, labels, workers, True)
+    evaluate(out, f"{arm}{LABELLED}", seed, str(policy), suites, label_scale(s), workers, True)
+
+
+def label_scale(s: Scale) -> Scale:
+    """`s` with the training labels' expert (probe v10's margin, velocity-free)."""
+    return replace(s, expert_margin=probe_v10.WIDE, velocity_gain=0.0)
 
 
 def dagger_arm(s: Scale) -> str:

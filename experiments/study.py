@@ -145,10 +145,12 @@ def dagger_rounds(
     name: str = "dagger",
     family: str = "cylinders",
     first: int = 1,
+    extra: tuple[str, ...] = (),
 ) -> Path:
     """Chain the rounds, the learner flying new `family` scenes; returns the last round's
     run (its weights are the arm's). `first` numbers the first round (a chain that goes on
-    from an earlier round's policy), which names its run and seeds its scenes."""
+    from an earlier round's policy), which names its run and seeds its scenes. `extra`
+    joins each round's command (retraining flags)."""
     policy, data = bc, demos
     for k, r in enumerate(s.rounds, start=first):
         run = out / f"{name}-s{seed}-r{k}"
@@ -158,7 +160,7 @@ def dagger_rounds(
                 "--lr", str(s.dagger_lr), "--schedule", "cosine", "--keep", "last",
                 "--velocity-gain", str(s.velocity_gain), *margin_flag(s),
                 "--family", r.family or family, "--eval-episodes", "0",
-                "--seed", str(seed + 10 * (k - 1)), *w)  # fmt: skip
+                "--seed", str(seed + 10 * (k - 1)), *w, *extra)  # fmt: skip
         policy, data = run, run / f"iter-{r.iterations}" / "aggregate"
     return policy
 

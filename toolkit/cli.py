@@ -37,7 +37,17 @@ ONLINE_FLAGS = (
 ONLINE_DEMO_FLAGS = ("demo_ratio", "actor_warmup")
 DDPG_FLAGS = ("batch_size", "actor_lr")
 DDPG_DEMO_FLAGS = (*DDPG_FLAGS, "bc_weight", "anchor_weight")
-BC_FLAGS = ("steps", "batch_size", "lr", "window", "precision", "augment", "schedule", "keep")
+BC_FLAGS = (
+    "steps",
+    "batch_size",
+    "lr",
+    "window",
+    "precision",
+    "augment",
+    "schedule",
+    "keep",
+    "dodge_weight",
+)
 COLLECT_FLAGS = (
     "family",
     "workers",
@@ -229,6 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
                 "augment": "brightness/contrast/noise/shifts",
                 "schedule": "learning rate",
                 "keep": "weights: best validation loss or the last step",
+                "dodge_weight": "k: samples weigh 1 + k x their label's part across the goal",
             },
         )
 

@@ -116,12 +116,12 @@ def test_bad_runs_and_checkpoints(tiny_dataset, tmp_path, capsys):
     assert exc.value.code == 2 and "not a LeRobot v3 dataset" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("modes", [1, 3])
-def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset, modes):
+@pytest.mark.parametrize(("modes", "dodge"), [(1, 0.0), (3, 0.0), (1, 4.0), (3, 4.0)])
+def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset, modes, dodge):
     """Encoding each distinct frame once is only a speed-up: in fp32 with BatchNorm in eval
     mode the loss is the per-sample one, windows crossing episode starts included, with
-    one action or several hypotheses."""
-    from toolkit.agents.losses import bc_loss, window_targets, windowed_bc_loss
+    one action or several hypotheses, weighted or not."""
+    from toolkit.agents.losses import bc_loss, window_targets, windowed_bc_loss, windowed_losses
     from toolkit.agents.networks import Actor
     from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
 
@@ -136,8 +136,10 @@ def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset, modes):
     assert len(targets) == 8 + 5 + 8
     assert np.all(store.episode_index[targets[8:13]] == 0)
     with torch.no_grad():
-        fast = windowed_bc_loss(actor, sampler, targets, normalizer)
-        slow = bc_loss(actor, sampler.batch(targets), normalizer)
+        fast = windowed_losses(actor, sampler, targets, normalizer, dodge=dodge).bc
+        slow = bc_loss(actor, sampler.batch(targets), normalizer, dodge)
+        if not dodge:
+            assert torch.equal(fast, windowed_bc_loss(actor, sampler, targets, normalizer))
     torch.testing.assert_close(fast, slow, rtol=1e-6, atol=1e-7)
 
 
@@ -146,6 +148,25 @@ def test_bad_bc_config_names_the_field():
         BCConfig(precision="fp8")
     with pytest.raises(ValueError, match="BCConfig.window"):
         BCConfig(window=-1)
+    with pytest.raises(ValueError, match="BCConfig.dodge_weight must be non-negative, got nan"):
+        BCConfig(dodge_weight=float("nan"))
+
+
+def test_pretrain_dodge_weight_from_the_cli(tiny_dataset, tmp_path, capsys):
+    """The flag reaches the loss (other weights than the unweighted run's) and the run's
+    config; unset, the config leaves it out, so runs made before it resume."""
+    args = ["pretrain", "--dataset", str(tiny_dataset), "--steps", "4", "--batch-size", "8"]
+    assert main([*args, "--out", str(tmp_path / "plain")]) == 0
+    assert main([*args, "--out", str(tmp_path / "dodge"), "--dodge-weight", "4"]) == 0
+    plain, dodge = (load_actor(tmp_path / r)[2]["bc"] for r in ("plain", "dodge"))
+    assert "dodge_weight" not in plain and dodge["dodge_weight"] == 4.0
+    wp, wd = _weights(tmp_path / "plain"), _weights(tmp_path / "dodge")
+    assert not all(torch.equal(wp[k], wd[k]) for k in wp)
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main([*args, "--out", str(tmp_path / "x"), "--dodge-weight", "-1"]))
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert exc.value.code == 2
+    assert err == "toolkit: error: --dodge-weight must be non-negative, got -1.0"
 
 
 def test_pretrain_modes_from_the_cli_flies_the_top_hypothesis(tiny_dataset, tmp_path, capsys):

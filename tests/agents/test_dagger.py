@@ -25,7 +25,7 @@ def test_tiny_dagger_through_the_cli(bc_run, tiny_dataset, tmp_path, capsys):
     out = tmp_path / "dg"
     argv = ["dagger", "--init", str(bc_run), "--dataset", str(tiny_dataset), "--out", str(out),
             "--iterations", "2", "--episodes", "2", "--steps", "4", "--batch-size", "8",
-            "--eval-episodes", "1", "--fallback-step", "0.5"]  # fmt: skip
+            "--eval-episodes", "1", "--fallback-step", "0.5", "--dodge-weight", "2"]  # fmt: skip
     assert main(argv) == 0
     assert "2 iterations" in capsys.readouterr().out
     rows = read_metrics(out)
@@ -46,6 +46,7 @@ def test_tiny_dagger_through_the_cli(bc_run, tiny_dataset, tmp_path, capsys):
         # Retraining starts from the previous iteration's weights.
         cfg = json.loads((out / f"iter-{k}" / "policy" / "config.json").read_text())
         assert cfg["init"].endswith("bc" if k == 1 else "iter-1/policy")
+        assert cfg["bc"]["dodge_weight"] == 2.0  # the retraining weighs as asked
     load_policy(out).act(
         {"image": np.zeros((4, 72, 128), np.uint8), "state": np.zeros(9, np.float32)}
     )

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from tests.agents.test_networks import SMALL
-from toolkit.agents.losses import RWTA_EPS, SCORE_WEIGHT, imitation_loss
+from toolkit.agents.losses import RWTA_EPS, SCORE_WEIGHT, dodge_weights, imitation_loss
 from toolkit.agents.networks import Actor
 
 
@@ -50,6 +50,32 @@ def test_relaxed_winner_takes_all_by_hand():
     torch.testing.assert_close(flown, actions[torch.arange(5), scores.argmax(1)])
 
 
+def test_dodge_weights_by_hand():
+    """The weight grows with the label's part across the goal's direction, whatever that
+    direction and the label's speed along it; the batch mean is 1."""
+    state = torch.zeros(4, 9)
+    state[:, 6:9] = torch.tensor([[4.0, 0, 0], [4.0, 0, 0], [0, -2.0, 0], [3.0, 4.0, 0]])
+    target = torch.tensor([[1.0, 0, 0], [0.4, 0.8, 0], [0.5, -0.5, 0.3], [0.6, 0.8, 0]])
+    w = dodge_weights(state, target, 4.0)
+    raw = torch.tensor([1.0, 1 + 4 * 0.8, 1 + 4 * (0.5**2 + 0.3**2) ** 0.5, 1.0])
+    torch.testing.assert_close(w, raw / raw.mean())
+    torch.testing.assert_close(dodge_weights(state, target, 0.0), torch.ones(4))
+
+
+@pytest.mark.parametrize("modes", [1, 3])
+def test_weighted_loss_is_the_weighted_mean_of_the_per_sample_losses(modes):
+    torch.manual_seed(0)
+    actor = Actor(replace(SMALL, modes=modes))
+    visual, state = _features(actor, 6)
+    target = torch.rand(6, 3) * 2 - 1
+    w = torch.rand(6) + 0.5
+    per = torch.stack([imitation_loss(actor, visual[i : i + 1], state[i : i + 1], target[i : i + 1])
+                       for i in range(6)])  # fmt: skip
+    weighted = imitation_loss(actor, visual, state, target, w)
+    torch.testing.assert_close(weighted, torch.mean(per * w), rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(imitation_loss(actor, visual, state, target), per.mean())
+
+
 def _fit(modes: int, steps: int = 400) -> torch.Tensor:
     """Train on one view whose label is to the left 70% of the time and to the right 30%."""
     torch.manual_seed(0)
@@ -75,3 +101,33 @@ def test_hypotheses_commit_to_a_side_where_one_mse_action_averages_them():
     hyp = _fit(3)
     assert float(hyp[1]) == pytest.approx(0.8, abs=0.05)
     assert float(hyp[0]) == pytest.approx(0.5, abs=0.05)
+
+
+def test_dodge_weight_pulls_one_output_toward_the_steering_label():
+    """One view, labelled half the time "cruise at the goal" and half "steer round": one MSE
+    output flies their mean, under-steering; dodge weights move it toward the steer."""
+    torch.manual_seed(0)
+    actor = Actor(SMALL)
+    visual, state = _features(actor, 1)
+    visual, state = visual.expand(20, -1), state.expand(20, -1).clone()
+    state[:, 6:9] = torch.tensor([5.0, 0.0, 0.0])  # the goal straight ahead (+x)
+    cruise, steer = torch.tensor([1.0, 0, 0]), torch.tensor([0.4, 0.8, 0])
+    target = torch.where((torch.arange(20) < 10)[:, None], cruise, steer)
+
+    def fit(k: float) -> torch.Tensor:
+        net = Actor(SMALL)
+        net.load_state_dict(actor.state_dict())
+        w = dodge_weights(state, target, k) if k else None
+        opt = torch.optim.Adam(net.head.parameters(), lr=3e-3)
+        for _ in range(400):
+            opt.zero_grad()
+            imitation_loss(net, visual, state, target, w).backward()
+            opt.step()
+        with torch.no_grad():
+            return net.from_trunk(visual[:1], state[:1])[0]
+
+    plain, weighted = fit(0.0), fit(4.0)
+    assert float(plain[1]) == pytest.approx(0.4, abs=0.05)  # the mean of 0 and 0.8
+    # The weighted mean: 4.2 x 0.8 / 5.2 sideways, (1 + 4.2 x 0.4) / 5.2 forward.
+    assert float(weighted[1]) == pytest.approx(4.2 * 0.8 / 5.2, abs=0.05)
+    assert float(weighted[0]) == pytest.approx((1 + 4.2 * 0.4) / 5.2, abs=0.05)

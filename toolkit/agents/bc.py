@@ -44,6 +44,7 @@ class BCConfig:
     augment: bool = False  # camera-like brightness, contrast, noise and shifts
     schedule: str = "constant"  # or "cosine": linear warm-up, then cosine decay to 0
     keep: str = "best"  # weights to keep: "best" validation loss, or the "last" step
+    dodge_weight: float = 0.0  # k: samples weigh 1 + k x their label's part across the goal
 
     def __post_init__(self) -> None:
         for name in (
@@ -65,8 +66,21 @@ class BCConfig:
         require_choice(self, "precision", PRECISIONS)
         require_choice(self, "schedule", SCHEDULES)
         require_choice(self, "keep", KEEPS)
+        if not (math.isfinite(self.dodge_weight) and self.dodge_weight >= 0):
+            raise ConfigError(
+                f"BCConfig.dodge_weight must be non-negative, got {self.dodge_weight!r}"
+            )
         if not 0 <= self.val_fraction < 1:
             raise ConfigError(f"BCConfig.val_fraction must be in [0, 1), got {self.val_fraction!r}")
+
+
+def bc_dict(cfg: BCConfig) -> dict:
+    """The config as a run records it; `dodge_weight` only where it is set, so runs made
+    before it existed resume."""
+    d = asdict(cfg)
+    if not cfg.dodge_weight:
+        del d["dodge_weight"]
+    return d
 
 
 PRECISIONS = ("auto", "bf16", "fp32")
@@ -142,7 +156,7 @@ def pretrain(
     config = {
         "kind": "bc",
         "dataset": str(Path(dataset).resolve()),
-        "bc": asdict(cfg),
+        "bc": bc_dict(cfg),
         "network": net.to_dict(),
     }
     if init is not None:
@@ -200,10 +214,11 @@ def pretrain(
                 ]
                 targets = window_targets(store, starts, cfg.window)
                 loss, depth = windowed_losses(
-                    actor, sampler, targets, normalizer, cfg.augment, head
+                    actor, sampler, targets, normalizer, cfg.augment, head, cfg.dodge_weight
                 )
             else:
-                loss, depth = bc_loss(actor, sampler.sample(cfg.batch_size), normalizer), None
+                batch = sampler.sample(cfg.batch_size)
+                loss, depth = bc_loss(actor, batch, normalizer, cfg.dodge_weight), None
         for o in optimizers.values():
             o.zero_grad(set_to_none=True)
         (loss if depth is None else loss + depth_aux.weight * depth).backward()

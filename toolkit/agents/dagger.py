@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.agents import checkpoint as ck
-from toolkit.agents.bc import BCConfig, pretrain
+from toolkit.agents.bc import BCConfig, bc_dict, pretrain
 from toolkit.collect.expert import ExpertConfig, with_margin
 from toolkit.collect.planner import PlannerConfig
 from toolkit.sim.drone import DEFAULT_IMAGE
@@ -102,7 +102,7 @@ def dagger(
         "kind": "dagger",
         "init": str(init.resolve()),
         "dataset": str(Path(dataset).resolve()),
-        "dagger": asdict(cfg),
+        "dagger": {**asdict(cfg), "bc": bc_dict(cfg.bc)},
         "network": init_config["network"],
     }
     if image != DEFAULT_IMAGE:

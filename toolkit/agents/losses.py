@@ -22,26 +22,53 @@ SCORE_WEIGHT = 0.1
 
 
 def imitation_loss(
-    actor: Actor, visual: torch.Tensor, state: torch.Tensor, target: torch.Tensor
+    actor: Actor,
+    visual: torch.Tensor,
+    state: torch.Tensor,
+    target: torch.Tensor,
+    weight: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """MSE of the action to the expert's label; with several hypotheses, relaxed
-    winner-takes-all on them plus the scores' cross-entropy on the winner."""
+    winner-takes-all on them plus the scores' cross-entropy on the winner. `weight` (B,)
+    weighs each sample (None: all alike)."""
     if actor.cfg.modes == 1:
-        return torch.mean((actor.from_trunk(visual, state).float() - target) ** 2)
+        sq = (actor.from_trunk(visual, state).float() - target) ** 2
+        return torch.mean(sq) if weight is None else torch.mean(sq.mean(dim=1) * weight)
     actions, scores = actor.hypotheses(visual, state)
     err = ((actions.float() - target[:, None]) ** 2).mean(dim=-1)  # (B, M)
     winner = err.detach().argmin(dim=1)
     m = actor.cfg.modes
     weights = torch.full_like(err, RWTA_EPS / (m - 1))
     weights.scatter_(1, winner[:, None], 1 - RWTA_EPS)
-    score_loss = F.cross_entropy(scores.float(), winner)
-    return (weights * err).sum(dim=1).mean() + SCORE_WEIGHT * score_loss
+    per_sample = (weights * err).sum(dim=1) + SCORE_WEIGHT * F.cross_entropy(
+        scores.float(), winner, reduction="none"
+    )
+    return per_sample.mean() if weight is None else (per_sample * weight).mean()
 
 
-def bc_loss(actor: Actor, batch, normalizer: MinMaxNormalizer) -> torch.Tensor:
-    """The training loss on a batch of samples."""
+def dodge_weights(state: torch.Tensor, target: torch.Tensor, k: float) -> torch.Tensor:
+    """(B,) sample weights 1 + k x the label's part across the direction to the goal (the
+    raw state's goal - position), scaled to mean 1 over the batch: the states where the
+    expert steers round an obstacle weigh more than the cruise at the goal."""
+    ahead = F.normalize(state[:, 6:9].float(), dim=1)
+    side = (target - (target * ahead).sum(dim=1, keepdim=True) * ahead).norm(dim=1)
+    w = 1 + k * side
+    return w / w.mean()
+
+
+def _weight(state: torch.Tensor, target: torch.Tensor, dodge: float) -> torch.Tensor | None:
+    return dodge_weights(state, target, dodge) if dodge else None
+
+
+def bc_loss(actor: Actor, batch, normalizer: MinMaxNormalizer, dodge: float = 0.0) -> torch.Tensor:
+    """The training loss on a batch of samples; `dodge` > 0 weighs them by `dodge_weights`."""
+    target = batch.expert_action
     return imitation_loss(
-        actor, actor.trunk(batch.image), normalizer(batch.state), batch.expert_action
+        actor,
+        actor.trunk(batch.image),
+        normalizer(batch.state),
+        target,
+        _weight(batch.state, target, dodge),
     )
 
 
@@ -84,11 +111,12 @@ def windowed_losses(
     normalizer: MinMaxNormalizer,
     augment: bool = False,
     depth: DepthHead | None = None,
+    dodge: float = 0.0,
 ) -> WindowedLoss:
     """The BC loss over `targets`, encoding each distinct frame of their 4-stacks once (a
     batch of windows shares 3 of every 4 frames), then running the GRU over index windows.
     With BatchNorm in eval mode it equals `bc_loss` on the same targets exactly. `depth`
-    scores the same encodings against each frame's pooled depth."""
+    scores the same encodings against each frame's pooled depth; `dodge` as in `bc_loss`."""
     trunk = actor.trunk
     stacks = sampler.store.stack_indices(targets)
     unique, inverse = np.unique(stacks, return_inverse=True)
@@ -98,8 +126,9 @@ def windowed_losses(
     encoded = trunk.encoder(x)
     feats = encoded[torch.from_numpy(inverse.reshape(stacks.shape))]
     t = torch.from_numpy(targets)
-    state = normalizer(sampler.states[t])
-    bc = imitation_loss(actor, trunk.from_features(feats), state, sampler.expert_actions[t])
+    raw, target = sampler.states[t], sampler.expert_actions[t]
+    weight = _weight(raw, target, dodge)
+    bc = imitation_loss(actor, trunk.from_features(feats), normalizer(raw), target, weight)
     return WindowedLoss(bc, None if depth is None else depth.loss(encoded, unique))
 
 
