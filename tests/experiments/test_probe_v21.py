@@ -61,8 +61,13 @@ def test_the_probe_writes_its_table_seeds_losses_crashes_and_references(tmp_path
     (where / "results.json").write_text(json.dumps(results))
     _losses(out / "bc-dodge-s0", {100: 0.02, 6000: 0.0058})
     _flights(out / "dagger-dodge-s0-r1", (0.8, 0.6))
-    docs = reference_docs(tmp_path, probe_v11={"by_seed": {"dagger-wide-it2": {"0": 0.77}},
-                                               "learner_success": {"0": {"1": [0.83, 0.54]}}})
+    docs = reference_docs(
+        tmp_path,
+        probe_v11={
+            "by_seed": {"dagger-wide-it2": {"0": 0.77}},
+            "learner_success": {"0": {"1": [0.83, 0.54]}},
+        },
+    )
     text = probe_v21.write_probe(out, docs, SCALE).read_text()
     table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
     assert table["bc-dodge"].endswith("| 50% |")
