@@ -45,11 +45,11 @@ def seen(s: Scale) -> int:
     return SEEN if s.eval_episodes == Scale.eval_episodes else s.eval_episodes
 
 
-def split(out: Path, s: Scale) -> dict[str, dict]:
+def split(out: Path, s: Scale, arms: tuple[str, ...] = ARMS) -> dict[str, dict]:
     """'<arm> (seen)' and '<arm> (fresh)' -> the arm's episodes on scenes index < seen(s)
     and >= seen(s), pooled."""
     parts = {}
-    for arm in ARMS:
+    for arm in arms:
         eps = episodes_by_seed(out, arm).get(SEED, [])
         for part, keep in (("seen", lambda i: i < seen(s)), ("fresh", lambda i: i >= seen(s))):
             p = pool([[e for e in eps if keep(e["index"])]])

@@ -582,6 +582,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v21.md`](probe_v21.md): the shipped recipe with the steering labels",
+        "  weighed up (`--dodge-weight 8`) flies 60% held-out as BC (unweighted: 69%) and 52%",
+        "  after DAgger round 1 (77%) on seed 0; its crashes still under-steer (0.12-0.14",
+        "  sideways where the labels ask about 0.5).",
         "- [`probe_v20.md`](probe_v20.md): the shipped recipe with 3 action hypotheses",
         "  (`--modes 3`, relaxed winner-takes-all) flies 31% held-out as BC (one output:",
         "  69%) and 46% after DAgger round 1 (77%) on seed 0, most BC failures flying past",

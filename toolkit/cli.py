@@ -100,6 +100,7 @@ DIR_OUT = (
     "scratch",
     "dagger",
     "ensemble",
+    "steer",
     "eval",
     "report",
     "demo",
@@ -347,6 +348,11 @@ def build_parser() -> argparse.ArgumentParser:
     ens.add_argument("runs", type=Path, nargs="+", help="pretrain or dagger runs, or models/")
     ens.add_argument("--out", required=True, type=Path)
 
+    st = sub.add_parser("steer", help="a run whose commands steer G times as hard across the goal")
+    st.add_argument("run", type=Path, help="a pretrain or dagger run, or models/")
+    st.add_argument("--gain", required=True, type=float, help="the sideways part's factor")
+    st.add_argument("--out", required=True, type=Path)
+
     ev = sub.add_parser("eval", help="roll a policy out over a suite or a scene directory")
     ev.add_argument(
         "--policy", required=True, help="a run directory, 'expert' or 'straight' (obstacle-blind)"
@@ -586,6 +592,13 @@ def _ensemble(args) -> None:
     print(f"{out}: an ensemble of {len(args.runs)} runs (toolkit eval --policy {out})")
 
 
+def _steer(args) -> None:
+    from toolkit.agents.ensemble import make_steered
+
+    out = make_steered(args.run, args.gain, args.out)
+    print(f"{out}: {args.run} steering {args.gain:g}x (toolkit eval --policy {out})")
+
+
 def _eval(args) -> None:
     from toolkit.eval.runner import EvalConfig, evaluate
 
@@ -681,6 +694,7 @@ def main(argv: list[str] | None = None) -> int:
         "scratch": _scratch,
         "dagger": _dagger,
         "ensemble": _ensemble,
+        "steer": _steer,
         "eval": _eval,
         "report": _report,
         "bench": _bench,

@@ -97,3 +97,38 @@ def test_toolkit_ensemble_then_eval_through_the_cli(tmp_path, capsys):
     assert main([*argv, "--max-episode-steps", "5", "--no-videos", "--out", str(where)]) == 0
     results = json.loads((where / "results.json").read_text())
     assert len(results["episodes"]) == 5 and all(e["steps"] <= 5 for e in results["episodes"])
+
+
+def test_steer_scales_the_part_across_the_goal_only():
+    from toolkit.agents.policy import steer
+
+    to_goal = np.array([3.0, 4.0, 0.0])  # ahead is (0.6, 0.8, 0)
+    a = np.array([0.6, 0.8, 0.0]) * 0.5 + np.array([0.8, -0.6, 0.0]) * 0.2 + [0, 0, 0.1]
+    got = steer(a.astype(np.float32), to_goal, 2.0)
+    want = np.array([0.6, 0.8, 0.0]) * 0.5 + np.array([0.8, -0.6, 0.0]) * 0.4 + [0, 0, 0.2]
+    np.testing.assert_allclose(got, want, atol=1e-6)
+    assert got.dtype == np.float32
+    np.testing.assert_allclose(steer(a, to_goal, 1.0), a, atol=1e-7)
+    np.testing.assert_array_equal(steer(a, np.zeros(3), 2.0), a)  # at the goal: unchanged
+
+
+def test_a_steered_run_flies_its_member_steered(tmp_path, capsys):
+    from toolkit.agents.policy import SteeredPolicy, steer
+
+    run = _run(tmp_path / "m", seed=0)
+    assert main(["steer", str(run), "--gain", "1.5", "--out", str(tmp_path / "st")]) == 0
+    assert "steering 1.5x" in capsys.readouterr().out
+    steered, member = load_policy(tmp_path / "st"), load_policy(run)
+    assert isinstance(steered, SteeredPolicy) and steered.gain == 1.5
+    config = json.loads((tmp_path / "st" / "config.json").read_text())
+    assert config["kind"] == "steered" and config["sources"] == [str(run.resolve())]
+    for obs in _observations(4):
+        want = steer(member.act(obs), obs["state"][6:9], 1.5)
+        np.testing.assert_allclose(steered.act(obs), want, atol=1e-6)
+    with pytest.raises(ConfigError, match=r"--gain must be positive, got 0\.0"):
+        from toolkit.agents.ensemble import make_steered
+
+        make_steered(run, 0.0, tmp_path / "bad")
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main(["steer", str(tmp_path / "nope"), "--gain", "2", "--out", "x"]))
+    assert exc.value.code == 2 and "no such run directory" in capsys.readouterr().err

@@ -7,16 +7,20 @@ variance (probe v12: three DAgger chains from one policy flew 76% held-out as an
 ensemble, their best member alone 78%). DIR is a self-contained run: each member's
 weights, normaliser and config are copied under DIR/members/K, so `load_policy(DIR)` and
 `toolkit eval --policy DIR` take it as they take one actor.
+
+`toolkit steer RUN --gain G --out DIR` wraps one run the same way: its commands' part
+across the direction to the goal is scaled by G.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import shutil
 from pathlib import Path
 
 from toolkit.agents import checkpoint as ck
-from toolkit.agents.policy import ENSEMBLE, load_actor
+from toolkit.agents.policy import ENSEMBLE, STEERED, load_actor
 from toolkit.utils.errors import ConfigError
 
 MEMBER_FILES = ("actor.safetensors", ck.NORMALIZER, ck.CONFIG)
@@ -25,17 +29,31 @@ MEMBER_FILES = ("actor.safetensors", ck.NORMALIZER, ck.CONFIG)
 def make_ensemble(runs: list[str | Path], out: str | Path) -> Path:
     """Copy the member runs into `out` and write its config; every member must load and
     see the same kind of frames."""
-    out, runs = Path(out), [Path(r) for r in runs]
     if len(runs) < 2:
         raise ConfigError(f"an ensemble needs at least 2 runs, got {len(runs)}")
+    return write_members(runs, out, {"kind": ENSEMBLE}, "ensemble")
+
+
+def make_steered(run: str | Path, gain: float, out: str | Path) -> Path:
+    """`run` as a policy whose commands steer `gain` times as hard across the goal's
+    direction (`policy.SteeredPolicy`), self-contained in `out` as an ensemble is."""
+    if not (math.isfinite(gain) and gain > 0):
+        raise ConfigError(f"--gain must be positive, got {gain!r}")
+    return write_members([run], out, {"kind": STEERED, "gain": gain}, "steer")
+
+
+def write_members(runs: list[str | Path], out: str | Path, config: dict, what: str) -> Path:
+    """Copy actor runs under out/members/K and write `config` with their paths, their
+    sources and the kind of frames they all see (`what` names the command in errors)."""
+    out, runs = Path(out), [Path(r) for r in runs]
     images = set()
     for run in runs:
-        _, _, config = load_actor(run)  # a missing or broken run fails here, in one line
-        ck.require_kind(run, config, ck.ACTOR_RUNS, "ensemble")
-        images.add(ck.run_image(config))
+        _, _, run_config = load_actor(run)  # a missing or broken run fails here, in one line
+        ck.require_kind(run, run_config, ck.ACTOR_RUNS, what)
+        images.add(ck.run_image(run_config))
     if len(images) > 1:
-        raise ConfigError(f"ensemble members see different frames: {sorted(images)}")
-    config = {"kind": ENSEMBLE, "members": [], "sources": [str(r.resolve()) for r in runs]}
+        raise ConfigError(f"{what} members see different frames: {sorted(images)}")
+    config = {**config, "members": [], "sources": [str(r.resolve()) for r in runs]}
     if images != {ck.run_image({})}:
         config["image"] = images.pop()
     for k, run in enumerate(runs):

@@ -13,6 +13,7 @@ from toolkit.agents.networks import Actor
 from toolkit.datasets.memory import MinMaxNormalizer
 
 ENSEMBLE = "ensemble"  # the run kind of `toolkit ensemble`
+STEERED = "steered"  # the run kind of `toolkit steer`
 
 
 class Policy:
@@ -73,9 +74,40 @@ class EnsemblePolicy:
         return np.mean([m.act(obs) for m in self.members], axis=0).astype(np.float32)
 
 
-def load_policy(run: str | Path) -> Policy | EnsemblePolicy:
+def steer(action: np.ndarray, to_goal: np.ndarray, gain: float) -> np.ndarray:
+    """`action` with its part across the direction `to_goal` scaled by `gain` (its part
+    along it unchanged); the env then clips it to norm 1 as it clips any command."""
+    n = float(np.linalg.norm(to_goal))
+    if n == 0.0:
+        return action
+    ahead = np.asarray(to_goal, np.float64) / n
+    along = float(np.dot(action, ahead)) * ahead
+    return (along + gain * (action - along)).astype(np.float32)
+
+
+class SteeredPolicy:
+    """A policy whose commands steer `gain` times as hard across the goal's direction
+    (`toolkit steer`): probe v20 found the shipped policy's crashes turn to the expert's
+    side, too little."""
+
+    def __init__(self, inner, gain: float) -> None:
+        self.inner, self.gain = inner, gain
+
+    def reset(self, scene=None) -> None:
+        self.inner.reset(scene)
+
+    def act(self, obs: dict) -> np.ndarray:
+        return steer(self.inner.act(obs), np.asarray(obs["state"])[6:9], self.gain)
+
+
+def load_policy(run: str | Path) -> Policy | EnsemblePolicy | SteeredPolicy:
     run = Path(run)
     config = read_config(run)
+    if config.get("kind") == STEERED:
+        gain, members = config.get("gain"), config.get("members")
+        if not isinstance(gain, int | float) or not isinstance(members, list) or len(members) != 1:
+            raise CheckpointError(f"{run}/config.json: a steered run needs a gain and 1 member")
+        return SteeredPolicy(load_policy(run / members[0]), float(gain))
     if config.get("kind") == ENSEMBLE:
         members = config.get("members")
         if not isinstance(members, list) or len(members) < 2:
