@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from toolkit.agents.checkpoint import save_module, save_normalizer
+from toolkit.agents.checkpoint import CheckpointError, save_module, save_normalizer
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.ensemble import make_ensemble
 from toolkit.agents.networks import Actor
@@ -132,3 +132,7 @@ def test_a_steered_run_flies_its_member_steered(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         raise SystemExit(main(["steer", str(tmp_path / "nope"), "--gain", "2", "--out", "x"]))
     assert exc.value.code == 2 and "no such run directory" in capsys.readouterr().err
+    del config["gain"]
+    (tmp_path / "st" / "config.json").write_text(json.dumps(config))
+    with pytest.raises(CheckpointError, match="a steered run needs a gain and 1 member"):
+        load_policy(tmp_path / "st")
