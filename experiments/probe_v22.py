@@ -24,10 +24,20 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
-from experiments import probe_v19
+from experiments import probe_v12, probe_v18, probe_v19
 from experiments.probe_v7 import SEED
 from experiments.probes import probe_main
-from experiments.results import heldout_mean, pooled_table, read_json, write_probe_docs
+from experiments.results import (
+    episodes_by_seed,
+    exit_faces,
+    goal_misses,
+    heldout_mean,
+    left_bounds_line,
+    pool,
+    pooled_table,
+    read_json,
+    write_probe_docs,
+)
 from experiments.study import ROOT, SHIPPED, SUITES, Scale, evaluate, toolkit
 
 GAINS = (1.5, 2.0)
@@ -70,6 +80,13 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         table = {n: parts[n] for n in names if n in parts}
         if table:
             lines += pooled_table(table) + [""]
+    flown = [a for a in arms if episodes_by_seed(out, a)]
+    if flown:
+        lines += ["Failed flights that crashed out of the flight volume rather than into an "
+                  "obstacle, all rows and scenes pooled, and the bounds they crossed:", ""]
+        lines += [f"- {a}: {left_bounds_line(pool(list(episodes_by_seed(out, a).values())))}"
+                  f"{probe_v12.faces(exit_faces(out, a))}" for a in flown]  # fmt: skip
+        lines += probe_v18.miss_lines({a: goal_misses(out, a) for a in flown}) + [""]
     held = {k: heldout_mean(p["rows"]) for k, p in parts.items()}
     verdicts = {a: verdict(a, parts, held) for a in arms}
     lines += ["Decided before the results: a gain replaces the shipped policy only if on the "

@@ -47,6 +47,8 @@ def test_the_probe_tables_seen_and_fresh_beside_probe_v19_and_applies_the_rule(t
         "policy: 75% and 75%): it does not pass" in text
     )
     assert "- steered-2: seen 50% held-out and 50% moved-start, fresh 50%" in text
+    assert "crashed out of the flight volume rather than into an obstacle, all rows and" in text
+    assert "- steered-2: 0 of 210 (walls 0)" in text  # 30 failures on each of 7 rows
     data = json.loads((docs / "probe_v22.json").read_text())
     assert data["gains"] == [1.5, 2.0] and set(data["arms"]) == {
         f"steered-{g} ({p})" for g in ("1.5", "2") for p in ("seen", "fresh")}  # fmt: skip
