@@ -82,8 +82,11 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             lines += pooled_table(table) + [""]
     flown = [a for a in arms if episodes_by_seed(out, a)]
     if flown:
-        lines += ["Failed flights that crashed out of the flight volume rather than into an "
-                  "obstacle, all rows and scenes pooled, and the bounds they crossed:", ""]
+        lines += [
+            "Failed flights that crashed out of the flight volume rather than into an "
+            "obstacle, all rows and scenes pooled, and the bounds they crossed:",
+            "",
+        ]
         lines += [f"- {a}: {left_bounds_line(pool(list(episodes_by_seed(out, a).values())))}"
                   f"{probe_v12.faces(exit_faces(out, a))}" for a in flown]  # fmt: skip
         lines += probe_v18.miss_lines({a: goal_misses(out, a) for a in flown}) + [""]
