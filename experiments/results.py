@@ -582,6 +582,9 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v22.md`](probe_v22.md): the shipped policy steering 1.5 or 2 times as",
+        "  hard across the goal (`toolkit steer`) flies 7% and 1% held-out (77% unsteered), its",
+        "  flights overshooting the line to the goal and leaving the volume.",
         "- [`probe_v21.md`](probe_v21.md): the shipped recipe with the steering labels",
         "  weighed up (`--dodge-weight 8`) flies 60% held-out as BC (unweighted: 69%) and 52%",
         "  after DAgger round 1 (77%) on seed 0; its crashes still under-steer (0.12-0.14",
