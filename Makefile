@@ -111,7 +111,7 @@ probe-v19: $(STAMP)
 probe-v20: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v20
 
-# Probe v21 (out/probe-v21, about 45 min per seed; resumes): probe v10's BC and the shipped
+# Probe v21 (out/probe-v21, about 50 min per seed; resumes): probe v10's BC and the shipped
 # policy's DAgger round 1 with --dodge-weight 8 (steering labels weighed up), BC seeds 0
 # and 1. docs/probe_v21.md.
 probe-v21: $(STAMP)

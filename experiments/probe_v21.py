@@ -25,7 +25,7 @@ see whether the crashes still under-steer. Decided before the results (and k = 8
 demos' label spread alone): the weights count as better only if their round 1 beats the
 unweighted round 1 on every seed that ran. Each seed is evaluated before the next trains.
 
-    python -m experiments.probe_v21   # about 45 min per seed on 2 cores; it resumes
+    python -m experiments.probe_v21   # about 50 min per seed on 2 cores; it resumes
 """
 
 from __future__ import annotations
