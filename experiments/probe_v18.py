@@ -68,9 +68,8 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     )  # fmt: skip
     loss_lines, loss = recipe_losses(out, docs, BC_ARM, "MSE", "with the GRU")
     lines += loss_lines
-    tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms, BC_SEEDS)
-    misses = {a: goal_misses(out, a) for a in (BC_ARM, dagger_arm(s))}
-    lines += tail[:-2] + miss_lines(misses) + tail[-2:]  # before the compute line
+    tail, minutes, misses = recipe_tail(out, docs, DAGGER, arms, (BC_ARM, dagger_arm(s)))
+    lines += tail
     data = {"arms": arms, "losses": {BC_ARM: loss},
             "heldout_by_seed": {a: x for a, x in held.items() if x},
             "far_end_misses": {a: m.round(3).tolist() for a, m in misses.items()},
@@ -137,6 +136,17 @@ def recipe_losses(
         lines.append(f"- {probe_v10.WIDE_ARM}, {reference} (seed 0): last {old['val_loss']:.4f} "
                      f"at step {old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
     return lines + loss_lines, loss
+
+
+def recipe_tail(
+    out: Path, docs: Path, dagger: str, arms: dict, pair: tuple[str, str]
+) -> tuple[list[str], float, dict[str, np.ndarray]]:
+    """The closing lines of a one-change recipe probe: the round's learner flights and the
+    exits (`probe_v13.chain_lines`), then where the `pair` (BC arm, DAgger arm)'s far-end
+    exits missed the goal, before the compute line. Returns (lines, minutes, misses)."""
+    tail, minutes = probe_v13.chain_lines(out, docs, dagger, arms, BC_SEEDS)
+    misses = {a: goal_misses(out, a) for a in pair}
+    return tail[:-2] + miss_lines(misses) + tail[-2:], minutes, misses
 
 
 def miss_lines(misses: dict[str, np.ndarray]) -> list[str]:

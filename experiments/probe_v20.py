@@ -41,7 +41,6 @@ from experiments.results import (
     crash_approaches,
     crash_labels,
     episodes_by_seed,
-    goal_misses,
     write_probe_docs,
 )
 from experiments.study import ROOT, SHIPPED, SUITES, Scale, dagger_rounds, evaluate
@@ -107,17 +106,11 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         out, docs, s, "Probe v20: the shipped recipe with action hypotheses", "probe_v20",
         (BC_ARM, dagger_arm(s)), change, ("one output", "the same recipe with one output"),
     )  # fmt: skip
-    crash_arms = [a + LABELLED for a in ("shipped", BC_ARM, dagger_arm(s))]
-    crashes = {a: crash_approaches(out, a, CRASH_ROW) for a in crash_arms}
-    labels = {a: crash_labels(out, a, CRASH_ROW) for a in crash_arms}
-    lines += crash_lines(crashes, labels)
-    label_mse = {a: row_label_mse(out, a, CRASH_ROW) for a in crash_arms}
-    found = [f"{a} {x:.3f}" for a, x in label_mse.items() if x is not None]
-    if found:
-        lines += ["", f"The MSE of the flown commands to the expert's labels over every state "
-                  f"the arm visited on {CRASH_ROW} (DAgger's on-policy error; the demo "
-                  "validation loss below is the same on the expert's own states): "
-                  + ", ".join(found)]  # fmt: skip
+    crash_text, crash_data = labelled_crashes(
+        out, ("shipped", BC_ARM, dagger_arm(s)), "DAgger's on-policy error; the demo "
+        "validation loss below is the same on the expert's own states",
+    )  # fmt: skip
+    lines += crash_text
     shipped_lines, shipped = shipped_rows(out)
     lines += shipped_lines
     loss_lines, loss = probe_v18.recipe_losses(
@@ -126,18 +119,33 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     lines += loss_lines
     lines.append("- the training loss of the hypotheses is their relaxed winner-takes-all "
                  "error plus 0.1 x the scores' cross-entropy, not an MSE")  # fmt: skip
-    tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms, BC_SEEDS)
-    misses = {a: goal_misses(out, a) for a in (BC_ARM, dagger_arm(s))}
-    lines += tail[:-2] + probe_v18.miss_lines(misses) + tail[-2:]  # before the compute line
+    tail, minutes, misses = probe_v18.recipe_tail(out, docs, DAGGER, arms, (BC_ARM, dagger_arm(s)))
+    lines += tail
     data = {"arms": arms, "losses": {BC_ARM: loss},
             "heldout_by_seed": {a: x for a, x in held.items() if x},
-            "crash_approaches": {a: c.round(2).tolist() for a, c in crashes.items()},
-            "crash_labels": {a: c.round(3).tolist() for a, c in labels.items()},
-            "label_mse": label_mse,
+            **crash_data,
             "shipped_rows": shipped,
             "far_end_misses": {a: m.round(3).tolist() for a, m in misses.items()},
             "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v20", lines, data)
+
+
+def labelled_crashes(out: Path, arms: tuple[str, ...], note: str) -> tuple[list[str], dict]:
+    """The crash lines and on-policy label error of the arms' labelled evaluations on
+    CRASH_ROW (`note` glosses the error's line). Returns (lines, data for the JSON)."""
+    crash_arms = [a + LABELLED for a in arms]
+    crashes = {a: crash_approaches(out, a, CRASH_ROW) for a in crash_arms}
+    labels = {a: crash_labels(out, a, CRASH_ROW) for a in crash_arms}
+    lines = crash_lines(crashes, labels)
+    label_mse = {a: row_label_mse(out, a, CRASH_ROW) for a in crash_arms}
+    found = [f"{a} {x:.3f}" for a, x in label_mse.items() if x is not None]
+    if found:
+        lines += ["", "The MSE of the flown commands to the expert's labels over every state "
+                  f"the arm visited on {CRASH_ROW} ({note}): " + ", ".join(found)]  # fmt: skip
+    data = {"crash_approaches": {a: c.round(2).tolist() for a, c in crashes.items()},
+            "crash_labels": {a: c.round(3).tolist() for a, c in labels.items()},
+            "label_mse": label_mse}  # fmt: skip
+    return lines, data
 
 
 def row_label_mse(out: Path, arm: str, row: str) -> float | None:

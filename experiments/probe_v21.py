@@ -36,9 +36,9 @@ from pathlib import Path
 from experiments import probe_v10, probe_v12, probe_v13, probe_v18
 from experiments.probe_v7 import SEED
 from experiments.probe_v10 import wide_steps
-from experiments.probe_v20 import LABELLED, crash_lines, label_scale, row_label_mse
+from experiments.probe_v20 import LABELLED, label_scale, labelled_crashes
 from experiments.probes import probe_main
-from experiments.results import crash_approaches, crash_labels, goal_misses, write_probe_docs
+from experiments.results import write_probe_docs
 from experiments.study import ROOT, SHIPPED, SUITES, Scale, dagger_rounds, evaluate
 from experiments.study import pretrain as run_pretrain
 
@@ -46,7 +46,6 @@ DODGE = 8.0
 BC_ARM = "bc-dodge"
 DAGGER = "dagger-dodge"
 BC_SEEDS = probe_v10.WIDE_SEEDS
-CRASH_ROW = "train/columns"
 
 
 def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = BC_SEEDS) -> None:
@@ -86,28 +85,18 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         out, docs, s, "Probe v21: the shipped recipe with the steering labels weighed up",
         "probe_v21", (BC_ARM, dagger_arm(s)), change, ("unweighted", "the unweighted recipe"),
     )  # fmt: skip
-    crash_arms = [a + LABELLED for a in ("shipped", BC_ARM, dagger_arm(s))]
-    crashes = {a: crash_approaches(out, a, CRASH_ROW) for a in crash_arms}
-    labels = {a: crash_labels(out, a, CRASH_ROW) for a in crash_arms}
-    lines += crash_lines(crashes, labels)
-    label_mse = {a: row_label_mse(out, a, CRASH_ROW) for a in crash_arms}
-    found = [f"{a} {x:.3f}" for a, x in label_mse.items() if x is not None]
-    if found:
-        lines += ["", f"The MSE of the flown commands to the expert's labels over every state "
-                  f"the arm visited on {CRASH_ROW} (unweighted): " + ", ".join(found)]  # fmt: skip
+    crash_text, crash_data = labelled_crashes(out, ("shipped", BC_ARM, dagger_arm(s)), "unweighted")
+    lines += crash_text
     loss_lines, loss = probe_v18.recipe_losses(
         out, docs, BC_ARM, "unweighted MSE of the action", "unweighted"
     )
     lines += loss_lines
     lines.append("- the training loss is the weighted MSE, so it is not comparable")
-    tail, minutes = probe_v13.chain_lines(out, docs, DAGGER, arms, BC_SEEDS)
-    misses = {a: goal_misses(out, a) for a in (BC_ARM, dagger_arm(s))}
-    lines += tail[:-2] + probe_v18.miss_lines(misses) + tail[-2:]  # before the compute line
+    tail, minutes, misses = probe_v18.recipe_tail(out, docs, DAGGER, arms, (BC_ARM, dagger_arm(s)))
+    lines += tail
     data = {"arms": arms, "dodge_weight": DODGE, "losses": {BC_ARM: loss},
             "heldout_by_seed": {a: x for a, x in held.items() if x},
-            "crash_approaches": {a: c.round(2).tolist() for a, c in crashes.items()},
-            "crash_labels": {a: c.round(3).tolist() for a, c in labels.items()},
-            "label_mse": label_mse,
+            **crash_data,
             "far_end_misses": {a: m.round(3).tolist() for a, m in misses.items()},
             "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v21", lines, data)

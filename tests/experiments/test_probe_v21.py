@@ -83,7 +83,7 @@ def test_the_probe_writes_its_table_seeds_losses_crashes_and_references(tmp_path
         "30 degrees" in text
     )
     assert "sideways (units of top speed) where the expert's labels said " in text
-    assert f"visited on {probe_v21.CRASH_ROW} (unweighted): dagger-dodge-it2-labelled 0.030" in text
+    assert "visited on train/columns (unweighted): dagger-dodge-it2-labelled 0.030" in text
     data = json.loads((docs / "probe_v21.json").read_text())
     assert data["dodge_weight"] == 8.0
     assert data["heldout_by_seed"] == {"bc-dodge": {"0": 0.5}, "dagger-dodge-it2": {"0": 1.0}}
