@@ -41,7 +41,7 @@ from experiments.results import (
 from experiments.study import ROOT, SHIPPED, SUITES, Scale, evaluate, toolkit
 
 GAINS = (1.5, 2.0)
-SHIP_HELDOUT, SHIP_MOVED = 0.82, 0.90  # the ship rule (docs/results.md)
+SHIP_HELDOUT, SHIP_MOVED = 0.82, 0.90  # the ship rule every probe since v16 applied
 
 
 def arm(gain: float) -> str:
