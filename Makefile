@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -121,6 +121,12 @@ probe-v21: $(STAMP)
 # toolkit steer at gains 1.5 and 2, on probe v19's 60 scenes per row. docs/probe_v22.md.
 probe-v22: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v22
+
+# Probe v23 (out/probe-v23, about 50 min per seed; resumes): probe v10's BC and the shipped
+# policy's DAgger round 1 on labels from the 0.5 m expert (demos collected again, relabels
+# at 0.5 m), BC seeds 0 and 1. docs/probe_v23.md.
+probe-v23: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v23
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

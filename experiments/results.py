@@ -582,6 +582,9 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v23.md`](probe_v23.md): the shipped recipe on labels from the 0.5 m",
+        "  expert flies 76% held-out after DAgger round 1 on seed 0 (0.35 m: 77%), train",
+        "  75% (60%) but moved-start 85% (100%); its crashes still under-steer.",
         "- [`probe_v22.md`](probe_v22.md): the shipped policy steering 1.5 or 2 times as",
         "  hard across the goal (`toolkit steer`) flies 7% and 1% held-out (77% unsteered), its",
         "  flights overshooting the line to the goal and leaving the volume.",

@@ -19,9 +19,10 @@ def _losses(run, val_by_step, samples_per_s=640.0):
     (run / "config.json").write_text(json.dumps({"bc": {"batch_size": 64, "eval_every": 100}}))
 
 
-def run_recorded(probe, tmp_path, monkeypatch, families=("columns", "cylinders")):
+def run_recorded(probe, tmp_path, monkeypatch, families=("columns", "cylinders"), margin="0.35"):
     """Run `probe.run_probe` with its `toolkit` calls and evaluations recorded; check that
-    it collects probe v10's wide demos of `families`. Returns (out, calls, evals)."""
+    it collects the wide demos of `families` (probe v10's at the 0.35 m `margin`). Returns
+    (out, calls, evals)."""
     calls, evals = [], []
     for module in (study, probe):
         if hasattr(module, "toolkit"):
@@ -34,7 +35,7 @@ def run_recorded(probe, tmp_path, monkeypatch, families=("columns", "cylinders")
     collects = [c for c in calls if c[0] == "collect"]
     assert [_flag(c, "--family") for c in collects] == list(families)
     assert {_flag(c, "--seed") for c in collects} == {"0"}
-    assert {_flag(c, "--expert-margin") for c in collects} == {"0.35"}  # probe v10's wide demos
+    assert {_flag(c, "--expert-margin") for c in collects} == {margin}
     return out, calls, evals
 
 
