@@ -20,6 +20,7 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
+from toolkit.agents.networks import fold_conv_biases
 from toolkit.datasets.normalize import MinMaxNormalizer
 from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.utils.jsonio import read_json
@@ -50,8 +51,8 @@ def _read_tensors(path: Path, what: str) -> dict[str, torch.Tensor]:
 
 def load_module(module: torch.nn.Module, path: Path) -> None:
     """Load weights exactly; wrong names or shapes are one-line errors."""
-    state = _read_tensors(path, "weights")
     own = module.state_dict()
+    state = fold_conv_biases(_read_tensors(path, "weights"), own)
     missing = sorted(set(own) - set(state))
     unexpected = sorted(set(state) - set(own))
     if missing or unexpected:
@@ -166,7 +167,13 @@ class TrainingState:
             return None
         tensors, meta = saved
         for name, m in {**self.modules, **self.buffers}.items():
-            m.load_state_dict(_prefixed(tensors, name))
+            try:
+                m.load_state_dict(_prefixed(tensors, name))
+            except RuntimeError:  # saved by another version of the network
+                raise CheckpointError(
+                    f"{run / CHECKPOINT}: {name} does not fit this network; remove the "
+                    "checkpoint to start over"
+                ) from None
         for name, opt in self.optimizers.items():
             restore_optimizer(opt, tensors, meta["optimizers"][name], name)
         for name, rng in self.rngs.items():
