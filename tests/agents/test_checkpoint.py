@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 import torch
 
 from toolkit.agents import checkpoint as ck
@@ -53,3 +54,11 @@ def test_a_fresh_run_restores_nothing_and_drops_stale_metrics(tmp_path):
     net, opt, rng, _ = _state(0)
     assert ck.TrainingState({"net": net}, {"opt": opt}, {"rng": rng}).restore(tmp_path) is None
     assert not (tmp_path / ck.METRICS).exists()
+
+
+def test_restore_into_another_network_is_a_one_line_error(tmp_path):
+    net, opt, rng, _ = _state(0)
+    ck.TrainingState({"net": net}, {"opt": opt}, {"rng": rng}).save(tmp_path, 1)
+    other = torch.nn.Linear(3, 4)  # as a network of another version would differ
+    with pytest.raises(ck.CheckpointError, match="net does not fit this network"):
+        ck.TrainingState({"net": other}).restore(tmp_path)
