@@ -582,6 +582,9 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v24.md`](probe_v24.md): the shipped recipe on a bias-free, channels-last",
+        "  frame encoder (since reverted) flies 66% held-out after DAgger round 1 on seed 0",
+        "  (the shipped policy: 77%), below the 69% bar set before the run.",
         "- [`probe_v23.md`](probe_v23.md): the shipped recipe on labels from the 0.5 m",
         "  expert flies 76% held-out after DAgger round 1 on seed 0 (0.35 m: 77%), train",
         "  75% (60%) but moved-start 85% (100%); its crashes still under-steer.",

@@ -1,12 +1,9 @@
-import copy
 import math
 from dataclasses import replace
 
 import pytest
 import torch
-from safetensors.torch import save_file
 
-from toolkit.agents.checkpoint import load_module
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.networks import Actor, Critic
 
@@ -101,39 +98,3 @@ def test_hypotheses_config_and_one_mode_unchanged():
     assert actions.shape == (3, 1, 3) and scores.shape == (3, 1)
     torch.testing.assert_close(actor(img, state), actions[:, 0])
     assert Actor(replace(SMALL, modes=3)).head[-1].out_features == 3 * (3 + 1)
-
-
-def test_conv_layers_feed_batchnorm_without_bias_in_channels_last():
-    conv = Actor(SMALL).trunk.encoder.conv
-    convs = [m for m in conv if isinstance(m, torch.nn.Conv2d)]
-    assert len(convs) == len(SMALL.channels) and all(m.bias is None for m in convs)
-    assert convs[1].weight.is_contiguous(memory_format=torch.channels_last)
-
-
-def test_checkpoints_with_conv_biases_load_to_the_same_outputs(tmp_path):
-    """Networks saved before the conv biases were dropped load with each bias folded into
-    the next BatchNorm's running mean: the same features and actions in eval mode."""
-    torch.manual_seed(0)
-    new = Actor(SMALL)
-    old = copy.deepcopy(new)  # the same network with biased convs, as saved before
-    for i, m in enumerate(old.trunk.encoder.conv):
-        if isinstance(m, torch.nn.Conv2d):
-            biased = torch.nn.Conv2d(
-                m.in_channels, m.out_channels, m.kernel_size, m.stride, m.padding
-            )
-            biased.weight.data.copy_(m.weight)
-            torch.nn.init.uniform_(biased.bias, -0.5, 0.5)
-            old.trunk.encoder.conv[i] = biased
-        elif isinstance(m, torch.nn.BatchNorm2d):
-            m.running_mean.uniform_(-1, 1)
-            m.running_var.uniform_(0.5, 2)
-    img, state = _inputs()
-    old.train()(img, state)  # move the running statistics as training does
-    save_file({k: v.contiguous() for k, v in old.state_dict().items()}, str(tmp_path / "w.st"))
-    load_module(new, tmp_path / "w.st")
-    old.eval(), new.eval()
-    torch.testing.assert_close(new.trunk(img), old.trunk(img), rtol=0, atol=1e-5)
-    torch.testing.assert_close(new(img, state), old(img, state), rtol=0, atol=1e-7)
-    dropped = Actor(SMALL)  # the biases dropped rather than folded: other features
-    dropped.load_state_dict(old.state_dict(), strict=False)
-    assert (dropped.eval().trunk(img) - old.trunk(img)).abs().max() > 1e-2

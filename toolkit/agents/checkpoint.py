@@ -20,7 +20,6 @@ import torch
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
-from toolkit.agents.networks import fold_conv_biases
 from toolkit.datasets.normalize import MinMaxNormalizer
 from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.utils.jsonio import read_json
@@ -51,8 +50,8 @@ def _read_tensors(path: Path, what: str) -> dict[str, torch.Tensor]:
 
 def load_module(module: torch.nn.Module, path: Path) -> None:
     """Load weights exactly; wrong names or shapes are one-line errors."""
+    state = _read_tensors(path, "weights")
     own = module.state_dict()
-    state = fold_conv_biases(_read_tensors(path, "weights"), own)
     missing = sorted(set(own) - set(state))
     unexpected = sorted(set(state) - set(own))
     if missing or unexpected:

@@ -5,7 +5,6 @@ everywhere, U[-3e-4, 3e-4] for the final layers."""
 from __future__ import annotations
 
 import math
-import re
 
 import torch
 from torch import nn
@@ -19,8 +18,7 @@ def fan_in_uniform_(module: nn.Module) -> None:
             fan_in = m.weight[0].numel()
             bound = 1.0 / math.sqrt(fan_in)
             nn.init.uniform_(m.weight, -bound, bound)
-            if m.bias is not None:
-                nn.init.uniform_(m.bias, -bound, bound)
+            nn.init.uniform_(m.bias, -bound, bound)
         elif isinstance(m, nn.GRU):
             bound = 1.0 / math.sqrt(m.input_size)
             for name, p in m.named_parameters():
@@ -35,33 +33,12 @@ def final_uniform_(layer: nn.Linear, bound: float) -> None:
 
 
 def _conv_stack(in_ch: int, channels: tuple[int, ...]) -> nn.Sequential:
-    # No conv bias: the BatchNorm after it cancels one, and Adam would random-walk it on
-    # rounding noise (`fold_conv_biases` upgrades older checkpoints that have them).
     layers, c = [], in_ch
     for i, out in enumerate(channels):
         k = 5 if i == 0 else 3
-        conv = nn.Conv2d(c, out, k, stride=2, padding=k // 2, bias=False)
-        layers += [conv, nn.BatchNorm2d(out), nn.ELU()]
+        layers += [nn.Conv2d(c, out, k, stride=2, padding=k // 2), nn.BatchNorm2d(out), nn.ELU()]
         c = out
-    # oneDNN's channels-last kernels train these convolutions 1.3-1.8x faster on 2-core
-    # CPUs, to within rounding (`agents/bc_channels_last` in `toolkit bench`).
-    return nn.Sequential(*layers).to(memory_format=torch.channels_last)
-
-
-_CONV_BIAS = re.compile(r"(.*\.conv)\.(\d+)\.bias")
-
-
-def fold_conv_biases(state: dict[str, torch.Tensor], own: dict) -> dict[str, torch.Tensor]:
-    """`state` with the conv biases of networks saved before they were dropped folded into
-    the next BatchNorm's running mean, which gives the same outputs in eval mode (training
-    mode cancels a bias before BatchNorm anyway)."""
-    state = dict(state)
-    for key in [k for k in state if k not in own]:
-        m = _CONV_BIAS.fullmatch(key)
-        mean = m and f"{m[1]}.{int(m[2]) + 1}.running_mean"
-        if mean in own and mean in state:
-            state[mean] = state[mean] - state.pop(key)
-    return state
+    return nn.Sequential(*layers)
 
 
 def _conv_out(cfg: NetworkConfig) -> int:

@@ -121,31 +121,29 @@ def run(quick: bool = False) -> list[dict]:
             opt.step()
             return len(targets)
 
-        # -- The same per-sample step with the convolutions in PyTorch's default layout
-        # rather than channels-last: what the layout alone buys.
-        plain = copy.deepcopy(actor)
-        plain.trunk.encoder.conv.to(memory_format=torch.contiguous_format)
-        plain_opt = torch.optim.Adam(plain.parameters(), lr=1e-4)
+        # -- The same per-sample step on a copy with channels-last convolutions: what that
+        # layout would buy (not the default: probe v24's recipe run with it, and without
+        # conv biases, missed its bar).
+        lean = copy.deepcopy(actor)
+        lean.trunk.encoder.conv.to(memory_format=torch.channels_last)
+        lean_opt = torch.optim.Adam(lean.parameters(), lr=1e-4)
 
-        def plain_bc():
-            loss = bc_loss(plain, sampler.sample(bc_batch), norm)
-            plain_opt.zero_grad(set_to_none=True)
+        def lean_bc():
+            loss = bc_loss(lean, sampler.sample(bc_batch), norm)
+            lean_opt.zero_grad(set_to_none=True)
             loss.backward()
-            plain_opt.step()
+            lean_opt.step()
             return bc_batch
 
-        fast_rates, slow_rates, plain_rates = [], [], []
+        fast_rates, slow_rates, lean_rates = [], [], []
         for _ in range(repeats):  # interleaved, so machine noise hits all alike
             fast_rates.append(_counted_rate(fast_bc, seconds))
             slow_rates.append(_counted_rate(lambda: (our_bc(), bc_batch)[1], seconds))
-            plain_rates.append(_counted_rate(plain_bc, seconds))
+            lean_rates.append(_counted_rate(lean_bc, seconds))
         fast_over_slow = statistics.median(
             f / s for f, s in zip(fast_rates, slow_rates, strict=True)
         )
-        layout_gain = statistics.median(s / p for s, p in zip(slow_rates, plain_rates, strict=True))
-        fast_over_plain = statistics.median(
-            f / p for f, p in zip(fast_rates, plain_rates, strict=True)
-        )
+        layout_gain = statistics.median(c / s for c, s in zip(lean_rates, slow_rates, strict=True))
 
         # -- DDPG on cached features at B=256.
         cfg = DDPGConfig()
@@ -215,11 +213,6 @@ def run(quick: bool = False) -> list[dict]:
             "target": 4.0,
         },
         {"name": "agents/bc_channels_last", "value": layout_gain, "unit": "ratio"},
-        {
-            "name": "agents/bc_fast_vs_default_layout_per_sample",
-            "value": fast_over_plain,
-            "unit": "ratio",
-        },
         {"name": "agents/ddpg_bare_b256", "value": ddpg_bare, "unit": "samples/s"},
         {"name": "agents/ddpg_b256", "value": ddpg_ours, "unit": "samples/s"},
         {
