@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -127,6 +127,12 @@ probe-v22: $(STAMP)
 # at 0.5 m), BC seeds 0 and 1. docs/probe_v23.md.
 probe-v23: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v23
+
+# Probe v25 (out/probe-v25, about 35 min; resumes): the shipped recipe (probe v10's BC, then
+# the shipped policy's DAgger round 1), flags unchanged, trained with channels-last conv
+# weights, BC seed 0. docs/probe_v25.md.
+probe-v25: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v25
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

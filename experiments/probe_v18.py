@@ -42,22 +42,36 @@ BC_SEEDS = probe_v10.WIDE_SEEDS  # probe v10 and v11 ran these; BC and its round
 
 
 def run_probe(out: Path, s: Scale, workers: int) -> None:
+    run_recipe(out, s, workers, BC_ARM, DAGGER, BC_SEEDS, "--no-gru")
+
+
+def run_recipe(
+    out: Path,
+    s: Scale,
+    workers: int,
+    bc_arm: str,
+    dagger: str,
+    seeds: tuple[int, ...],
+    *flags: str,
+) -> None:
+    """The shipped recipe on probe v10's wide demos with BC's extra `flags`: each seed's BC
+    and its DAgger round 1, the round evaluated before the next seed trains, the BCs last."""
     w = ["--workers", str(workers)]
     demos = probe_v13.wide_demos(out, s, w)
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
     recipe = replace(s, bc_steps=wide_steps(s), bc_schedule="cosine")
     c = probe_v12.chain_scale(s, (probe_v13.round_one(s),))
     bcs = {}
-    for seed in BC_SEEDS:
-        bcs[seed] = run_pretrain(out, out / f"{BC_ARM}-s{seed}", demos, recipe, seed, "--no-gru")
-        run = dagger_rounds(out, bcs[seed], demos, c, seed, w, name=DAGGER)
-        evaluate(out, dagger_arm(s), seed, str(run), SUITES, s, workers)
+    for seed in seeds:
+        bcs[seed] = run_pretrain(out, out / f"{bc_arm}-s{seed}", demos, recipe, seed, *flags)
+        run = dagger_rounds(out, bcs[seed], demos, c, seed, w, name=dagger)
+        evaluate(out, dagger_arm(s, dagger), seed, str(run), SUITES, s, workers)
     for seed, bc in bcs.items():
-        evaluate(out, BC_ARM, seed, str(bc), SUITES, s, workers)
+        evaluate(out, bc_arm, seed, str(bc), SUITES, s, workers)
 
 
-def dagger_arm(s: Scale) -> str:
-    return f"{DAGGER}-it{s.rounds[0].iterations}"
+def dagger_arm(s: Scale, dagger: str = DAGGER) -> str:
+    return f"{dagger}-it{s.rounds[0].iterations}"
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
@@ -70,10 +84,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     lines += loss_lines
     tail, minutes, misses = recipe_tail(out, docs, DAGGER, arms, (BC_ARM, dagger_arm(s)))
     lines += tail
-    data = {"arms": arms, "losses": {BC_ARM: loss},
-            "heldout_by_seed": {a: x for a, x in held.items() if x},
-            "far_end_misses": {a: m.round(3).tolist() for a, m in misses.items()},
-            "minutes": minutes}  # fmt: skip
+    data = recipe_data(arms, BC_ARM, loss, held, misses, minutes)
     return write_probe_docs(docs, "probe_v18", lines, data)
 
 
@@ -136,6 +147,16 @@ def recipe_losses(
         lines.append(f"- {probe_v10.WIDE_ARM}, {reference} (seed 0): last {old['val_loss']:.4f} "
                      f"at step {old['step']} (training loss {old['train_loss']:.4f})")  # fmt: skip
     return lines + loss_lines, loss
+
+
+def recipe_data(
+    arms: dict, bc: str, loss: dict, held: dict, misses: dict, minutes: float, **extra
+) -> dict:
+    """The results file of a one-change recipe probe; `extra` holds the probe's own keys."""
+    return {"arms": arms, "losses": {bc: loss},
+            "heldout_by_seed": {a: x for a, x in held.items() if x}, **extra,
+            "far_end_misses": {a: m.round(3).tolist() for a, m in misses.items()},
+            "minutes": minutes}  # fmt: skip
 
 
 def recipe_tail(

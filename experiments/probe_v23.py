@@ -93,11 +93,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     lines += loss_lines
     tail, minutes, misses = probe_v18.recipe_tail(out, docs, DAGGER, arms, (BC_ARM, dagger_arm(s)))
     lines += tail
-    data = {"arms": arms, "expert_margin": MARGIN, "losses": {BC_ARM: loss},
-            "heldout_by_seed": {a: x for a, x in held.items() if x},
-            **crash_data,
-            "far_end_misses": {a: m.round(3).tolist() for a, m in misses.items()},
-            "minutes": minutes}  # fmt: skip
+    data = probe_v18.recipe_data(
+        arms, BC_ARM, loss, held, misses, minutes, expert_margin=MARGIN, **crash_data
+    )
     return write_probe_docs(docs, "probe_v23", lines, data)
 
 

@@ -1,11 +1,13 @@
+import copy
 import math
 from dataclasses import replace
 
 import pytest
 import torch
 
+from toolkit.agents.checkpoint import load_module, save_module
 from toolkit.agents.configuration import NetworkConfig
-from toolkit.agents.networks import Actor, Critic
+from toolkit.agents.networks import Actor, Critic, training_layout
 
 SMALL = NetworkConfig(channels=(4, 8, 8, 8), feature_dim=32, gru_hidden=32, hidden=(32, 16))
 
@@ -98,3 +100,27 @@ def test_hypotheses_config_and_one_mode_unchanged():
     assert actions.shape == (3, 1, 3) and scores.shape == (3, 1)
     torch.testing.assert_close(actor(img, state), actions[:, 0])
     assert Actor(replace(SMALL, modes=3)).head[-1].out_features == 3 * (3 + 1)
+
+
+def test_training_layout_changes_the_memory_not_the_network(tmp_path):
+    """BC trains channels-last; what it saves loads into the default layout exactly, and
+    the two layouts compute the same loss and gradients to within rounding."""
+    torch.manual_seed(0)
+    actor = Actor(SMALL)
+    fast = training_layout(copy.deepcopy(actor))
+    weight = fast.trunk.encoder.conv[3].weight  # (8, 4, 3, 3): the layouts differ
+    assert weight.is_contiguous(memory_format=torch.channels_last)
+    assert not weight.is_contiguous()
+    img, state = _inputs()
+    losses = [(m(img, state) ** 2).sum() * 1e4 for m in (actor, fast)]
+    torch.testing.assert_close(losses[1], losses[0], rtol=1e-5, atol=0)
+    for loss in losses:
+        loss.backward()
+    for (name, a), b in zip(actor.named_parameters(), fast.parameters(), strict=True):
+        torch.testing.assert_close(b.grad, a.grad, rtol=1e-4, atol=1e-6, msg=name)
+    save_module(fast, tmp_path / "w.safetensors")
+    default = Actor(SMALL)
+    load_module(default, tmp_path / "w.safetensors")
+    assert default.trunk.encoder.conv[3].weight.is_contiguous()
+    for a, b in zip(default.state_dict().values(), fast.state_dict().values(), strict=True):
+        assert torch.equal(a, b)

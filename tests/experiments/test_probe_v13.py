@@ -19,16 +19,18 @@ def _losses(run, val_by_step, samples_per_s=640.0):
     (run / "config.json").write_text(json.dumps({"bc": {"batch_size": 64, "eval_every": 100}}))
 
 
-def run_recorded(probe, tmp_path, monkeypatch, families=("columns", "cylinders"), margin="0.35"):
-    """Run `probe.run_probe` with its `toolkit` calls and evaluations recorded; check that
-    it collects the wide demos of `families` (probe v10's at the 0.35 m `margin`). Returns
-    (out, calls, evals)."""
+def run_recorded(
+    probe, tmp_path, monkeypatch, families=("columns", "cylinders"), margin="0.35", runner=None
+):
+    """Run `probe.run_probe` with its `toolkit` calls and evaluations (made in `runner`,
+    the probe's module unless it delegates) recorded; check that it collects the wide demos
+    of `families` (probe v10's at the 0.35 m `margin`). Returns (out, calls, evals)."""
     calls, evals = [], []
     for module in (study, probe):
         if hasattr(module, "toolkit"):
             monkeypatch.setattr(module, "toolkit", lambda out, *args: calls.append(args))
     monkeypatch.setattr(
-        probe, "evaluate", lambda out, arm, seed, policy, *a: evals.append((arm, policy))
+        runner or probe, "evaluate", lambda out, arm, seed, policy, *a: evals.append((arm, policy))
     )
     out = tmp_path / "out"
     probe.run_probe(out, SCALE, workers=1)

@@ -20,7 +20,7 @@ from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.depth_aux import DepthAuxConfig, DepthHead, depth_targets
 from toolkit.agents.losses import action_mse, bc_loss, window_targets, windowed_losses
-from toolkit.agents.networks import Actor
+from toolkit.agents.networks import Actor, training_layout
 from toolkit.agents.numerics import flush_denormals
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
 from toolkit.sim.drone import DEFAULT_IMAGE
@@ -182,6 +182,7 @@ def pretrain(
     actor = Actor(net)
     if init is not None:
         actor.load_state_dict(init_actor.state_dict())
+    training_layout(actor)
     opt = torch.optim.Adam(actor.parameters(), lr=cfg.lr)
     modules, optimizers = {"actor": actor}, {"opt": opt}
     head = None

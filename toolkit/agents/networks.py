@@ -41,6 +41,14 @@ def _conv_stack(in_ch: int, channels: tuple[int, ...]) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+def training_layout(module: nn.Module) -> nn.Module:
+    """`module` with its convolutions' weights channels-last, in place: oneDNN trains them
+    1.3-1.7x faster on these CPUs (`agents/bc_channels_last` in `toolkit bench`). The values
+    match the default layout's to within rounding, and saved weights are contiguous, so
+    they load into either."""
+    return module.to(memory_format=torch.channels_last)
+
+
 def _conv_out(cfg: NetworkConfig) -> int:
     h, w = cfg.height, cfg.width
     for _ in cfg.channels:

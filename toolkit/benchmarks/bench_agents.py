@@ -30,7 +30,7 @@ from toolkit.agents.ddpg import (
     q_from_rows,
 )
 from toolkit.agents.losses import bc_loss, window_targets, windowed_bc_loss
-from toolkit.agents.networks import Actor
+from toolkit.agents.networks import Actor, training_layout
 from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.online import OnlineConfig, train_online
 from toolkit.agents.warmstart import build_critic
@@ -106,26 +106,26 @@ def run(quick: bool = False) -> list[dict]:
         bc_ours, bc_bare = _interleaved(our_bc, bare_bc, bc_batch, seconds, repeats)
 
         # -- BC as `toolkit pretrain` trains: 16 windows of 4 frames, each distinct frame
-        # encoded once, in the precision `--precision auto` picks (bf16 autocast only where
-        # the CPU runs it natively; emulated it is slower than fp32); against the
-        # per-sample fp32 step, interleaved.
+        # encoded once, channels-last conv weights, in the precision `--precision auto`
+        # picks (bf16 autocast only where the CPU runs it natively; emulated it is slower
+        # than fp32); against the per-sample fp32 step in the default layout, interleaved.
+        # The per-sample step on a channels-last copy separates what the layout buys from
+        # what the windows buy.
         precision = resolve_precision("auto")
+        fast = training_layout(copy.deepcopy(actor))
+        fast_opt = torch.optim.Adam(fast.parameters(), lr=1e-4)
 
         def fast_bc():
             starts = sampler.indices[sampler.rng.integers(0, len(sampler.indices), 16)]
             targets = window_targets(store, starts, 4)
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
-                loss = windowed_bc_loss(actor, sampler, targets, norm)
-            opt.zero_grad(set_to_none=True)
+                loss = windowed_bc_loss(fast, sampler, targets, norm)
+            fast_opt.zero_grad(set_to_none=True)
             loss.backward()
-            opt.step()
+            fast_opt.step()
             return len(targets)
 
-        # -- The same per-sample step on a copy with channels-last convolutions: what that
-        # layout would buy (not the default: probe v24's recipe run with it, and without
-        # conv biases, missed its bar).
-        lean = copy.deepcopy(actor)
-        lean.trunk.encoder.conv.to(memory_format=torch.channels_last)
+        lean = training_layout(copy.deepcopy(actor))
         lean_opt = torch.optim.Adam(lean.parameters(), lr=1e-4)
 
         def lean_bc():
@@ -140,10 +140,13 @@ def run(quick: bool = False) -> list[dict]:
             fast_rates.append(_counted_rate(fast_bc, seconds))
             slow_rates.append(_counted_rate(lambda: (our_bc(), bc_batch)[1], seconds))
             lean_rates.append(_counted_rate(lean_bc, seconds))
-        fast_over_slow = statistics.median(
-            f / s for f, s in zip(fast_rates, slow_rates, strict=True)
-        )
-        layout_gain = statistics.median(c / s for c, s in zip(lean_rates, slow_rates, strict=True))
+
+        def ratio(a: list[float], b: list[float]) -> float:
+            return statistics.median(x / y for x, y in zip(a, b, strict=True))
+
+        fast_over_slow = ratio(fast_rates, slow_rates)
+        layout_gain = ratio(lean_rates, slow_rates)
+        windows_gain = ratio(fast_rates, lean_rates)
 
         # -- DDPG on cached features at B=256.
         cfg = DDPGConfig()
@@ -213,6 +216,7 @@ def run(quick: bool = False) -> list[dict]:
             "target": 4.0,
         },
         {"name": "agents/bc_channels_last", "value": layout_gain, "unit": "ratio"},
+        {"name": "agents/bc_windows_same_layout", "value": windows_gain, "unit": "ratio"},
         {"name": "agents/ddpg_bare_b256", "value": ddpg_bare, "unit": "samples/s"},
         {"name": "agents/ddpg_b256", "value": ddpg_ours, "unit": "samples/s"},
         {
