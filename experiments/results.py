@@ -582,6 +582,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v25.md`](probe_v25.md): the shipped recipe with BC and DAgger's",
+        "  retraining run channels-last (the network unchanged) flies 74% held-out after",
+        "  DAgger round 1 on seed 0 (the shipped policy: 77%), over the 69% bar set before",
+        "  the run; BC trained in 12.1 minutes against 19.",
         "- [`probe_v24.md`](probe_v24.md): the shipped recipe on a bias-free, channels-last",
         "  frame encoder (since reverted) flies 66% held-out after DAgger round 1 on seed 0",
         "  (the shipped policy: 77%), below the 69% bar set before the run.",
