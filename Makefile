@@ -130,7 +130,7 @@ probe-v23: $(STAMP)
 
 # Probe v25 (out/probe-v25, about 35 min; resumes): the shipped recipe (probe v10's BC, then
 # the shipped policy's DAgger round 1), flags unchanged, trained with channels-last conv
-# weights, BC seed 0. docs/probe_v25.md.
+# weights, BC seed 0 (`--seeds 0 1` adds seed 1, as its docs ran). docs/probe_v25.md.
 probe-v25: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v25
 
