@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -133,6 +133,12 @@ probe-v23: $(STAMP)
 # weights, BC seed 0 (`--seeds 0 1` adds seed 1, as its docs ran). docs/probe_v25.md.
 probe-v25: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v25
+
+# Probe v26 (out/probe-v26, about 35 min per seed; resumes): the shipped recipe with BC and
+# DAgger's retraining on mirrored samples (`--mirror`), BC seed 0 (`--seeds 0 1` adds seed 1).
+# docs/probe_v26.md.
+probe-v26: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v26
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -53,9 +53,11 @@ def run_recipe(
     dagger: str,
     seeds: tuple[int, ...],
     *flags: str,
+    retrain: tuple[str, ...] = (),
 ) -> None:
-    """The shipped recipe on probe v10's wide demos with BC's extra `flags`: each seed's BC
-    and its DAgger round 1, the round evaluated before the next seed trains, the BCs last."""
+    """The shipped recipe on probe v10's wide demos with BC's extra `flags` (and DAgger's
+    retraining's, `retrain`): each seed's BC and its DAgger round 1, the round evaluated
+    before the next seed trains, the BCs last."""
     w = ["--workers", str(workers)]
     demos = probe_v13.wide_demos(out, s, w)
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
@@ -64,7 +66,7 @@ def run_recipe(
     bcs = {}
     for seed in seeds:
         bcs[seed] = run_pretrain(out, out / f"{bc_arm}-s{seed}", demos, recipe, seed, *flags)
-        run = dagger_rounds(out, bcs[seed], demos, c, seed, w, name=dagger)
+        run = dagger_rounds(out, bcs[seed], demos, c, seed, w, name=dagger, extra=retrain)
         evaluate(out, dagger_arm(s, dagger), seed, str(run), SUITES, s, workers)
     for seed, bc in bcs.items():
         evaluate(out, bc_arm, seed, str(bc), SUITES, s, workers)

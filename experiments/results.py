@@ -582,6 +582,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v26.md`](probe_v26.md): the shipped recipe with BC and DAgger's",
+        "  retraining on left-right mirrored samples (`--mirror`) flies 68% and 83% held-out",
+        "  after DAgger round 1 on seeds 0 and 1 (unmirrored, channels-last: 74% and 73%),",
+        "  76% pooled; seed 0 misses the 69% floor set before the run, so it stays an option.",
         "- [`probe_v25.md`](probe_v25.md): the shipped recipe with BC and DAgger's",
         "  retraining run channels-last (the network unchanged) flies 74% and 73%",
         "  held-out after DAgger round 1 on seeds 0 and 1 (the default layout: 77% and",

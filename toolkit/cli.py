@@ -47,6 +47,7 @@ BC_FLAGS = (
     "schedule",
     "keep",
     "dodge_weight",
+    "mirror",
 )
 COLLECT_FLAGS = (
     "family",
@@ -241,6 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
                 "schedule": "learning rate",
                 "keep": "weights: best validation loss or the last step",
                 "dodge_weight": "k: samples weigh 1 + k x their label's part across the goal",
+                "mirror": "reflect half the samples left-right (frames, y of state and label)",
             },
         )
 

@@ -143,6 +143,61 @@ def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset, modes, dodge):
     torch.testing.assert_close(fast, slow, rtol=1e-6, atol=1e-7)
 
 
+def test_windowed_mirror_equals_the_mirrored_per_sample_loss(tiny_dataset):
+    """A mirrored window is the per-sample loss on the reflected batch (frames flipped,
+    y of state and label negated), with plain and mirrored windows sharing frames; no
+    flags set is the plain loss, and reflecting twice gives the batch back."""
+    from toolkit.agents.losses import (
+        bc_loss,
+        mirrored,
+        per_target,
+        window_targets,
+        windowed_losses,
+    )
+    from toolkit.agents.networks import Actor
+    from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
+
+    store = FrameStore.load(tiny_dataset)
+    sampler = TransitionSampler(store, seed=0)
+    normalizer = MinMaxNormalizer.fit(store.states)
+    torch.manual_seed(0)
+    actor = Actor(SMALL).eval()
+    starts = np.array([0, 2, int(store.starts[1])])  # the first two windows overlap
+    targets = window_targets(store, starts, 4)
+    batch = sampler.batch(targets)
+    for per_window in ([True, False, True], [False] * 3, [True] * 3):
+        flags = per_target(store, starts, 4, np.array(per_window))
+        assert len(flags) == len(targets) and flags[:4].all() == per_window[0]
+        with torch.no_grad():
+            fast = windowed_losses(actor, sampler, targets, normalizer, mirror=flags).bc
+            flipped = mirrored(batch, torch.from_numpy(flags))
+            slow = bc_loss(actor, flipped, normalizer)
+        torch.testing.assert_close(fast, slow, rtol=1e-6, atol=1e-7)
+        if any(per_window):
+            assert not torch.equal(flipped.image, batch.image)
+            assert torch.equal(flipped.state[flags, 1], -batch.state[flags, 1])
+            assert torch.equal(flipped.expert_action[flags, 1], -batch.expert_action[flags, 1])
+    back = mirrored(
+        mirrored(batch, torch.ones(len(targets), dtype=torch.bool)),
+        torch.ones(len(targets), dtype=torch.bool),
+    )
+    assert all(torch.equal(a, b) for a, b in zip(back, batch, strict=True))
+
+
+def test_pretrain_mirror_from_the_cli(tiny_dataset, tmp_path):
+    """`--mirror` reaches training (other weights than the plain run's, on both the windowed
+    and the per-sample path) and the run's config, which leaves it out when unset."""
+    args = ["pretrain", "--dataset", str(tiny_dataset), "--steps", "4", "--batch-size", "8"]
+    for window in ("4", "0"):
+        plain, flip = tmp_path / f"plain-{window}", tmp_path / f"mirror-{window}"
+        assert main([*args, "--window", window, "--out", str(plain)]) == 0
+        assert main([*args, "--window", window, "--out", str(flip), "--mirror"]) == 0
+        a, b = (load_actor(r)[2]["bc"] for r in (plain, flip))
+        assert "mirror" not in a and b["mirror"] is True
+        wp, wm = _weights(plain), _weights(flip)
+        assert not all(torch.equal(wp[k], wm[k]) for k in wp)
+
+
 def test_bad_bc_config_names_the_field():
     with pytest.raises(ValueError, match="BCConfig.precision"):
         BCConfig(precision="fp8")

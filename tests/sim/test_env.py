@@ -180,3 +180,33 @@ def test_column_obstacle_is_in_front(column_scene):
     centre = img[:, 60:68]
     edges = np.concatenate([img[:, :20], img[:, -20:]], axis=1)
     assert centre.mean() > edges.mean() + 50
+
+
+@pytest.mark.parametrize(
+    ("camera", "image"), [("raycast", "gray"), ("gl", "gray"), ("raycast", "depth")]
+)
+def test_a_mirrored_scene_flies_and_looks_mirrored(camera, image):
+    """Reflecting the world through y = 0 reflects the flight and flips every frame
+    left-right, to the bit with the ray caster (GL rasterises a few edge pixels to the
+    other side): what BC's `--mirror` augmentation assumes of a sample."""
+    from toolkit.agents.losses import STATE_MIRROR
+    from toolkit.sim.families import sample_scene
+
+    flip = STATE_MIRROR.numpy()
+    for family in ("cylinders", "walls"):
+        scene = sample_scene(family, 3)
+        assert any(o.quat != (1.0, 0.0, 0.0, 0.0) for o in scene.obstacles) or family == "walls"
+        envs = [UavAvoidEnv(camera=camera, image=image) for _ in range(2)]
+        obs = [
+            e.reset(seed=0, options={"scene": s})[0]
+            for e, s in zip(envs, (scene, scene.mirrored()), strict=True)
+        ]
+        for t in range(25):
+            differ = np.mean(obs[0]["image"][..., ::-1] != obs[1]["image"])
+            assert differ == 0 if camera == "raycast" else differ < 1e-3
+            np.testing.assert_allclose(obs[0]["state"] * flip, obs[1]["state"], atol=1e-5)
+            a = np.array([0.8, 0.5 * math.sin(t / 4), 0.1], dtype=np.float32)
+            obs = [e.step(x)[0] for e, x in zip(envs, (a, a * flip[:3]), strict=True)]
+        assert obs[0]["image"].std() > 0
+        for e in envs:
+            e.close()

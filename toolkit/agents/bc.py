@@ -19,9 +19,17 @@ import torch
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.depth_aux import DepthAuxConfig, DepthHead, depth_targets
-from toolkit.agents.losses import action_mse, bc_loss, window_targets, windowed_losses
+from toolkit.agents.losses import (
+    action_mse,
+    bc_loss,
+    mirror_flags,
+    mirrored,
+    per_target,
+    window_targets,
+    windowed_losses,
+)
 from toolkit.agents.networks import Actor, training_layout
-from toolkit.agents.numerics import flush_denormals
+from toolkit.agents.numerics import flush_denormals, resolve_precision
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
 from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.utils.errors import ConfigError, require_choice, require_int
@@ -45,6 +53,7 @@ class BCConfig:
     schedule: str = "constant"  # or "cosine": linear warm-up, then cosine decay to 0
     keep: str = "best"  # weights to keep: "best" validation loss, or the "last" step
     dodge_weight: float = 0.0  # k: samples weigh 1 + k x their label's part across the goal
+    mirror: bool = False  # reflect half the samples left-right (losses.mirrored)
 
     def __post_init__(self) -> None:
         for name in (
@@ -75,11 +84,12 @@ class BCConfig:
 
 
 def bc_dict(cfg: BCConfig) -> dict:
-    """The config as a run records it; `dodge_weight` only where it is set, so runs made
-    before it existed resume."""
+    """The config as a run records it; `dodge_weight` and `mirror` only where they are set,
+    so runs made before they existed resume."""
     d = asdict(cfg)
-    if not cfg.dodge_weight:
-        del d["dodge_weight"]
+    for name in ("dodge_weight", "mirror"):
+        if not d[name]:
+            del d[name]
     return d
 
 
@@ -99,17 +109,6 @@ def learning_rate(cfg: BCConfig, step: int) -> float:
     if step < warm:
         return cfg.lr * (step + 1) / warm
     return 0.5 * cfg.lr * (1 + math.cos(math.pi * (step - warm) / max(1, cfg.steps - warm)))
-
-
-def resolve_precision(precision: str) -> str:
-    """bf16 where the CPU runs it natively (AVX512-BF16 / AMX), else fp32."""
-    if precision != "auto":
-        return precision
-    try:
-        flags = Path("/proc/cpuinfo").read_text()
-    except OSError:  # not Linux: stay exact
-        return "fp32"
-    return "bf16" if ("avx512_bf16" in flags or "amx_bf16" in flags) else "fp32"
 
 
 @torch.no_grad()
@@ -166,6 +165,8 @@ def pretrain(
     if depth_aux is not None:
         if image != "gray" or not (cfg.window > 0 and net.use_gru):
             raise ConfigError("--depth-aux needs gray frames, the GRU and --window > 0")
+        if cfg.mirror:
+            raise ConfigError("--depth-aux does not mirror its depth targets: drop --mirror")
         config["depth_aux"] = depth_aux.to_dict()
     ck.check_same_config(out, config)
     precision = resolve_precision(cfg.precision)
@@ -208,17 +209,19 @@ def pretrain(
     while step < cfg.steps:
         with autocast:
             if windowed:
-                starts = sampler.indices[
-                    sampler.rng.integers(
-                        0, len(sampler.indices), max(1, cfg.batch_size // cfg.window)
-                    )
-                ]
+                n = max(1, cfg.batch_size // cfg.window)
+                starts = sampler.indices[sampler.rng.integers(0, len(sampler.indices), n)]
                 targets = window_targets(store, starts, cfg.window)
+                flags = None
+                if cfg.mirror:  # one flag per window, so its shared frames are encoded once
+                    flags = per_target(store, starts, cfg.window, mirror_flags(sampler.rng, n))
                 loss, depth = windowed_losses(
-                    actor, sampler, targets, normalizer, cfg.augment, head, cfg.dodge_weight
+                    actor, sampler, targets, normalizer, cfg.augment, head, cfg.dodge_weight, flags
                 )
             else:
                 batch = sampler.sample(cfg.batch_size)
+                if cfg.mirror:
+                    batch = mirrored(batch, mirror_flags(sampler.rng, cfg.batch_size))
                 loss, depth = bc_loss(actor, batch, normalizer, cfg.dodge_weight), None
         for o in optimizers.values():
             o.zero_grad(set_to_none=True)

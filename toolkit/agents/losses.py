@@ -60,6 +60,36 @@ def _weight(state: torch.Tensor, target: torch.Tensor, dodge: float) -> torch.Te
     return dodge_weights(state, target, dodge) if dodge else None
 
 
+# The reflection y -> -y through the vertical plane along the course: the families place
+# obstacles, starts and goals symmetrically about it and the camera sees the reflected world
+# exactly flipped left-right (tests/sim/test_env.py), so a mirrored sample is a true one.
+AXIS_MIRROR = torch.tensor([1.0, -1.0, 1.0])
+STATE_MIRROR = AXIS_MIRROR.repeat(3)  # position, velocity, goal - position
+
+
+def mirror_flags(rng: np.random.Generator, n: int) -> torch.Tensor:
+    """(n,) bools, each True with probability 1/2: which samples to mirror."""
+    return torch.from_numpy(rng.random(n) < 0.5)
+
+
+def mirrored(batch, flags: torch.Tensor):
+    """`batch` with the samples where `flags` is True reflected: frames flipped left-right,
+    the y parts of the state and of both actions negated (the next observation too)."""
+    f4, f2 = flags[:, None, None, None], flags[:, None]
+
+    def vec(x, m):
+        return torch.where(f2, x * m, x)
+
+    return batch._replace(
+        image=torch.where(f4, batch.image.flip(-1), batch.image),
+        next_image=torch.where(f4, batch.next_image.flip(-1), batch.next_image),
+        state=vec(batch.state, STATE_MIRROR),
+        next_state=vec(batch.next_state, STATE_MIRROR),
+        action=vec(batch.action, AXIS_MIRROR),
+        expert_action=vec(batch.expert_action, AXIS_MIRROR),
+    )
+
+
 def bc_loss(actor: Actor, batch, normalizer: MinMaxNormalizer, dodge: float = 0.0) -> torch.Tensor:
     """The training loss on a batch of samples; `dodge` > 0 weighs them by `dodge_weights`."""
     target = batch.expert_action
@@ -92,11 +122,21 @@ def augment_frames(x: torch.Tensor) -> torch.Tensor:
     return x.clamp(0, 1)
 
 
+def _window_grid(store: FrameStore, starts: np.ndarray, length: int):
+    idx = starts[:, None] + np.arange(length)[None, :]
+    return idx, idx <= store.ends[store.episode_index[starts]][:, None] - 1
+
+
 def window_targets(store: FrameStore, starts: np.ndarray, length: int) -> np.ndarray:
     """Frame indices of windows [i, i + length) cut at each episode's end."""
-    idx = starts[:, None] + np.arange(length)[None, :]
-    keep = idx <= store.ends[store.episode_index[starts]][:, None] - 1
+    idx, keep = _window_grid(store, starts, length)
     return idx[keep]
+
+
+def per_target(store: FrameStore, starts: np.ndarray, length: int, values: np.ndarray):
+    """`values` (one per window) repeated for each of `window_targets`' indices."""
+    idx, keep = _window_grid(store, starts, length)
+    return np.broadcast_to(np.asarray(values)[:, None], idx.shape)[keep]
 
 
 class WindowedLoss(NamedTuple):
@@ -112,21 +152,33 @@ def windowed_losses(
     augment: bool = False,
     depth: DepthHead | None = None,
     dodge: float = 0.0,
+    mirror: np.ndarray | None = None,
 ) -> WindowedLoss:
     """The BC loss over `targets`, encoding each distinct frame of their 4-stacks once (a
     batch of windows shares 3 of every 4 frames), then running the GRU over index windows.
     With BatchNorm in eval mode it equals `bc_loss` on the same targets exactly. `depth`
-    scores the same encodings against each frame's pooled depth; `dodge` as in `bc_loss`."""
+    scores the same encodings against each frame's pooled depth; `dodge` as in `bc_loss`.
+    `mirror` (bools, one per target) reflects those targets as `mirrored` does; a flipped
+    frame is encoded apart from the plain one, so flags shared by a window cost nothing."""
     trunk = actor.trunk
+    n = len(sampler.store)
     stacks = sampler.store.stack_indices(targets)
+    if mirror is not None:  # a mirrored frame's key is its index + n
+        stacks = stacks + n * mirror[:, None]
     unique, inverse = np.unique(stacks, return_inverse=True)
-    x = trunk.to_float(sampler.frames[torch.from_numpy(unique)]).unsqueeze(1)
+    x = trunk.to_float(sampler.frames[torch.from_numpy(unique % n)]).unsqueeze(1)
+    if mirror is not None:
+        x = torch.where(torch.from_numpy(unique >= n)[:, None, None, None], x.flip(-1), x)
     if augment:
         x = augment_frames(x)
     encoded = trunk.encoder(x)
     feats = encoded[torch.from_numpy(inverse.reshape(stacks.shape))]
     t = torch.from_numpy(targets)
     raw, target = sampler.states[t], sampler.expert_actions[t]
+    if mirror is not None:
+        m = torch.from_numpy(mirror)[:, None]
+        raw = torch.where(m, raw * STATE_MIRROR, raw)
+        target = torch.where(m, target * AXIS_MIRROR, target)
     weight = _weight(raw, target, dodge)
     bc = imitation_loss(actor, trunk.from_features(feats), normalizer(raw), target, weight)
     return WindowedLoss(bc, None if depth is None else depth.loss(encoded, unique))

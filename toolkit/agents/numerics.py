@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import warnings
 from contextlib import contextmanager
+from pathlib import Path
 
 import torch
 
@@ -22,3 +23,14 @@ def flush_denormals():
             yield
     finally:
         torch.set_flush_denormal(False)
+
+
+def resolve_precision(precision: str) -> str:
+    """bf16 where the CPU runs it natively (AVX512-BF16 / AMX), else fp32."""
+    if precision != "auto":
+        return precision
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:  # not Linux: stay exact
+        return "fp32"
+    return "bf16" if ("avx512_bf16" in flags or "amx_bf16" in flags) else "fp32"

@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from toolkit.agents.bc import resolve_precision
 from toolkit.agents.checkpoint import read_metrics
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.ddpg import (
@@ -31,7 +30,7 @@ from toolkit.agents.ddpg import (
 )
 from toolkit.agents.losses import bc_loss, window_targets, windowed_bc_loss
 from toolkit.agents.networks import Actor, training_layout
-from toolkit.agents.numerics import flush_denormals
+from toolkit.agents.numerics import flush_denormals, resolve_precision
 from toolkit.agents.online import OnlineConfig, train_online
 from toolkit.agents.warmstart import build_critic
 from toolkit.collect.collector import CollectConfig, collect

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -205,6 +205,29 @@ class Scene:
             "goal": {"position": list(self.goal_position), "radius": self.goal_radius},
             "obstacles": [o.to_dict() for o in self.obstacles],
         }
+
+    def mirrored(self) -> Scene:
+        """The scene reflected through the plane y = 0 (y -> -y): the families draw a scene
+        and its mirror alike, which BC's `--mirror` augmentation relies on."""
+
+        def m(v):
+            return (v[0], -v[1], v[2])
+
+        def quat(q):  # the rotation M R M with M = diag(1, -1, 1)
+            return (q[0], -q[1], q[2], -q[3])
+
+        lo, hi = self.bounds_min, self.bounds_max
+        obstacles = tuple(replace(o, pos=m(o.pos), quat=quat(o.quat)) for o in self.obstacles)
+        return replace(
+            self,
+            name=f"{self.name}-mirrored",
+            bounds_min=(lo[0], -hi[1], lo[2]),
+            bounds_max=(hi[0], -lo[1], hi[2]),
+            start_position=m(self.start_position),
+            start_velocity=m(self.start_velocity),
+            goal_position=m(self.goal_position),
+            obstacles=obstacles,
+        )
 
     @classmethod
     def loads(cls, text: str) -> Scene:
