@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -139,6 +139,12 @@ probe-v25: $(STAMP)
 # docs/probe_v26.md.
 probe-v26: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v26
+
+# Probe v27 (out/probe-v27, about 15 min; no training): probe v26's seed-1 round 1 on 60
+# scenes per suite row, 20 seen and 40 fresh, beside probe v19's. Needs probe v26's seed 1.
+# docs/probe_v27.md.
+probe-v27: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v27
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -582,6 +582,9 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v27.md`](probe_v27.md): probe v26's seed-1 mirrored round 1 on 40 fresh",
+        "  scenes per row flies 80% held-out (the shipped policy: 76%; walls 62% against",
+        "  50%), under the 82% set before the run, so the shipped policy stays.",
         "- [`probe_v26.md`](probe_v26.md): the shipped recipe with BC and DAgger's",
         "  retraining on left-right mirrored samples (`--mirror`) flies 68% and 83% held-out",
         "  after DAgger round 1 on seeds 0 and 1 (unmirrored, channels-last: 74% and 73%),",
