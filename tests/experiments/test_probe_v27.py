@@ -33,10 +33,8 @@ def test_the_probe_tables_it_beside_probe_v19_and_applies_the_rule(tmp_path, fre
         _eval(v19, arm, seen, fresh)
     docs = tmp_path / "docs"
     docs.mkdir()
-    parts = study_split = probe_v27.probe_v19.split(v19, SCALE, ("straight", "shipped"))
-    assert set(study_split) == {
-        f"{a} ({p})" for a in ("straight", "shipped") for p in ("seen", "fresh")
-    }
+    parts = probe_v27.probe_v19.split(v19, SCALE, ("straight", "shipped"))
+    assert set(parts) == {f"{a} ({p})" for a in ("straight", "shipped") for p in ("seen", "fresh")}
     (docs / "probe_v19.json").write_text(json.dumps({"arms": parts}))
     text = probe_v27.write_probe(out, docs, SCALE).read_text()
     names = [line.split(" | ")[0][2:] for line in text.splitlines() if line[:2] == "| "]
