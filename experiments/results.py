@@ -273,11 +273,39 @@ def ours_targets(ours: dict, dagger: dict, dips: dict) -> list[str]:
         ),
         (
             "no fine-tuning evaluation > 5 points below its start",
-            worst <= 0.05,
+            round(worst, 9) <= 0.05,  # a one-in-20 dip, 0.75 - 0.7, is 0.05 here
             f"largest dip {100 * worst:.0f} points",
         ),
     ]
     return [f"- {'met' if ok else '**missed**'}: `ours` {name} ({got})" for name, ok, got in checks]
+
+
+def fine_tune_lines(docs: Path, dips: dict, s, start: str, what: str, name: str = "finetune_dip"):
+    """What fine-tuning ran (`what` was fine-tuned), each run's evaluations on held-out
+    boxes and largest dip, and their figure docs/figures/NAME.png (from `start`)."""
+    lines = [
+        f"`ours` fine-tunes {what} with DDPG for {s.finetune_env_steps}"
+        f" env steps on `cylinders` (TD3+BC weight {s.finetune_bc_weight}, anchor to the"
+        f" starting policy weight {s.finetune_anchor_weight}), evaluated on"
+        f" {s.finetune_eval_episodes} held-out `boxes` scenes every"
+        f" {s.finetune_eval_every} steps (the first before any update):",
+        "",
+    ]
+    for run, d in dips.items():
+        points = ", ".join(f"{step}: {_pct(v)}" for step, v in d["curve"])
+        lines.append(f"- {run}: {points}; largest dip {100 * d['dip']:.0f} points")
+    figure = line_plot(
+        docs / "figures" / f"{name}.png",
+        [
+            ([step for step, _ in d["curve"]], [100 * v for _, v in d["curve"]], run)
+            for run, d in dips.items()
+        ],
+        "env steps",
+        "held-out boxes success (%)",
+        f"Fine-tuning from {start}",
+        ylim=(0, 100),
+    )
+    return [*lines, "", f"![fine-tuning]({figure.relative_to(docs)})"]
 
 
 def compute_spent(out: Path, select: Callable[[dict], bool] | None = None) -> dict[str, float]:
@@ -516,29 +544,8 @@ def write_results(out: Path, docs: Path, scale) -> Path:
             )
     if dips:
         lines += ["", "## Fine-tuning", ""]
-        lines.append(
-            f"`ours` fine-tunes each seed's dagger policy with DDPG for {scale.finetune_env_steps}"
-            f" env steps on `cylinders` (TD3+BC weight {scale.finetune_bc_weight}, anchor to the"
-            f" starting policy weight {scale.finetune_anchor_weight}), evaluated on"
-            f" {scale.finetune_eval_episodes} held-out `boxes` scenes every"
-            f" {scale.finetune_eval_every} steps (the first before any update):"
-        )
-        lines.append("")
-        for name, d in dips.items():
-            points = ", ".join(f"{step}: {_pct(v)}" for step, v in d["curve"])
-            lines.append(f"- {name}: {points}; largest dip {100 * d['dip']:.0f} points")
-        figure = line_plot(
-            docs / "figures" / "finetune_dip.png",
-            [
-                ([step for step, _ in d["curve"]], [100 * v for _, v in d["curve"]], name)
-                for name, d in dips.items()
-            ],
-            "env steps",
-            "held-out boxes success (%)",
-            "Fine-tuning from the dagger policy",
-            ylim=(0, 100),
-        )
-        lines += ["", f"![fine-tuning]({figure.relative_to(docs)})"]
+        what = "each seed's dagger policy"
+        lines += fine_tune_lines(docs, dips, scale, "the dagger policy", what)
     found = ablations(out)
     if found:
         lines += ["", "## Ablations", ""]

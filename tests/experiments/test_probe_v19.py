@@ -22,12 +22,12 @@ def test_both_arms_fly_the_first_60_scenes_of_every_suite(tmp_path, monkeypatch)
     ]
 
 
-def _eval(out, arm, wins_seen, wins_fresh):
-    """60 episodes per row: the first `wins_seen` of the seen 20 and the first `wins_fresh`
-    of the fresh 40 succeed."""
+def _eval(out, arm, wins_seen, wins_fresh, seed=0):
+    """60 episodes per row on `seed`: the first `wins_seen` of the seen 20 and the first
+    `wins_fresh` of the fresh 40 succeed."""
     for suite, rows in (("train", ROW_ORDER[:1]), ("heldout", ROW_ORDER[1:6]),
                         ("moved-start", ROW_ORDER[6:])):  # fmt: skip
-        where = out / "eval" / f"{arm}-0" / suite
+        where = out / "eval" / f"{arm}-{seed}" / suite
         where.mkdir(parents=True)
         eps = [
             {"row": row, "index": k, "collision": not ok, "success": ok}

@@ -13,6 +13,7 @@ from experiments.results import (
     exit_faces,
     goal_misses,
     left_bounds,
+    ours_targets,
     pool,
     write_results,
 )
@@ -111,6 +112,14 @@ def test_finetune_dip_targets_and_compute(study):
     assert "- **missed**: `ours` no fine-tuning evaluation > 5 points below" in table
     assert "largest dip 20 points" in table
     assert (study / "figures" / "finetune_dip.png").stat().st_size > 0
+
+
+def test_a_dip_of_one_scene_in_20_is_5_points_and_allowed():
+    iqm = {"heldout_iqm": 0.7}
+    lines = ours_targets(iqm, iqm, {"ours-s0": {"dip": 15 / 20 - 14 / 20}})  # 0.0500...04
+    assert lines[1].startswith("- met: `ours` no fine-tuning evaluation > 5 points")
+    lines = ours_targets(iqm, iqm, {"ours-s0": {"dip": 15 / 20 - 13 / 20}})
+    assert lines[1].startswith("- **missed**: `ours` no fine-tuning")
 
 
 def test_ablations_pool_the_seeds_both_ran_and_chains_are_timed(tmp_path):
