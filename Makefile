@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -151,6 +151,11 @@ probe-v27: $(STAMP)
 # fine-tuned policy on 60 scenes per suite row beside probe v19's. docs/probe_v28.md.
 probe-v28: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v28
+
+# Probe v29 (in out/probe-v28, about 26 min per DDPG seed; resumes): probe v28's fine-tune
+# four times as long with the anchor ten times looser. docs/probe_v29.md.
+probe-v29: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v29
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

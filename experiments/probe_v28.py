@@ -49,39 +49,45 @@ MOVED = 0.90  # and fresh moved-start success
 
 
 def run_probe(
-    out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS, start: Path = SHIPPED
+    out: Path,
+    s: Scale,
+    workers: int,
+    seeds: tuple[int, ...] = SEEDS,
+    start: Path = SHIPPED,
+    prefix: str = "",
 ) -> None:
-    """Each seed's warm-start and fine-tune from `start`, evaluated before the next seed."""
+    """Each seed's warm-start and fine-tune from `start` (runs PREFIXwarmstart-sSEED and
+    PREFIXours-sSEED), evaluated as arm PREFIXours before the next seed trains."""
     demos = probe_v13.wide_demos(out, s, ["--workers", str(workers)])
     wide = replace(s, eval_episodes=probe_v19.episodes(s))
     for seed in seeds:
-        ft = fine_tune(out, start, demos, s, seed)
-        evaluate(out, ARM, seed, str(ft), SUITES, wide, workers)
+        ft = fine_tune(out, start, demos, s, seed, prefix=prefix)
+        evaluate(out, f"{prefix}{ARM}", seed, str(ft), SUITES, wide, workers)
 
 
-def split(out: Path, s: Scale) -> dict[str, dict]:
-    """'ours-sSEED (seen|fresh)' for each seed and 'ours (seen|fresh)' pooled over them."""
-    by_seed = episodes_by_seed(out, ARM)
+def split(out: Path, s: Scale, arm: str = ARM) -> dict[str, dict]:
+    """'ARM-sSEED (seen|fresh)' for each seed and 'ARM (seen|fresh)' pooled over them."""
+    by_seed = episodes_by_seed(out, arm)
     parts = {}
     for part, keep in (("seen", lambda i: i < probe_v19.seen(s)),
                        ("fresh", lambda i: i >= probe_v19.seen(s))):  # fmt: skip
         kept = {k: [e for e in eps if keep(e["index"])] for k, eps in by_seed.items()}
         for seed, eps in kept.items():
             if eps:
-                parts[f"{ARM}-s{seed} ({part})"] = pool([eps])
+                parts[f"{arm}-s{seed} ({part})"] = pool([eps])
         if any(kept.values()):
-            parts[f"{ARM} ({part})"] = pool([eps for eps in kept.values() if eps])
+            parts[f"{arm} ({part})"] = pool([eps for eps in kept.values() if eps])
     return parts
 
 
-def verdict(parts: dict, dips: dict) -> dict[str, str]:
+def verdict(parts: dict, dips: dict, arm: str = ARM) -> dict[str, str]:
     """The rules set before the run, on the fresh scenes."""
-    pooled = parts[f"{ARM} (fresh)"]["rows"]
+    pooled = parts[f"{arm} (fresh)"]["rows"]
     worst = max((d["dip"] for d in dips.values()), default=float("nan"))
     ships = [
         k.split(" ")[0]
         for k, p in parts.items()
-        if k.endswith("(fresh)") and k != f"{ARM} (fresh)"
+        if k.endswith("(fresh)") and k != f"{arm} (fresh)"
         and heldout_mean(p["rows"]) >= SHIPS
         and p["rows"].get("moved-start", {}).get("success_rate", 0.0) >= MOVED
     ]  # fmt: skip
@@ -92,23 +98,43 @@ def verdict(parts: dict, dips: dict) -> dict[str, str]:
     }
 
 
+def fine_tune_minutes(out: Path, prefix: str = "") -> dict[str, float]:
+    """Minutes per kind of command: the demos, and the runs and evaluations of PREFIXours."""
+
+    def mine(row: dict) -> bool:
+        parts = Path(row.get("out") or "").parts
+        runs = (f"{prefix}warmstart-", f"{prefix}{ARM}-")
+        return row["command"] in ("collect", "dataset") or any(p.startswith(runs) for p in parts)
+
+    return compute_spent(out, mine)
+
+
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
-    parts = split(out, s)
+    what = "the study's `ours` step"
+    return write_fine_tune_probe(out, docs, s, "probe_v28", "the `ours` step", what)
+
+
+def write_fine_tune_probe(
+    out: Path, docs: Path, s: Scale, module: str, title: str, what: str, prefix: str = ""
+) -> Path:
+    """docs/MODULE.md and .json: the fine-tuned seeds beside probe v19's arms on the seen
+    and the fresh scenes, the rules, the fine-tuning curves and the minutes spent."""
+    arm = f"{prefix}{ARM}"
+    parts = split(out, s, arm)
     v19 = read_json(docs / "probe_v19.json").get("arms", {})
     lines = [
-        "# Probe v28: the `ours` step from the shipped policy",
+        f"# Probe {module[len('probe_') :]}: {title} from the shipped policy",
         "",
-        "Written by `python -m experiments.probe_v28` from a real run on a 2-core CPU.",
+        f"Written by `python -m experiments.{module}` from a real run on a 2-core CPU.",
         "",
-        f"`{ARM}-sN` is the shipped policy (`models/{SHIPPED.name}`) after the study's `ours` "
-        "step on DDPG seed N: a critic warm-started on the shipped policy's demos, then DDPG "
-        "with the paper's reward. Each flew the first "
-        f"{probe_v19.episodes(s)} scenes of every suite row: `(seen)` pools the first "
-        f"{probe_v19.seen(s)}, the scenes the shipped policy was picked on; `(fresh)` the "
-        "others. `ours` pools the seeds. The straight line and the shipped policy are probe "
-        "v19's, on the same scenes (evaluation is deterministic). Success (Wilson 95% "
-        "interval). **Bold**: better than the obstacle-blind line on the same scenes; "
-        "*(≤ straight)*: not.",
+        f"`{arm}-sN` is the shipped policy (`models/{SHIPPED.name}`) after {what} on DDPG "
+        "seed N: a critic warm-started on the shipped policy's demos, then DDPG with the "
+        f"paper's reward. Each flew the first {probe_v19.episodes(s)} scenes of every suite "
+        f"row: `(seen)` pools the first {probe_v19.seen(s)}, the scenes the shipped policy "
+        f"was picked on; `(fresh)` the others. `{arm}` pools the seeds. The straight line "
+        "and the shipped policy are probe v19's, on the same scenes (evaluation is "
+        "deterministic). Success (Wilson 95% interval). **Bold**: better than the "
+        "obstacle-blind line on the same scenes; *(≤ straight)*: not.",
         "",
     ]
     for part in ("seen", "fresh"):
@@ -117,23 +143,23 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         table.update({k: v for k, v in parts.items() if k.endswith(f"({part})")})
         if f"straight ({part})" in table and len(table) > 2:
             lines += pooled_table(table) + [""]
-    dips = fine_tune_dips(out, tuple(sorted(episodes_by_seed(out, ARM))))
+    dips = fine_tune_dips(out, tuple(sorted(episodes_by_seed(out, arm))), name=arm)
     data = {"arms": parts, "dips": dips, "keeps_at": KEEPS, "dip_at": DIP,
             "ships_at": SHIPS, "moved_at": MOVED}  # fmt: skip
-    if f"{ARM} (fresh)" in parts:
+    if f"{arm} (fresh)" in parts:
         data["heldout"] = {k: heldout_mean(p["rows"]) for k, p in parts.items()}
-        data["verdict"] = v = verdict(parts, dips)
+        data["verdict"] = v = verdict(parts, dips, arm)
         shipped = v19.get("shipped (fresh)", {}).get("rows")
-        fresh = data["heldout"][f"{ARM} (fresh)"]
+        fresh = data["heldout"][f"{arm} (fresh)"]
         by_seed = ", ".join(f"{k.split(' ')[0]} {x:.0%}" for k, x in data["heldout"].items()
-                            if k.endswith("(fresh)") and k != f"{ARM} (fresh)")  # fmt: skip
+                            if k.endswith("(fresh)") and k != f"{arm} (fresh)")  # fmt: skip
         lines += [
             f"Fresh held-out mean of rows: {fresh:.0%} pooled ({by_seed})"
             + (f"; the shipped policy {heldout_mean(shipped):.0%}" if shipped else "")
             + ".",
             "",
             "The rules set before the run:",
-            f"- `ours` at least the shipped policy's {KEEPS:.0%} fresh held-out: {v['keeps']}.",
+            f"- `{arm}` at least the shipped policy's {KEEPS:.0%} fresh held-out: {v['keeps']}.",
             f"- no fine-tuning evaluation more than {DIP * 100:.0f} points below its start: "
             f"{v['dip']}.",
             f"- replaces the shipped policy ({SHIPS:.0%} fresh held-out and {MOVED:.0%} fresh "
@@ -142,12 +168,12 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     if dips:
         lines += ["", "## Fine-tuning", ""]
         lines += fine_tune_lines(docs, dips, s, "the shipped policy", "the shipped policy",
-                                 name="probe_v28_finetune")  # fmt: skip
-    minutes = compute_spent(out)
+                                 name=f"{module}_finetune")  # fmt: skip
+    minutes = fine_tune_minutes(out, prefix)
     if minutes:
         data["minutes"] = minutes
         lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
-    return write_probe_docs(docs, "probe_v28", lines, data)
+    return write_probe_docs(docs, module, lines, data)
 
 
 def main() -> None:

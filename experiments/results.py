@@ -244,16 +244,16 @@ def targets(dagger: dict, straight: dict) -> list[str]:
     return [f"- {'met' if ok else '**missed**'}: {name} ({got})" for name, ok, got in checks]
 
 
-def fine_tune_dips(out: Path, seeds: tuple[int, ...]) -> dict[str, dict]:
-    """Per seed: held-out success at each evaluation during fine-tuning, and its largest
-    drop below the starting level (the first evaluation, before any update)."""
+def fine_tune_dips(out: Path, seeds: tuple[int, ...], name: str = "ours") -> dict[str, dict]:
+    """Per seed: held-out success at each evaluation during fine-tuning (run NAME-sSEED),
+    and its largest drop below the starting level (the first evaluation, before any update)."""
     dips = {}
     for seed in seeds:
-        rows = [r for r in read_metrics(out / f"ours-s{seed}") if "eval_success" in r]
+        rows = [r for r in read_metrics(out / f"{name}-s{seed}") if "eval_success" in r]
         if rows:
             curve = [(r["step"], r["eval_success"]) for r in rows]
             start = curve[0][1]
-            dips[f"ours-s{seed}"] = {
+            dips[f"{name}-s{seed}"] = {
                 "curve": curve,
                 "start": start,
                 "dip": max(0.0, start - min(v for _, v in curve)),

@@ -16,7 +16,7 @@ def test_each_seed_fine_tunes_the_shipped_policy_and_flies_60_scenes(tmp_path, m
     demos = tmp_path / "demos-wide"
     monkeypatch.setattr(probe_v28.probe_v13, "wide_demos", lambda out, s, w: demos)
     monkeypatch.setattr(
-        probe_v28, "fine_tune", lambda out, start, data, s, seed: calls.append(
+        probe_v28, "fine_tune", lambda out, start, data, s, seed, prefix: calls.append(
             ("fine_tune", start, data, seed)) or out / f"ours-s{seed}"
     )  # fmt: skip
     monkeypatch.setattr(
@@ -54,6 +54,11 @@ def test_the_probe_pools_the_seeds_and_applies_the_rules(tmp_path, fresh, low, k
     _curve(out, 1, [0.70, 0.70, 0.65, 0.70])
     for arm, seen, fresh_wins in (("straight", 4, 4), ("shipped", 12, 30)):
         _eval(v19, arm, seen, fresh_wins)
+    log = [{"command": c, "out": str(out / o), "seconds": 60} for c, o in (
+        ("collect", "demos-wide-columns"), ("warmstart", "warmstart-s0"), ("finetune", "ours-s0"),
+        ("eval", "eval/ours-0/train"), ("finetune", "long-ours-s0"),
+        ("eval", "eval/long-ours-0/train"))]  # fmt: skip
+    (out / "compute.jsonl").write_text("".join(json.dumps(r) + "\n" for r in log))
     docs = tmp_path / "docs"
     (docs / "figures").mkdir(parents=True)
     parts = probe_v28.probe_v19.split(v19, SCALE, ("straight", "shipped"))
@@ -76,3 +81,5 @@ def test_the_probe_pools_the_seeds_and_applies_the_rules(tmp_path, fresh, low, k
     assert data["verdict"] == {"keeps": keeps, "dip": dip, "replaces": ships}
     assert data["heldout"]["ours (fresh)"] == pytest.approx(pooled)
     assert data["dips"]["ours-s0"]["dip"] == pytest.approx(0.75 - low)
+    # Probe v29's runs share the directory but not the minutes.
+    assert data["minutes"] == {"collect": 1.0, "warmstart": 1.0, "finetune": 1.0, "eval": 1.0}
