@@ -589,6 +589,11 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v28.md`](probe_v28.md): the study's `ours` step (critic warm-start, 3000",
+        "  DDPG env steps, anchor weight 10) from the shipped policy flies 76% and 74% of 40",
+        "  fresh held-out scenes per row on DDPG seeds 0 and 1 (the shipped policy: 76%); its",
+        "  largest dip during fine-tuning is 5 points, so `ours` meets the dip target, but at",
+        "  75% pooled misses the 76% set before the run.",
         "- [`probe_v27.md`](probe_v27.md): probe v26's seed-1 mirrored round 1 on 40 fresh",
         "  scenes per row flies 80% held-out (the shipped policy: 76%; walls 62% against",
         "  50%), under the 82% set before the run, so the shipped policy stays.",
