@@ -589,6 +589,10 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v29.md`](probe_v29.md): the `ours` step four times as long (12000 env",
+        "  steps) with the anchor ten times looser (weight 1) flies 71% and 74% of the fresh",
+        "  held-out scenes on DDPG seeds 0 and 1 (the shipped policy: 76%; walls 44% pooled",
+        "  against 50%), and seed 0 dips 10 points during fine-tuning: it misses every rule.",
         "- [`probe_v28.md`](probe_v28.md): the study's `ours` step (critic warm-start, 3000",
         "  DDPG env steps, anchor weight 10) from the shipped policy flies 76% and 74% of 40",
         "  fresh held-out scenes per row on DDPG seeds 0 and 1 (the shipped policy: 76%); its",
