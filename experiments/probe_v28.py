@@ -28,6 +28,7 @@ from experiments import probe_v13, probe_v19
 from experiments.probes import probe_main
 from experiments.results import (
     compute_spent,
+    dip_within,
     episodes_by_seed,
     fine_tune_dips,
     fine_tune_lines,
@@ -93,7 +94,7 @@ def verdict(parts: dict, dips: dict, arm: str = ARM) -> dict[str, str]:
     ]  # fmt: skip
     return {
         "keeps": "met" if heldout_mean(pooled) >= KEEPS else "missed",
-        "dip": "met" if round(worst, 9) <= DIP else "missed",  # 0.75 - 0.7 is 0.05 here
+        "dip": "met" if dip_within(worst, DIP) else "missed",
         "replaces": ", ".join(ships) if ships else "none",
     }
 

@@ -261,6 +261,12 @@ def fine_tune_dips(out: Path, seeds: tuple[int, ...], name: str = "ours") -> dic
     return dips
 
 
+def dip_within(dip: float, limit: float = 0.05) -> bool:
+    """Whether a fine-tuning dip is at most `limit`; rounded, since a one-in-20 dip,
+    0.75 - 0.7, is 0.05000000000000004 in floats."""
+    return round(dip, 9) <= limit
+
+
 def ours_targets(ours: dict, dagger: dict, dips: dict) -> list[str]:
     """The issue's targets for `ours`: dagger's held-out IQM at least, and no evaluation
     during fine-tuning more than 5 points below where it started."""
@@ -273,7 +279,7 @@ def ours_targets(ours: dict, dagger: dict, dips: dict) -> list[str]:
         ),
         (
             "no fine-tuning evaluation > 5 points below its start",
-            round(worst, 9) <= 0.05,  # a one-in-20 dip, 0.75 - 0.7, is 0.05 here
+            dip_within(worst),
             f"largest dip {100 * worst:.0f} points",
         ),
     ]
