@@ -63,6 +63,7 @@ class Scale:
     noise: float = 0.15
     velocity_gain: float = 0.0
     expert_margin: float = PLAN_MARGIN  # m; toolkit's default
+    expert_slow: float = 0.0  # m; the expert slows nearer obstacles than this (0: never)
     bc_steps: int = 3000
     bc_lr: float = 3e-4
     bc_schedule: str = "cosine"  # warm-up, then decay to 0 at bc_steps; or "constant"
@@ -158,7 +159,7 @@ def dagger_rounds(
                 "--iterations", str(r.iterations), "--episodes", str(s.dagger_episodes),
                 "--fallback-step", str(r.fallback_step), "--steps", str(r.steps),
                 "--lr", str(s.dagger_lr), "--schedule", "cosine", "--keep", "last",
-                "--velocity-gain", str(s.velocity_gain), *margin_flag(s),
+                "--velocity-gain", str(s.velocity_gain), *expert_flags(s),
                 "--family", r.family or family, "--eval-episodes", "0",
                 "--seed", str(seed + 10 * (k - 1)), *w, *extra)  # fmt: skip
         policy, data = run, run / f"iter-{r.iterations}" / "aggregate"
@@ -171,6 +172,11 @@ def margin_flag(s: Scale) -> list[str]:
     return (
         [] if s.expert_margin == Scale.expert_margin else ["--expert-margin", str(s.expert_margin)]
     )
+
+
+def expert_flags(s: Scale) -> list[str]:
+    """The demos' and relabels' expert: `margin_flag`, and its slowing where it slows."""
+    return margin_flag(s) + (["--expert-slow", str(s.expert_slow)] if s.expert_slow else [])
 
 
 def online_flags(s: Scale, seed: int) -> list[str]:
@@ -215,7 +221,7 @@ def collect_demos(
             part = out / (f"{prefix}-{family}" if seed == 0 else f"{prefix}-{family}-seed{seed}")
             toolkit(out, "collect", "--family", family, "--episodes", str(s.demos_per_family),
                     "--out", str(part), "--action-noise", str(s.noise), "--seed", str(seed),
-                    "--velocity-gain", str(s.velocity_gain), *margin_flag(s), "--image", image,
+                    "--velocity-gain", str(s.velocity_gain), *expert_flags(s), "--image", image,
                     *w)  # fmt: skip
             paths.append(str(part))
         toolkit(out, "dataset", "merge", str(merged), *paths)

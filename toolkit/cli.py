@@ -61,6 +61,7 @@ COLLECT_FLAGS = (
     "image",
     "velocity_gain",
     "expert_margin",
+    "expert_slow",
 )
 EVAL_FLAGS = (
     "workers",
@@ -81,6 +82,7 @@ DAGGER_FLAGS = (
     "seed",
     "velocity_gain",
     "expert_margin",
+    "expert_slow",
 )
 DEMO_FLAGS = (
     "expert_episodes",
@@ -204,6 +206,8 @@ def build_parser() -> argparse.ArgumentParser:
             "DAgger (use the same value for its demos and `toolkit dagger`)",
             "expert_margin": "m beyond the drone's radius that the expert's plan keeps from "
             "obstacles (its lines of sight 0.08 m less; the default where no path)",
+            "expert_slow": "m of gap to the nearest obstacle under which the expert's speed "
+            "scales down (to 0.4 of it at contact); 0: it never slows",
         },
     )
     backend_args(collect)
@@ -341,6 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
             "episodes": "learner flights per iteration",
             "velocity_gain": "the relabelling expert's, as the demos were collected with",
             "expert_margin": "the relabelling expert's, as the demos were collected with",
+            "expert_slow": "the relabelling expert's, as the demos were collected with",
         },
     )
     bc_args(dag, dd.bc)

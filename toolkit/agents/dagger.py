@@ -52,6 +52,7 @@ class DaggerConfig:
     backend: str = DEFAULT_BACKEND
     velocity_gain: float = ExpertConfig.velocity_gain  # the relabelling expert's: as the demos'
     expert_margin: float = PlannerConfig.margin  # the relabelling expert's, as the demos'
+    expert_slow: float = ExpertConfig.slow_radius  # the relabelling expert's, as the demos'
     ray_address: str | None = None
 
     def __post_init__(self) -> None:
@@ -65,7 +66,8 @@ class DaggerConfig:
             raise ConfigError(
                 f"DaggerConfig.fallback_step must be >= 0, got {self.fallback_step!r}"
             )
-        with_margin(PlannerConfig(), ExpertConfig(), self.expert_margin)  # it checks the margin
+        # the expert checks its margin and slowing
+        with_margin(PlannerConfig(), ExpertConfig(slow_radius=self.expert_slow), self.expert_margin)
         if self.family not in TRAIN_FAMILIES:
             raise ConfigError(
                 f"DaggerConfig.family must be a training family "
@@ -128,6 +130,7 @@ def dagger(
                 image=image,
                 velocity_gain=cfg.velocity_gain,
                 expert_margin=cfg.expert_margin,
+                expert_slow=cfg.expert_slow,
                 backend=cfg.backend,
                 ray_address=cfg.ray_address,
             ),

@@ -49,6 +49,7 @@ class CollectConfig:
     # demos and DAgger flights must use the same (docs/probe_v4.md).
     velocity_gain: float = ExpertConfig.velocity_gain
     expert_margin: float = PlannerConfig.margin  # m beyond the drone's radius (with_margin)
+    expert_slow: float = ExpertConfig.slow_radius  # m: the expert slows nearer obstacles
     scenes: str | None = None  # a directory of scene specs instead of a family
     keep_failures: bool = False
     block_size: int = 10
@@ -72,7 +73,9 @@ class CollectConfig:
         require_choice(self, "image", IMAGES)
         # the expert checks its own gain and margin
         with_margin(
-            PlannerConfig(), ExpertConfig(velocity_gain=self.velocity_gain), self.expert_margin
+            PlannerConfig(),
+            ExpertConfig(velocity_gain=self.velocity_gain, slow_radius=self.expert_slow),
+            self.expert_margin,
         )
         check_backend(self.backend, self.ray_address)
         if not (isinstance(self.fallback_radius, int | float) and self.fallback_radius >= 0):
@@ -88,14 +91,11 @@ class CollectConfig:
         """What decides the recorded content; a rerun must match it to reuse OUT."""
         keys = ("family", "seed", "planner", "camera", "keep_failures", "block_size", "plan_checks")
         key = {k: getattr(self, k) for k in keys}
-        if self.action_noise:  # absent when 0, so older datasets still resume
-            key["action_noise"] = self.action_noise
-        if self.image != DEFAULT_IMAGE:
-            key["image"] = self.image
-        if self.velocity_gain != ExpertConfig.velocity_gain:
-            key["velocity_gain"] = self.velocity_gain
-        if self.expert_margin != PlannerConfig.margin:
-            key["expert_margin"] = self.expert_margin
+        # each absent at its default, so older datasets still resume
+        defaults = {"action_noise": 0.0, "image": DEFAULT_IMAGE, "expert_slow": 0.0,
+                    "velocity_gain": ExpertConfig.velocity_gain,
+                    "expert_margin": PlannerConfig.margin}  # fmt: skip
+        key |= {k: getattr(self, k) for k, d in defaults.items() if getattr(self, k) != d}
         if self.learner is not None:
             key["learner"] = self.learner
             key["fallback_radius"] = self.fallback_radius
@@ -287,7 +287,8 @@ def _card_rows(cfg: CollectConfig, result: dict) -> dict[str, str]:
         + ("" if cfg.expert_margin == PlannerConfig.margin else " (default where no path)"),
         "flown by": pilot
         + (f", executed-command noise {cfg.action_noise}" if cfg.action_noise else ""),
-        "expert labels": f"velocity-error gain {cfg.velocity_gain}",
+        "expert labels": f"velocity-error gain {cfg.velocity_gain}"
+        + (f", slower within {cfg.expert_slow} m of obstacles" if cfg.expert_slow else ""),
         "camera": f"`{cfg.camera}`, 72x128 "
         + ("inverse depth (127.5 / z)" if cfg.image == "depth" else "grayscale"),
         "episodes": f"{result['episodes']} recorded, {result['frames']} frames",

@@ -45,6 +45,11 @@ class ExpertConfig:
     candidates: int = 16  # OMPL plans per scene, the global plan is chosen among them
     tie: float = 0.01  # plans within this fraction of the shortest count as equally short
     rejoin_checks: int = 20_000  # validity-check budget of a rejoining replan
+    # Within `slow_radius` m of an obstacle (beyond the drone's radius) the cruise speed
+    # scales down linearly with the gap, to `slow_floor` of it at contact; 0: never slows.
+    # Which side to pass on can be ambiguous in a view, slowing near an obstacle is not.
+    slow_radius: float = 0.0
+    slow_floor: float = 0.4
 
     def __post_init__(self) -> None:
         for name in ("speed", "lookahead", "sight_margin"):
@@ -58,6 +63,10 @@ class ExpertConfig:
             )
         for name in ("candidates", "rejoin_checks"):
             require_int(self, name, 1)
+        if not (math.isfinite(self.slow_radius) and self.slow_radius >= 0):
+            raise ConfigError(f"ExpertConfig.slow_radius must be >= 0, got {self.slow_radius!r}")
+        if not (math.isfinite(self.slow_floor) and 0 < self.slow_floor <= 1):
+            raise ConfigError(f"ExpertConfig.slow_floor must be in (0, 1], got {self.slow_floor!r}")
 
 
 def scene_seed(scene: Scene, seed: int = 0) -> int:
@@ -195,12 +204,21 @@ class PlanExpert:
         n = np.linalg.norm(g)
         return g / n if n > 1e-9 else np.array([0.0, 0.0, 1.0])
 
+    def speed(self, p: np.ndarray) -> float:
+        """The cruise speed at p: `cfg.speed`, less within `cfg.slow_radius` of an obstacle."""
+        if not self.cfg.slow_radius or not self.scene.obstacles:
+            return self.cfg.speed
+        gap = float(clearance(self.scene.obstacles, p, ground=False)[0]) - self.drone.radius
+        floor = self.cfg.slow_floor
+        scale = floor + (1.0 - floor) * min(max(gap, 0.0) / self.cfg.slow_radius, 1.0)
+        return self.cfg.speed * scale
+
     def label(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         to = self.aim(p) - p
         dist = np.linalg.norm(to)
         direction = to / dist if dist > 1e-6 else self.plan[-1] - self.plan[-2]
         direction = direction / max(np.linalg.norm(direction), 1e-9)
-        v_des = self.cfg.speed * direction
+        v_des = self.speed(p) * direction
         cmd = v_des + self.cfg.velocity_gain * (v_des - v)
         return clip_action(cmd / self.max_speed).astype(np.float32)
 

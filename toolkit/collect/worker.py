@@ -61,7 +61,7 @@ def run_block(cfg, block: int, shards: Path, scenes: list[Scene] | None) -> dict
     shutil.rmtree(tmp, ignore_errors=True)
     planner, expert = with_margin(
         PlannerConfig(planner=cfg.planner, max_checks=cfg.plan_checks),
-        ExpertConfig(velocity_gain=cfg.velocity_gain),
+        ExpertConfig(velocity_gain=cfg.velocity_gain, slow_radius=cfg.expert_slow),
         cfg.expert_margin,
     )
     ds = None
