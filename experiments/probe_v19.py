@@ -108,6 +108,24 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     return write_probe_docs(docs, "probe_v19", lines, data)
 
 
+def beside(parts: dict, v19: dict) -> list[str]:
+    """The seen and the fresh table: probe v19's straight line and shipped policy (`v19`,
+    its "arms"), then `parts` (a `split` of other arms), each only where those arms flew."""
+    lines = []
+    for part in ("seen", "fresh"):
+        table = {f"{a} ({part})": v19[f"{a} ({part})"] for a in ARMS if f"{a} ({part})" in v19}
+        mine = {k: p for k, p in parts.items() if k.endswith(f"({part})")}
+        if f"straight ({part})" in table and mine:
+            lines += pooled_table(table | mine) + [""]
+    return lines
+
+
+def part_means(parts: dict, arm: str) -> dict[str, float]:
+    """ "seen"/"fresh" -> `arm`'s held-out mean of rows there, where it flew."""
+    return {part: heldout_mean(parts[f"{arm} ({part})"]["rows"]) for part in ("seen", "fresh")
+            if f"{arm} ({part})" in parts}  # fmt: skip
+
+
 def heldout_pct(rows: dict) -> str:
     return f"{100 * heldout_mean(rows):.0f}%"
 

@@ -22,7 +22,7 @@ from pathlib import Path
 from experiments import probe_v19
 from experiments.probe_v7 import SEED
 from experiments.probes import probe_main
-from experiments.results import heldout_mean, pooled_table, read_json, write_probe_docs
+from experiments.results import heldout_mean, read_json, write_probe_docs
 from experiments.study import ROOT, SUITES, Scale, evaluate
 
 ARM = "mirror-s1"
@@ -63,15 +63,8 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "obstacle-blind line on the same scenes; *(≤ straight)*: not.",
         "",
     ]
-    held = {}
-    for part in ("seen", "fresh"):
-        pair = {f"{a} ({part})": v19[f"{a} ({part})"] for a in ("straight", "shipped")
-                if f"{a} ({part})" in v19}  # fmt: skip
-        if f"{ARM} ({part})" in parts:
-            pair[f"{ARM} ({part})"] = parts[f"{ARM} ({part})"]
-            held[part] = heldout_mean(parts[f"{ARM} ({part})"]["rows"])
-        if f"straight ({part})" in pair:
-            lines += pooled_table(pair) + [""]
+    lines += probe_v19.beside(parts, v19)
+    held = probe_v19.part_means(parts, ARM)
     data = {"arms": parts, "heldout": held, "ships_at": SHIPS, "moved_at": MOVED}
     if "fresh" in held:
         fresh = parts[f"{ARM} (fresh)"]["rows"]

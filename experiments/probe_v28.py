@@ -35,7 +35,6 @@ from experiments.results import (
     heldout_mean,
     minutes_line,
     pool,
-    pooled_table,
     read_json,
     write_probe_docs,
 )
@@ -138,12 +137,7 @@ def write_fine_tune_probe(
         "obstacle-blind line on the same scenes; *(≤ straight)*: not.",
         "",
     ]
-    for part in ("seen", "fresh"):
-        table = {f"{a} ({part})": v19[f"{a} ({part})"] for a in ("straight", "shipped")
-                 if f"{a} ({part})" in v19}  # fmt: skip
-        table.update({k: v for k, v in parts.items() if k.endswith(f"({part})")})
-        if f"straight ({part})" in table and len(table) > 2:
-            lines += pooled_table(table) + [""]
+    lines += probe_v19.beside(parts, v19)
     dips = fine_tune_dips(out, tuple(sorted(episodes_by_seed(out, arm))), name=arm)
     data = {"arms": parts, "dips": dips, "keeps_at": KEEPS, "dip_at": DIP,
             "ships_at": SHIPS, "moved_at": MOVED}  # fmt: skip

@@ -45,7 +45,6 @@ from experiments.probes import probe_main
 from experiments.results import (
     episodes_by_seed,
     heldout_mean,
-    pooled_table,
     read_json,
     write_probe_docs,
 )
@@ -126,15 +125,8 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "scenes; *(≤ straight)*: not.",
         "",
     ]
-    held = {}
-    for part in ("seen", "fresh"):
-        table = {f"{a} ({part})": v19[f"{a} ({part})"] for a in ("straight", "shipped")
-                 if f"{a} ({part})" in v19}  # fmt: skip
-        if f"{arm} ({part})" in parts:
-            table[f"{arm} ({part})"] = parts[f"{arm} ({part})"]
-            held[part] = heldout_mean(parts[f"{arm} ({part})"]["rows"])
-        if f"straight ({part})" in table:
-            lines += pooled_table(table) + [""]
+    lines += probe_v19.beside(parts, v19)
+    held = probe_v19.part_means(parts, arm)
     data = {"arms": parts, "heldout": held, "slow": SLOW, "better_at": BETTER,
             "ships_at": SHIPS, "moved_at": MOVED}  # fmt: skip
     bc = probe_v19.split(out, s, (BC_ARM,)).get(f"{BC_ARM} (seen)")

@@ -66,6 +66,9 @@ def test_dagger_bad_input(cli_error, bc_run, tiny_dataset, tmp_path):
     msg = cli_error(["dagger", "--init", str(bc_run), "--dataset", str(tiny_dataset), "--out",
                      str(tmp_path / "o"), "--expert-margin", "0.05"])  # fmt: skip
     assert "must exceed 0.08 m, got 0.05" in msg
+    msg = cli_error(["dagger", "--init", str(bc_run), "--dataset", str(tiny_dataset), "--out",
+                     str(tmp_path / "o"), "--expert-slow", "-1"])  # fmt: skip
+    assert msg.endswith("--expert-slow must be >= 0, got -1.0")
 
 
 def test_the_relabelling_expert_gets_the_margin_and_gain(
@@ -81,8 +84,10 @@ def test_the_relabelling_expert_gets_the_margin_and_gain(
         raise KeyboardInterrupt
 
     monkeypatch.setattr(collector, "collect", stop)
-    cfg = DaggerConfig(iterations=1, episodes=2, velocity_gain=0.0, expert_margin=0.35)
+    cfg = DaggerConfig(
+        iterations=1, episodes=2, velocity_gain=0.0, expert_margin=0.35, expert_slow=1.5
+    )
     with pytest.raises(KeyboardInterrupt):
         dagger(bc_run, tiny_dataset, tmp_path / "dg", cfg, progress=False)
-    assert (seen[0].expert_margin, seen[0].velocity_gain) == (0.35, 0.0)
+    assert (seen[0].expert_margin, seen[0].velocity_gain, seen[0].expert_slow) == (0.35, 0.0, 1.5)
     assert seen[0].learner == str(bc_run.resolve()) and seen[0].keep_failures

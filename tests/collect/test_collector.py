@@ -257,3 +257,18 @@ def test_expert_margin_is_part_of_the_content_and_the_card(tmp_path, tiny_datase
     assert not np.array_equal(wide.expert_actions[:5], default.expert_actions[:5])
     with pytest.raises(CollectError, match="expert_margin"):  # not into the same --out
         collect(CollectConfig(episodes=1, **{**TINY, "block_size": 1}), tmp_path / "wide")
+
+
+def test_a_slowing_expert_is_part_of_the_content_and_the_card(tmp_path, tiny_dataset):
+    cfg = CollectConfig(episodes=1, **{**TINY, "block_size": 1}, velocity_gain=0.0,
+                        expert_slow=1.5)  # fmt: skip
+    assert cfg.content_key()["expert_slow"] == 1.5
+    assert "expert_slow" not in CollectConfig(episodes=1).content_key()  # old runs resume
+    collect(cfg, tmp_path / "slow", progress=False)
+    assert "slower within 1.5 m of obstacles" in (tmp_path / "slow" / "README.md").read_text()
+    speeds = np.linalg.norm(FrameStore.load(tmp_path / "slow").expert_actions, axis=1) * 3.0
+    # at most the cruise speed, at least 0.4 of it, and slower somewhere near the columns
+    assert speeds.max() <= 2.4 + 1e-5 and speeds.min() >= 0.96 - 1e-5 and speeds.min() < 2.3
+    with pytest.raises(CollectError, match="expert_slow"):  # not into the same --out
+        collect(CollectConfig(episodes=1, **{**TINY, "block_size": 1}, velocity_gain=0.0),
+                tmp_path / "slow")  # fmt: skip

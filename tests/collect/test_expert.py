@@ -1,3 +1,5 @@
+import re
+
 import numpy as np
 import pytest
 
@@ -190,3 +192,37 @@ def test_expert_is_deterministic_under_load():
 def _spin():
     while True:
         pass
+
+
+def test_a_slowing_expert_scales_its_cruise_speed_with_the_gap_to_obstacles():
+    from toolkit.collect.expert import make_expert
+    from toolkit.sim.geometry import clearance
+
+    scene = sample_scene("columns", 3)
+    slow = make_expert(scene, expert=ExpertConfig(velocity_gain=0.0, slow_radius=1.5))
+    plain = make_expert(scene, expert=ExpertConfig(velocity_gain=0.0))
+    points = slow.plan[::5]
+    gaps = clearance(scene.obstacles, points, ground=False) - slow.drone.radius
+    assert (gaps > 1.5).any() and (gaps < 0.75).any()  # the plan passes near and far
+    want = 2.4 * (0.4 + 0.6 * np.clip(gaps / 1.5, 0.0, 1.0))
+    zero = np.zeros(3)
+    got = np.array([slow.label(p, zero) for p in points])
+    np.testing.assert_allclose(np.linalg.norm(got, axis=1) * 3.0, want, rtol=1e-5)
+    # the same plan and aim: only the speed differs, and never slows where slow_radius is 0
+    assert np.array_equal(slow.plan, plain.plan)
+    flat = np.array([plain.label(p, zero) for p in points])
+    np.testing.assert_allclose(np.linalg.norm(flat, axis=1), 0.8, rtol=1e-5)
+    np.testing.assert_allclose(got / np.linalg.norm(got, axis=1, keepdims=True),
+                               flat / 0.8, atol=1e-5)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [("slow_radius", -1.0, "slow_radius must be >= 0"), ("slow_floor", 0.0, "in (0, 1]"),
+     ("slow_floor", 1.5, "in (0, 1]")],
+)  # fmt: skip
+def test_bad_slowing_is_refused(field, value, message):
+    from toolkit.utils.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        ExpertConfig(**{field: value})

@@ -22,20 +22,35 @@ def test_both_arms_fly_the_first_60_scenes_of_every_suite(tmp_path, monkeypatch)
     ]
 
 
-def _eval(out, arm, wins_seen, wins_fresh, seed=0):
+def _eval(out, arm, wins_seen, wins_fresh, seed=0, steps=None):
     """60 episodes per row on `seed`: the first `wins_seen` of the seen 20 and the first
-    `wins_fresh` of the fresh 40 succeed."""
+    `wins_fresh` of the fresh 40 succeed (each `steps` long, where given)."""
     for suite, rows in (("train", ROW_ORDER[:1]), ("heldout", ROW_ORDER[1:6]),
                         ("moved-start", ROW_ORDER[6:])):  # fmt: skip
         where = out / "eval" / f"{arm}-{seed}" / suite
         where.mkdir(parents=True)
         eps = [
             {"row": row, "index": k, "collision": not ok, "success": ok}
+            | ({} if steps is None else {"steps": steps + (k >= 20)})
             for row in rows
             for k in range(60)
             for ok in [k < wins_seen if k < 20 else k - 20 < wins_fresh]
         ]
         (where / "results.json").write_text(json.dumps({"episodes": eps}))
+
+
+def v19_docs(tmp_path):
+    """docs/ (with figures/) holding a probe_v19.json of the straight line (seen 20%, fresh
+    10%) and the shipped policy (seen 60%, fresh 75%)."""
+    v19 = tmp_path / "v19"
+    for arm, seen, fresh in (("straight", 4, 4), ("shipped", 12, 30)):
+        _eval(v19, arm, seen, fresh)
+    docs = tmp_path / "docs"
+    (docs / "figures").mkdir(parents=True)
+    parts = probe_v19.split(v19, SCALE, ("straight", "shipped"))
+    assert set(parts) == {f"{a} ({p})" for a in ("straight", "shipped") for p in ("seen", "fresh")}
+    (docs / "probe_v19.json").write_text(json.dumps({"arms": parts}))
+    return docs
 
 
 def test_the_probe_splits_seen_from_fresh_scenes_and_checks_probe_v12(tmp_path):

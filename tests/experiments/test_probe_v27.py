@@ -7,7 +7,7 @@ import pytest
 
 from experiments import probe_v27, study
 from tests.experiments.test_probe_v5 import SCALE
-from tests.experiments.test_probe_v19 import _eval
+from tests.experiments.test_probe_v19 import _eval, v19_docs
 
 
 def test_it_flies_the_first_60_scenes_of_every_suite_and_needs_probe_v26(tmp_path, monkeypatch):
@@ -27,15 +27,9 @@ def test_it_flies_the_first_60_scenes_of_every_suite_and_needs_probe_v26(tmp_pat
 
 @pytest.mark.parametrize(("fresh_wins", "verdict"), [(36, "would replace"), (32, "does not")])
 def test_the_probe_tables_it_beside_probe_v19_and_applies_the_rule(tmp_path, fresh_wins, verdict):
-    out, v19 = tmp_path / "out", tmp_path / "v19"
+    out = tmp_path / "out"
     _eval(out, "mirror-s1", 16, fresh_wins)  # seen 80%; fresh 90% or 80%
-    for arm, seen, fresh in (("straight", 4, 4), ("shipped", 12, 30)):
-        _eval(v19, arm, seen, fresh)
-    docs = tmp_path / "docs"
-    docs.mkdir()
-    parts = probe_v27.probe_v19.split(v19, SCALE, ("straight", "shipped"))
-    assert set(parts) == {f"{a} ({p})" for a in ("straight", "shipped") for p in ("seen", "fresh")}
-    (docs / "probe_v19.json").write_text(json.dumps({"arms": parts}))
+    docs = v19_docs(tmp_path)
     text = probe_v27.write_probe(out, docs, SCALE).read_text()
     names = [line.split(" | ")[0][2:] for line in text.splitlines() if line[:2] == "| "]
     assert [n for n in names if n != "arm"] == [

@@ -8,7 +8,7 @@ import pytest
 
 from experiments import probe_v28, study
 from tests.experiments.test_probe_v5 import SCALE
-from tests.experiments.test_probe_v19 import _eval
+from tests.experiments.test_probe_v19 import _eval, v19_docs
 
 
 def test_each_seed_fine_tunes_the_shipped_policy_and_flies_60_scenes(tmp_path, monkeypatch):
@@ -47,22 +47,17 @@ def _curve(out, seed, successes):
     ],
 )
 def test_the_probe_pools_the_seeds_and_applies_the_rules(tmp_path, fresh, low, keeps, dip, ships):
-    out, v19 = tmp_path / "out", tmp_path / "v19"
+    out = tmp_path / "out"
     for seed, wins in enumerate(fresh):
         _eval(out, "ours", 14, wins, seed=seed)  # seen 70%
     _curve(out, 0, [0.75, low, 0.80, 0.75])
     _curve(out, 1, [0.70, 0.70, 0.65, 0.70])
-    for arm, seen, fresh_wins in (("straight", 4, 4), ("shipped", 12, 30)):
-        _eval(v19, arm, seen, fresh_wins)
     log = [{"command": c, "out": str(out / o), "seconds": 60} for c, o in (
         ("collect", "demos-wide-columns"), ("warmstart", "warmstart-s0"), ("finetune", "ours-s0"),
         ("eval", "eval/ours-0/train"), ("finetune", "long-ours-s0"),
         ("eval", "eval/long-ours-0/train"))]  # fmt: skip
     (out / "compute.jsonl").write_text("".join(json.dumps(r) + "\n" for r in log))
-    docs = tmp_path / "docs"
-    (docs / "figures").mkdir(parents=True)
-    parts = probe_v28.probe_v19.split(v19, SCALE, ("straight", "shipped"))
-    (docs / "probe_v19.json").write_text(json.dumps({"arms": parts}))
+    docs = v19_docs(tmp_path)
     text = probe_v28.write_probe(out, docs, SCALE).read_text()
     names = [line.split(" | ")[0][2:] for line in text.splitlines() if line[:2] == "| "]
     assert [n for n in names if n != "arm"] == [

@@ -5,7 +5,7 @@ import json
 
 from experiments import probe_v28, probe_v29, study
 from tests.experiments.test_probe_v5 import SCALE
-from tests.experiments.test_probe_v19 import _eval
+from tests.experiments.test_probe_v19 import _eval, v19_docs
 from tests.experiments.test_probe_v28 import _curve
 
 
@@ -31,7 +31,7 @@ def test_it_runs_probe_v28_longer_and_looser_under_its_own_names(tmp_path, monke
 
 
 def test_its_docs_read_only_its_own_runs(tmp_path):
-    out, v19 = tmp_path / "out", tmp_path / "v19"
+    out = tmp_path / "out"
     _eval(out, "ours", 14, 30)  # probe v28's seed 0, in the same directory
     _curve(out, 0, [0.8, 0.8])
     _eval(out, "long-ours", 16, 36)  # 90% fresh
@@ -39,12 +39,7 @@ def test_its_docs_read_only_its_own_runs(tmp_path):
     run.mkdir()
     rows = [{"step": 2000 * k, "eval_success": v} for k, v in enumerate([0.8, 0.7, 0.85])]
     (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
-    for arm, seen, fresh in (("straight", 4, 4), ("shipped", 12, 30)):
-        _eval(v19, arm, seen, fresh)
-    docs = tmp_path / "docs"
-    (docs / "figures").mkdir(parents=True)
-    parts = probe_v28.probe_v19.split(v19, SCALE, ("straight", "shipped"))
-    (docs / "probe_v19.json").write_text(json.dumps({"arms": parts}))
+    docs = v19_docs(tmp_path)
     text = probe_v29.write_probe(out, docs, SCALE).read_text()
     assert text.startswith("# Probe v29: a longer, looser `ours` step from the shipped policy")
     names = {line.split(" | ")[0][2:] for line in text.splitlines() if line[:2] == "| "}

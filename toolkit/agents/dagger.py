@@ -29,7 +29,7 @@ from toolkit.collect.planner import PlannerConfig
 from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.sim.families import TRAIN_FAMILIES
 from toolkit.utils.backends import DEFAULT_BACKEND
-from toolkit.utils.errors import ConfigError, require_int
+from toolkit.utils.errors import ConfigError, require_int, require_nonneg
 from toolkit.utils.plotting import line_plot
 
 RUN_FILES = ("actor.safetensors", ck.NORMALIZER)
@@ -62,10 +62,8 @@ class DaggerConfig:
             raise ConfigError(
                 f"DaggerConfig.eval_episodes must be >= 0, got {self.eval_episodes!r}"
             )
-        if not self.fallback_step >= 0:
-            raise ConfigError(
-                f"DaggerConfig.fallback_step must be >= 0, got {self.fallback_step!r}"
-            )
+        for name in ("fallback_step", "expert_slow"):
+            require_nonneg(self, name)
         # the expert checks its margin and slowing
         with_margin(PlannerConfig(), ExpertConfig(slow_radius=self.expert_slow), self.expert_margin)
         if self.family not in TRAIN_FAMILIES:

@@ -31,7 +31,7 @@ from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, DEFAULT_IMAGE, IMAGES
 from toolkit.sim.families import FAMILIES
 from toolkit.sim.scene import load_scene_dir
 from toolkit.utils.backends import DEFAULT_BACKEND, check_backend, make_executor
-from toolkit.utils.errors import ConfigError, require_choice, require_int
+from toolkit.utils.errors import ConfigError, require_choice, require_int, require_nonneg
 
 STATE_FILE = "collect.json"
 SHARDS = ".shards"
@@ -71,6 +71,8 @@ class CollectConfig:
         require_choice(self, "planner", PLANNERS)
         require_choice(self, "camera", CAMERAS)
         require_choice(self, "image", IMAGES)
+        for name in ("expert_slow", "fallback_radius"):
+            require_nonneg(self, name)
         # the expert checks its own gain and margin
         with_margin(
             PlannerConfig(),
@@ -78,10 +80,6 @@ class CollectConfig:
             self.expert_margin,
         )
         check_backend(self.backend, self.ray_address)
-        if not (isinstance(self.fallback_radius, int | float) and self.fallback_radius >= 0):
-            raise ConfigError(
-                f"CollectConfig.fallback_radius must be >= 0, got {self.fallback_radius!r}"
-            )
         if not (isinstance(self.action_noise, int | float) and 0 <= self.action_noise <= 1):
             raise ConfigError(
                 f"CollectConfig.action_noise must be in [0, 1], got {self.action_noise!r}"
@@ -118,11 +116,8 @@ def _check_out(out: Path, cfg: CollectConfig) -> dict | None:
         except json.JSONDecodeError:
             raise CollectError(f"{state_path}: corrupt collection state; remove {out}") from None
         if state.get("config") != cfg.content_key():
-            diff = sorted(
-                k
-                for k in cfg.content_key()
-                if state.get("config", {}).get(k) != cfg.content_key()[k]
-            )
+            old, new = state.get("config", {}), cfg.content_key()
+            diff = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
             raise CollectError(
                 f"--out {out} was collected with a different config ({', '.join(diff)}); "
                 "use a new --out"

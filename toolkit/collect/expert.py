@@ -31,7 +31,7 @@ from toolkit.collect.planner import PlannerConfig, densify, plan_path, taut_path
 from toolkit.sim.drone import MAX_SPEED, DroneConfig, clip_action
 from toolkit.sim.geometry import clearance
 from toolkit.sim.scene import Scene, SceneError
-from toolkit.utils.errors import ConfigError, require_int
+from toolkit.utils.errors import ConfigError, require_int, require_nonneg
 
 SPACING = 0.1  # m between the plan's dense points
 
@@ -63,8 +63,7 @@ class ExpertConfig:
             )
         for name in ("candidates", "rejoin_checks"):
             require_int(self, name, 1)
-        if not (math.isfinite(self.slow_radius) and self.slow_radius >= 0):
-            raise ConfigError(f"ExpertConfig.slow_radius must be >= 0, got {self.slow_radius!r}")
+        require_nonneg(self, "slow_radius")
         if not (math.isfinite(self.slow_floor) and 0 < self.slow_floor <= 1):
             raise ConfigError(f"ExpertConfig.slow_floor must be in (0, 1], got {self.slow_floor!r}")
 

@@ -1,5 +1,7 @@
 """The one error type for a bad setting."""
 
+from math import inf
+
 
 class ConfigError(ValueError):
     """A setting out of range or of the wrong kind. Messages name the field as
@@ -14,6 +16,13 @@ def require_int(config, name: str, minimum: int) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         kind = "a positive" if minimum > 0 else "a non-negative"
         raise ConfigError(f"{type(config).__name__}.{name} must be {kind} integer, got {value!r}")
+
+
+def require_nonneg(config, name: str) -> None:
+    """Raise ConfigError unless `config.name` is a finite number (not a bool) of at least 0."""
+    value = getattr(config, name)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value < inf:
+        raise ConfigError(f"{type(config).__name__}.{name} must be >= 0, got {value!r}")
 
 
 def require_choice(config, name: str, choices) -> None:
