@@ -43,12 +43,23 @@ from experiments import probe_v10, probe_v12, probe_v13, probe_v19
 from experiments.probe_v7 import SEED
 from experiments.probes import probe_main
 from experiments.results import (
+    compute_spent,
     episodes_by_seed,
     heldout_mean,
+    left_bounds_line,
+    minutes_line,
     read_json,
     write_probe_docs,
 )
-from experiments.study import ROOT, SUITES, Scale, collect_demos, dagger_rounds, evaluate
+from experiments.study import (
+    ROOT,
+    SHIPPED,
+    SUITES,
+    Scale,
+    collect_demos,
+    dagger_rounds,
+    evaluate,
+)
 from experiments.study import pretrain as run_pretrain
 
 SLOW = 1.5  # m of gap under which the expert slows: a cylinder's width or two
@@ -76,6 +87,8 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS)
         run = dagger_rounds(out, bc, demos, chain, seed, w, name=DAGGER)
         evaluate(out, dagger_arm(s), seed, str(run), SUITES, wide, workers)
         evaluate(out, BC_ARM, seed, str(bc), SUITES, s, workers)
+    # the pace of the expert that never slows, learned: the shipped policy's flights
+    evaluate(out, "shipped", SEED, str(SHIPPED), ("heldout",), s, workers)
 
 
 def dagger_arm(s: Scale) -> str:
@@ -101,6 +114,17 @@ def pace(out: Path, arm: str, s: Scale) -> dict[str, float]:
         )
     }
     return {part: float(np.median(x)) for part, x in steps.items() if x}
+
+
+def replays(out: Path, s: Scale, v19: dict) -> str:
+    """Whether the shipped policy re-flown here succeeds where it did in probe v19."""
+    mine = probe_v19.split(out, s, ("shipped",)).get("shipped (seen)", {}).get("rows", {})
+    then = v19.get("shipped (seen)", {}).get("rows", {})
+    if not mine or not then:
+        return ""
+    same = all(round(x["success_rate"], 6) == round(then[r]["success_rate"], 6)
+               for r, x in mine.items() if r in then)  # fmt: skip
+    return "the same success as probe v19's on every row" if same else "NOT probe v19's success"
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
@@ -142,12 +166,25 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             + "."
         )
         lines.append("")
-    data["pace"] = pace(out, arm, s)
+    data["pace"] = {a: p for a in (arm, "shipped") if (p := pace(out, a, s))}
     if data["pace"]:
         lines.append(
-            "Median length of round 1's successful held-out flights: "
-            + ", ".join(f"{n:g} steps ({part})" for part, n in data["pace"].items())
-            + " (0.1 s a step)."
+            "Median length of the successful held-out flights, 0.1 s a step: "
+            + "; ".join(
+                f"{a} " + ", ".join(f"{n:g} ({part})" for part, n in p.items())
+                for a, p in data["pace"].items()
+            )  # fmt: skip
+            + " (the shipped policy re-flown on the seen held-out scenes for this"
+            + (f"; {same}" if (same := replays(out, s, v19)) else "")
+            + ")."
+        )
+        lines.append("")
+    left = {a: left_bounds_line(p) for a, p in ((arm, parts.get(f"{arm} (fresh)")),
+            ("shipped", v19.get("shipped (fresh)"))) if p}  # fmt: skip
+    if left:
+        lines.append(
+            "Failed flights on the fresh scenes that left the flight volume rather than hit "
+            "an obstacle: " + "; ".join(f"{a} {x}" for a, x in left.items()) + "."
         )
         lines.append("")
     if "fresh" in held:
@@ -163,6 +200,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             f"{SHIPS:.0%} with {MOVED:.0%} moved-start to replace the shipped policy: slowing "
             f"is {data['verdict']}."
         )
+    data["minutes"] = compute_spent(out)
+    if data["minutes"]:
+        lines += ["", minutes_line(data["minutes"], "Wall-clock minutes on 2 cores")]
     return write_probe_docs(docs, "probe_v30", lines, data)
 
 

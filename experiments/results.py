@@ -595,6 +595,11 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v30.md`](probe_v30.md): the shipped recipe on labels from an expert that",
+        "  slows within 1.5 m of obstacles (`--expert-slow 1.5`) flies 66% of the fresh",
+        "  held-out scenes after DAgger round 1 on seed 0 (the shipped policy: 76%; moved-start",
+        "  65% against 100%), under the 79% set before the run: slower flights (90 steps",
+        "  against 79), more crashes.",
         "- [`probe_v29.md`](probe_v29.md): the `ours` step four times as long (12000 env",
         "  steps) with the anchor ten times looser (weight 1) flies 71% and 74% of the fresh",
         "  held-out scenes on DDPG seeds 0 and 1 (the shipped policy: 76%; walls 44% pooled",

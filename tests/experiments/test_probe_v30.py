@@ -40,6 +40,7 @@ def test_the_demos_and_the_relabels_come_from_the_slowing_expert(tmp_path, monke
     assert evals == [
         ("dagger-slow-it2", 0, str(out / "dagger-slow-s0-r1"), study.SUITES, 60),
         ("bc-slow", 0, str(out / "bc-slow-s0"), study.SUITES, 20),
+        ("shipped", 0, str(study.SHIPPED), ("heldout",), 20),  # the pace reference
     ]
 
 
@@ -51,6 +52,8 @@ def test_the_probe_tables_it_beside_probe_v19_and_applies_the_rules(tmp_path, fr
     out = tmp_path / "out"
     _eval(out, "dagger-slow-it2", 16, fresh_wins, steps=90)
     _eval(out, "bc-slow", 14, 0)
+    _eval(out, "shipped", 12, 0, steps=70)  # as in probe v19 (`v19_docs`)
+    (out / "compute.jsonl").write_text(json.dumps({"command": "pretrain", "seconds": 600}))
     docs = v19_docs(tmp_path)
     (docs / "probe_v10.json").write_text(json.dumps({"wide_by_seed": {"0": 0.69}}))
     text = probe_v30.write_probe(out, docs, SCALE).read_text()
@@ -61,9 +64,13 @@ def test_the_probe_tables_it_beside_probe_v19_and_applies_the_rules(tmp_path, fr
     assert f"80% on the seen scenes, {fresh_wins / 40:.0%} on the fresh ones" in text
     assert "(the shipped policy: 75%)" in text
     assert "held-out 70%, train/columns 70%, moved-start 70% (probe v10's BC without " in text
-    assert "90 steps (seen), 91 steps (fresh)" in text
+    assert "dagger-slow-it2 90 (seen), 91 (fresh); shipped 70 (seen)" in text
+    assert "; the same success as probe v19's on every row)." in text
+    lost = 7 * (40 - fresh_wins)  # every row's fresh failures; the shipped policy's 7 * 10
+    assert f"obstacle: dagger-slow-it2 0 of {lost} (walls 0); shipped 0 of 70 (walls 0)." in text
+    assert "Wall-clock minutes on 2 cores: pretrain 10.0; 10 in all." in text
     assert f"slowing is {verdict}" in text
     data = json.loads((docs / "probe_v30.json").read_text())
     assert data["verdict"].startswith(verdict) and data["slow"] == 1.5
     assert (data["better_at"], data["ships_at"], data["moved_at"]) == (0.79, 0.82, 0.9)
-    assert data["pace"] == {"seen": 90.0, "fresh": 91.0}
+    assert data["pace"]["dagger-slow-it2"] == {"seen": 90.0, "fresh": 91.0}
