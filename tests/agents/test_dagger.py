@@ -5,7 +5,7 @@ import pytest
 
 from tests.agents.test_networks import SMALL
 from toolkit.agents.bc import BCConfig, pretrain
-from toolkit.agents.checkpoint import read_metrics
+from toolkit.agents.checkpoint import read_config, read_metrics
 from toolkit.cli import main
 
 
@@ -90,4 +90,8 @@ def test_the_relabelling_expert_gets_the_margin_and_gain(
     with pytest.raises(KeyboardInterrupt):
         dagger(bc_run, tiny_dataset, tmp_path / "dg", cfg, progress=False)
     assert (seen[0].expert_margin, seen[0].velocity_gain, seen[0].expert_slow) == (0.35, 0.0, 1.5)
+    assert read_config(tmp_path / "dg")["dagger"]["expert_slow"] == 1.5
+    with pytest.raises(KeyboardInterrupt):  # at its default it is absent: older runs resume
+        dagger(bc_run, tiny_dataset, tmp_path / "dg0", DaggerConfig(iterations=1, episodes=2))
+    assert "expert_slow" not in read_config(tmp_path / "dg0")["dagger"]
     assert seen[0].learner == str(bc_run.resolve()) and seen[0].keep_failures

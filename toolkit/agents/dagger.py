@@ -98,11 +98,14 @@ def dagger(
         raise ConfigError(
             f"{dataset} holds {image} frames, {init} sees {ck.run_image(init_config)}"
         )
+    settings = {**asdict(cfg), "bc": bc_dict(cfg.bc)}
+    if not cfg.expert_slow:  # absent at its default, so runs started before it existed resume
+        del settings["expert_slow"]
     config = {
         "kind": "dagger",
         "init": str(init.resolve()),
         "dataset": str(Path(dataset).resolve()),
-        "dagger": {**asdict(cfg), "bc": bc_dict(cfg.bc)},
+        "dagger": settings,
         "network": init_config["network"],
     }
     if image != DEFAULT_IMAGE:

@@ -8,13 +8,14 @@ label) is the same in any process and on a loaded machine.
 
 The command at a state (position p, velocity v) is a pure function of that state and
 the scene: aim at the farthest point of the plan, up to `lookahead` metres ahead of the
-point nearest p, that p can see with `sight_margin` to spare; fly there at `speed`, with
-a velocity-error term (`velocity_gain`) that covers the inner loop's lag. That term is
-also what a BC policy learns its velocity feedback from: with `velocity_gain=0` (labels a
-function of position alone) BC on the same 200 flights fell from 64% to 24% held-out
-success (docs/probe_v4.md), so it stays on by default. A state that sees
-no point of the plan (DAgger visits such states) gets a short OMPL replan that rejoins
-it; one inside the planning margin is pushed straight away from the nearest surface.
+point nearest p, that p can see with `sight_margin` to spare; fly there at `speed` (less
+near obstacles with `slow_radius`), with a velocity-error term (`velocity_gain`) that
+covers the inner loop's lag. That term is also what a BC policy learns its velocity
+feedback from: with `velocity_gain=0` (labels a function of position alone) BC on the
+same 200 flights fell from 64% to 24% held-out success (docs/probe_v4.md), so it stays
+on by default. A state that sees no point of the plan (DAgger visits such states) gets
+a short OMPL replan that rejoins it; one inside the planning margin is pushed straight
+away from the nearest surface.
 There is no path clock, so two visits to the same state get the same label, which is
 what makes the labels learnable by regression and usable for DAgger relabelling.
 """
@@ -47,7 +48,8 @@ class ExpertConfig:
     rejoin_checks: int = 20_000  # validity-check budget of a rejoining replan
     # Within `slow_radius` m of an obstacle (beyond the drone's radius) the cruise speed
     # scales down linearly with the gap, to `slow_floor` of it at contact; 0: never slows.
-    # Which side to pass on can be ambiguous in a view, slowing near an obstacle is not.
+    # Which side to pass on can be ambiguous in a view, slowing near an obstacle is not; but
+    # the shipped recipe flew worse on such labels (docs/probe_v30.md), so it is off.
     slow_radius: float = 0.0
     slow_floor: float = 0.4
 
