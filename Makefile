@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -162,6 +162,11 @@ probe-v29: $(STAMP)
 # row beside probe v19's. docs/probe_v30.md.
 probe-v30: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v30
+
+# Probe v31 (out/probe-v31, about 40 min; resumes): the shipped recipe, unchanged, on seed 2,
+# round 1 on 60 scenes per suite row beside probe v19's. docs/probe_v31.md.
+probe-v31: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v31
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -121,7 +121,7 @@ def beside(parts: dict, v19: dict) -> list[str]:
 
 
 def part_means(parts: dict, arm: str) -> dict[str, float]:
-    """ "seen"/"fresh" -> `arm`'s held-out mean of rows there, where it flew."""
+    """`arm`'s held-out mean of rows on each part ("seen", "fresh") it flew."""
     return {part: heldout_mean(parts[f"{arm} ({part})"]["rows"]) for part in ("seen", "fresh")
             if f"{arm} ({part})" in parts}  # fmt: skip
 
