@@ -595,6 +595,11 @@ def write_results(out: Path, docs: Path, scale) -> Path:
     lines += [
         "## Probes",
         "",
+        "- [`probe_v31.md`](probe_v31.md): the shipped recipe, unchanged, on a third seed",
+        "  (seed 2) flies 68% held-out after DAgger round 1 on the 20 seen scenes per row",
+        "  (seeds 0 and 1: 70-77%) and 77% on the 40 fresh ones (the shipped policy: 76%;",
+        "  walls 55% against 50%, moved-start 95% against 100%): the recipe holds on a new",
+        "  seed, but this seed does not pass the 82% that would replace the shipped policy.",
         "- [`probe_v30.md`](probe_v30.md): the shipped recipe on labels from an expert that",
         "  slows within 1.5 m of obstacles (`--expert-slow 1.5`) flies 66% of the fresh",
         "  held-out scenes after DAgger round 1 on seed 0 (the shipped policy: 76%; moved-start",
