@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -167,6 +167,11 @@ probe-v30: $(STAMP)
 # round 1 on 60 scenes per suite row beside probe v19's. docs/probe_v31.md.
 probe-v31: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v31
+
+# Probe v32 (out/probe-v32, about 40 min; resumes): the shipped recipe mirrored (--mirror) on
+# seed 2, round 1 on 60 scenes per suite row beside probe v31's. docs/probe_v32.md.
+probe-v32: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v32
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -44,6 +44,22 @@ SHIPS, MOVED = 0.82, 0.90  # fresh held-out and moved-start that would replace (
 
 
 def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
+    run_seeds(out, s, workers, seeds, BC_ARM, DAGGER)
+
+
+def run_seeds(
+    out: Path,
+    s: Scale,
+    workers: int,
+    seeds: tuple[int, ...],
+    bc_arm: str,
+    dagger: str,
+    flags: tuple[str, ...] = (),
+    retrain: tuple[str, ...] = (),
+) -> None:
+    """The shipped recipe with BC's extra `flags` (and DAgger's retraining's, `retrain`):
+    each seed's round 1 on the first `probe_v19.episodes` scenes per row, evaluated before
+    the next seed trains; the BCs on the seen scenes last."""
     w = ["--workers", str(workers)]
     demos = probe_v13.wide_demos(out, s, w)
     recipe = replace(s, bc_steps=probe_v10.wide_steps(s), bc_schedule="cosine")
@@ -51,15 +67,15 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS)
     wide = replace(s, eval_episodes=probe_v19.episodes(s))
     bcs = {}
     for seed in seeds:
-        bcs[seed] = run_pretrain(out, out / f"{BC_ARM}-s{seed}", demos, recipe, seed)
-        run = dagger_rounds(out, bcs[seed], demos, chain, seed, w, name=DAGGER)
-        evaluate(out, dagger_arm(s), seed, str(run), SUITES, wide, workers)
+        bcs[seed] = run_pretrain(out, out / f"{bc_arm}-s{seed}", demos, recipe, seed, *flags)
+        run = dagger_rounds(out, bcs[seed], demos, chain, seed, w, name=dagger, extra=retrain)
+        evaluate(out, dagger_arm(s, dagger), seed, str(run), SUITES, wide, workers)
     for seed, bc in bcs.items():
-        evaluate(out, BC_ARM, seed, str(bc), SUITES, s, workers)
+        evaluate(out, bc_arm, seed, str(bc), SUITES, s, workers)
 
 
-def dagger_arm(s: Scale) -> str:
-    return f"{DAGGER}-it{s.rounds[0].iterations}"
+def dagger_arm(s: Scale, dagger: str = DAGGER) -> str:
+    return f"{dagger}-it{s.rounds[0].iterations}"
 
 
 def seed_means(docs: Path) -> dict[str, dict[str, float]]:
@@ -107,6 +123,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     before = ", ".join(f"seed {k} {x:.0%}" for k, x in sorted(v10.items()))
     for k, p in probe_v28.split(out, s, BC_ARM).items():
         if k.startswith(f"{BC_ARM}-s") and k.endswith("(seen)"):
+            data.setdefault("bc_heldout", {})[k] = heldout_mean(p["rows"])
             lines.append(
                 f"BC alone (`{k.split(' ')[0]}`, the seen scenes): held-out "
                 f"{heldout_mean(p['rows']):.0%}" + (f" (probe v10's: {before})" if before else "")
