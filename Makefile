@@ -26,7 +26,8 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/toolkit bench
 
-# The results study v3 (about an hour per seed on 2 cores; resumes where it stopped): docs/results.md.
+# The results study v4 on the shipped recipe (about 35 min per seed on 2 cores; resumes where it
+# stopped, on a fresh machine too, from the records in docs/study-v4/): docs/results.md.
 results: $(STAMP)
 	$(VENV)/bin/python -m experiments.study
 

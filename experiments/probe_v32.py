@@ -39,6 +39,7 @@ from experiments.results import (
     write_probe_docs,
 )
 from experiments.study import ROOT, Scale
+from toolkit.agents.checkpoint import read_metrics
 
 BC_ARM = "bc-v32"
 DAGGER = "dagger-v32"
@@ -88,6 +89,14 @@ def seed_lines(docs: Path, s: Scale, mine: dict[str, float]) -> list[str]:
     return lines + [""]
 
 
+def precisions(out: Path) -> list[str]:
+    """The precisions that this probe's training runs recorded (BC's metrics rows)."""
+    found = set()
+    for f in out.glob(f"{DAGGER}-s*/**/metrics.jsonl"):
+        found |= {r["precision"] for r in read_metrics(f.parent) if "precision" in r}
+    return sorted(found)
+
+
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arm = probe_v31.dagger_arm(s, DAGGER)
     mine = {k: p for k, p in probe_v28.split(out, s, arm).items() if k.startswith(f"{arm}-s")}
@@ -110,6 +119,12 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         *probe_v19.beside(parts, read_json(docs / "probe_v19.json").get("arms", {})),
     ]
     data: dict = {"arms": mine, "lifts_at": LIFTS, "moved_at": MOVED, "ships_at": SHIPS}
+    data["precision"] = precisions(out)
+    if data["precision"]:
+        lines += [f"DAgger's retraining here ran in {', '.join(data['precision'])} (`--precision "
+                  "auto` on this machine, which has AVX512-BF16); probe v31 ran on a machine "
+                  "with AVX2 only, in fp32. So the two arms differ in precision as well as in "
+                  "mirroring.", ""]  # fmt: skip
     data["heldout"] = {k: heldout_mean(p["rows"]) for k, p in mine.items()}
     seen = {k.split("-s")[-1].split(" ")[0]: x for k, x in data["heldout"].items()
             if k.endswith("(seen)")}  # fmt: skip

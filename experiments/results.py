@@ -466,13 +466,17 @@ def _pct(x: float) -> str:
     return f"{100 * x:.0f}%"
 
 
-def write_results(out: Path, docs: Path, scale) -> Path:
+def write_results(
+    out: Path, docs: Path, scale, title: str = "Results study v3", note: str = ""
+) -> Path:
+    """docs/results.md and results.json from the study in `out`; `note` qualifies the
+    per-chain compute line."""
     docs.mkdir(parents=True, exist_ok=True)
     (docs / "figures").mkdir(exist_ok=True)
     pooled = {arm: pool(seeds) for arm in ARMS if (seeds := _episodes(out, arm))}
     straight = pooled["straight"]["rows"]
     lines = [
-        "# Results study v3",
+        f"# {title}",
         "",
         "Written by `python -m experiments.study` (`make results`) from a real run on a",
         "2-core CPU, no GPU. Scale: "
@@ -587,7 +591,7 @@ def write_results(out: Path, docs: Path, scale) -> Path:
                 f"{arm} " + ", ".join(f"{m:.0f} min (seed {s})" for s, m in per_seed.items())
                 for arm, per_seed in chains.items()
             )
-            + " (the gray arms' early BC and DAgger calls predate the log, so it undercounts them)."
+            + (f" ({note})." if note else ".")
         )
     evals = [(arm, {"suites": p["rows"]}) for arm, p in pooled.items()]
     chart = bar_chart(evals, docs / "figures" / "success.png")

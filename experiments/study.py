@@ -1,5 +1,7 @@
-"""Results study v3: does a vision policy trained on consistent expert labels, with DAgger,
-avoid obstacles it has never seen, and beat an obstacle-blind straight line?
+"""Results study v4 (`make results`): does a vision policy trained on consistent expert
+labels, with DAgger, avoid obstacles it has never seen, and beat an obstacle-blind straight
+line? Its default scale (`v4`) is the shipped policy's recipe (probes v10 and v11); `full`
+is study v3's, the recipe of probe v3, which the probes change one thing of.
 
 Arms (keys of docs/results.json -> pooled):
   straight  obstacle-blind: full speed at the goal
@@ -11,8 +13,10 @@ Arms (keys of docs/results.json -> pooled):
   shipped   the policy in models/ (evaluated as it is, like `straight`)
   bc-narrow ablation (ablation_seeds): bc on as many flights of upright `columns` only
   scratch   ablation (ablation_seeds): the paper's DDPG from random init, fine-tuning's steps
-  nogru     ablation: bc + DAgger as `dagger`, frames as channels instead of the GRU
-  depth     ablation: bc + DAgger as `dagger`, on inverse-depth frames of the same flights
+  nogru     ablation (chain_ablation_seeds): bc + DAgger as `dagger`, frames as channels
+            instead of the GRU
+  depth     ablation (chain_ablation_seeds): bc + DAgger as `dagger`, on inverse-depth
+            frames of the same flights
 
 The expert's labels are velocity-free (`--velocity-gain 0`): with the velocity term the
 learner copies its own velocity and DAgger collapses (docs/probe_v4.md). DAgger runs in
@@ -20,10 +24,14 @@ rounds, each a `toolkit dagger --init` on the previous round's policy and aggreg
 wider fallback radius; the curve is evaluated after every round.
 
 Every training stage is a `toolkit` command and every command resumes, so rerunning after a
-kill continues where it stopped; an evaluation that finished is kept. Evaluations run in
-this process (what `toolkit eval` runs, without a fresh interpreter per suite).
+kill continues where it stopped; an evaluation that finished is kept. Each finished unit
+(an arm's evaluations on one seed, with the metrics the tables read) is also kept in
+docs/study-SCALE/ (`records`), so the study resumes on a fresh machine from the committed
+docs and trains only the units not yet there. Evaluations run in this process (what
+`toolkit eval` runs, without a fresh interpreter per suite).
 
-    python -m experiments.study  # about 70 min per seed, and 35-50 per ablation chain (2 cores)
+    python -m experiments.study  # v4: about 35 min per seed, 20-25 per ablation (2 cores)
+    python -m experiments.study --scale full  # study v3: about 70 min per seed
     python -m experiments.study --scale smoke  # minutes: the plumbing only
 """
 
@@ -36,9 +44,12 @@ import subprocess
 import sys
 import time
 from dataclasses import dataclass, replace
+from functools import cache
 from itertools import accumulate
 from pathlib import Path
 
+from experiments import records
+from experiments.records import Evals
 from toolkit.sim.drone import PLAN_MARGIN
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,14 +92,24 @@ class Scale:
     finetune_eval_episodes: int = 20  # on held-out boxes: fine-tuning's dip
     seeds: tuple[int, ...] = (0, 1, 2)
     ablation_seeds: tuple[int, ...] = (0,)
+    chain_ablation_seeds: tuple[int, ...] | None = None  # nogru and depth; None: `seeds`
 
     def round_ends(self) -> list[int]:
         """The cumulative DAgger iteration at the end of each round."""
         return list(accumulate(r.iterations for r in self.rounds))
 
 
+# Study v4 runs the shipped policy's recipe (probes v10 and v11): the 0.35 m expert, BC at
+# 6000 steps, one DAgger round; the GRU and image ablations on one seed, to fit a session.
+V4 = Scale(
+    expert_margin=0.35,
+    bc_steps=6000,
+    rounds=(Round(2, 1.0, 1000),),
+    chain_ablation_seeds=(0,),
+)
 SCALES = {
-    "full": Scale(),
+    "full": Scale(),  # study v3's (probe v3's recipe); the probes change one thing of it
+    "v4": V4,
     "smoke": Scale(
         demos_per_family=2,
         bc_steps=20,
@@ -235,44 +256,66 @@ def pretrain(out: Path, run: Path, demos: Path, s: Scale, seed: int, *extra: str
     return run
 
 
-def run_study(out: Path, s: Scale, workers: int) -> None:
+def run_study(out: Path, s: Scale, workers: int, store: Path | None = None) -> None:
+    """Every arm, unit by unit (`records`): a unit whose evaluations are all in `out` (or
+    came back from `store`) trains nothing; each finished unit is kept in `store`."""
     w = ["--workers", str(workers)]
-    demos = collect_demos(out, "demos", (("columns", 0), ("cylinders", 0)), s, w)
-    evaluate(out, "straight", 0, "straight", SUITES, s, workers)
-    evaluate(out, "expert", 0, "expert", SUITES, s, workers)
-    evaluate(out, "shipped", 0, str(SHIPPED), SUITES, s, workers)
+
+    def unit(evals: Evals, runs: tuple[str, ...] = ()) -> None:
+        if store is not None:
+            records.keep(out, store, evals, runs)
+
+    @cache
+    def demos() -> Path:
+        return collect_demos(out, "demos", (("columns", 0), ("cylinders", 0)), s, w)
+
+    for arm, policy in (("straight", "straight"), ("expert", "expert"), ("shipped", str(SHIPPED))):
+        evaluate(out, arm, 0, policy, SUITES, s, workers)
+        unit(((arm, 0, SUITES),))
     # Seed by seed, each evaluated as soon as it is trained, so a stopped study has whole
     # seeds. The curve: each round's policy but the last (that is the dagger arm; iteration
     # 0 is the BC arm), on the held-out suite.
     for seed in s.seeds:
-        bc = pretrain(out, out / f"bc-s{seed}", demos, s, seed)
-        dagger = dagger_rounds(out, bc, demos, s, seed, w)
-        evaluate(out, "bc", seed, str(bc), SUITES, s, workers)
-        evaluate(out, "dagger", seed, str(dagger), SUITES, s, workers)
-        evaluate(out, "ours", seed, str(fine_tune(out, dagger, demos, s, seed)), SUITES, s, workers)
-        for r, n in enumerate(s.round_ends()[:-1], start=1):
-            round_run = str(out / f"dagger-s{seed}-r{r}")
-            evaluate(out, f"dagger-it{n}", seed, round_run, ("heldout",), s, workers)
+        curve = [(f"dagger-it{n}", seed, ("heldout",)) for n in s.round_ends()[:-1]]
+        evals = (*((a, seed, SUITES) for a in ("bc", "dagger", "ours")), *curve)
+        runs = (*(f"dagger-s{seed}-r{k}" for k in range(1, len(s.rounds) + 1)), f"ours-s{seed}")
+        if not records.evaluated(out, evals):
+            bc = pretrain(out, out / f"bc-s{seed}", demos(), s, seed)
+            dagger = dagger_rounds(out, bc, demos(), s, seed, w)
+            evaluate(out, "bc", seed, str(bc), SUITES, s, workers)
+            evaluate(out, "dagger", seed, str(dagger), SUITES, s, workers)
+            ours = fine_tune(out, dagger, demos(), s, seed)
+            evaluate(out, "ours", seed, str(ours), SUITES, s, workers)
+            for r, n in enumerate(s.round_ends()[:-1], start=1):
+                round_run = str(out / f"dagger-s{seed}-r{r}")
+                evaluate(out, f"dagger-it{n}", seed, round_run, ("heldout",), s, workers)
+        unit(evals, runs)
     # The widening ablation: as many flights, all upright `columns` (no tilted, lying or
     # floating cylinders), BC only.
-    narrow = collect_demos(out, "demos-narrow", (("columns", 0), ("columns", 1)), s, w)
     for seed in s.ablation_seeds:
-        bc = pretrain(out, out / f"bc-narrow-s{seed}", narrow, s, seed)
-        evaluate(out, "bc-narrow", seed, str(bc), SUITES, s, workers)
+        if not records.evaluated(out, (("bc-narrow", seed, SUITES),)):
+            narrow = collect_demos(out, "demos-narrow", (("columns", 0), ("columns", 1)), s, w)
+            bc = pretrain(out, out / f"bc-narrow-s{seed}", narrow, s, seed)
+            evaluate(out, "bc-narrow", seed, str(bc), SUITES, s, workers)
+        unit((("bc-narrow", seed, SUITES),))
         # The paper's DDPG from random initialisation, with fine-tuning's budget.
-        run = out / f"scratch-s{seed}"
-        toolkit(out, "scratch", "--out", str(run), *online_flags(s, seed))
-        evaluate(out, "scratch", seed, str(run), SUITES, s, workers)
+        if not records.evaluated(out, (("scratch", seed, SUITES),)):
+            run = out / f"scratch-s{seed}"
+            toolkit(out, "scratch", "--out", str(run), *online_flags(s, seed))
+            evaluate(out, "scratch", seed, str(run), SUITES, s, workers)
+        unit((("scratch", seed, SUITES),))
     # What the GRU and the image buy: the dagger arm's whole chain with one thing changed,
-    # on the dagger arm's seeds (one seed's 10-point gap is about 1.5 standard errors).
-    # Arm by arm, so a stopped study has one ablation on every seed before the next starts.
-    depth_demos = collect_demos(out, "demos-depth", (("columns", 0), ("cylinders", 0)), s, w,
-                                image="depth")  # fmt: skip
+    # arm by arm, so a stopped study has one ablation on every seed before the next starts.
+    depth_demos = cache(lambda: collect_demos(
+        out, "demos-depth", (("columns", 0), ("cylinders", 0)), s, w, image="depth"))  # fmt: skip
     for arm, data, extra in (("nogru", demos, ("--no-gru",)), ("depth", depth_demos, ())):
-        for seed in s.seeds:
-            bc = pretrain(out, out / f"{arm}-bc-s{seed}", data, s, seed, *extra)
-            run = dagger_rounds(out, bc, data, s, seed, w, name=arm)
-            evaluate(out, arm, seed, str(run), SUITES, s, workers)
+        for seed in s.seeds if s.chain_ablation_seeds is None else s.chain_ablation_seeds:
+            runs = tuple(f"{arm}-s{seed}-r{k}" for k in range(1, len(s.rounds) + 1))
+            if not records.evaluated(out, ((arm, seed, SUITES),)):
+                bc = pretrain(out, out / f"{arm}-bc-s{seed}", data(), s, seed, *extra)
+                run = dagger_rounds(out, bc, data(), s, seed, w, name=arm)
+                evaluate(out, arm, seed, str(run), SUITES, s, workers)
+            unit(((arm, seed, SUITES),), runs)
 
 
 def evaluate(
@@ -316,7 +359,7 @@ def evaluate(
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scale", choices=tuple(SCALES), default="full")
+    p.add_argument("--scale", choices=tuple(SCALES), default="v4")
     p.add_argument("--out", type=Path, default=None)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--docs", type=Path, default=ROOT / "docs")
@@ -328,10 +371,17 @@ def main() -> None:
     scale = SCALES[args.scale]
     if args.seeds is not None:
         scale = replace(scale, seeds=tuple(args.seeds))
-    run_study(out, scale, args.workers)
+    # The records of finished units, committed with the docs: a session on a fresh
+    # machine resumes from them.
+    store = args.docs / f"study-{args.scale}"
+    print(f"{records.restore(store, out)} records restored from {store}", flush=True)
+    run_study(out, scale, args.workers, store)
     from experiments.results import write_results
 
-    print(f"wrote {write_results(out, args.docs, scale)}")
+    title = {"full": "Results study v3", "v4": "Results study v4"}.get(args.scale, "Results study")
+    note = "the gray arms' early BC and DAgger calls predate the log, so it undercounts them"
+    written = write_results(out, args.docs, scale, title, note if args.scale == "full" else "")
+    print(f"wrote {written}")
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ from tests.agents.test_networks import SMALL
 from toolkit.agents import load_policy
 from toolkit.agents.bc import BCConfig, pretrain
 from toolkit.agents.checkpoint import CheckpointError, read_metrics
+from toolkit.agents.numerics import resolve_precision
 from toolkit.agents.policy import load_actor
 from toolkit.cli import main
 from toolkit.sim.env import UavAvoidEnv
@@ -24,6 +25,8 @@ def test_bc_overfits_a_tiny_dataset(tiny_dataset, tmp_path):
     rows = read_metrics(tmp_path / "run")
     assert rows[0]["train_loss"] > 10 * rows[-1]["train_loss"], rows
     assert (tmp_path / "run" / "loss_curve.png").exists()
+    # "auto" depends on the CPU, so each row says what it resolved to
+    assert {r["precision"] for r in rows} == {resolve_precision("auto")}
 
 
 def test_same_seed_same_weights(tiny_dataset, tmp_path):

@@ -76,8 +76,12 @@ def test_the_probe_sets_seed_2_mirrored_beside_unmirrored(
         _fly_moved_start(out, "dagger-v32-it2", 2)
     _eval(out, "bc-v32", 12, 0, seed=2)  # seen 60%
     (out / "compute.jsonl").write_text(json.dumps({"command": "dagger", "seconds": 300}))
+    retrain = out / "dagger-v32-s2-r1" / "iter-1" / "policy"
+    retrain.mkdir(parents=True)
+    (retrain / "metrics.jsonl").write_text(json.dumps({"step": 100, "precision": "bf16"}) + "\n")
     docs = v31_docs(tmp_path)
     text = probe_v32.write_probe(out, docs, SCALE).read_text()
+    assert "DAgger's retraining here ran in bf16 (`--precision auto`" in text
     names = [line.split(" | ")[0][2:] for line in text.splitlines() if line[:2] == "| "]
     assert [n for n in names if n != "arm"] == [
         "straight (seen)", "shipped (seen)", "dagger-v31-it2-s2 (seen)", "dagger-v32-it2-s2 (seen)",

@@ -1,9 +1,10 @@
 """The results study end to end at its smoke scale: every arm evaluated on the same suites,
 DAgger rounds chained on the previous round's policy and aggregate, and a rerun that
-redoes nothing."""
+redoes nothing, on this machine or, from the docs' records, on a fresh one."""
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -76,6 +77,13 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
     assert not [line for line in again.splitlines() if line.startswith("+ ")]  # nothing ran
     assert f"= done: toolkit dagger {out / 'dagger-s0-r2'}" in again
     assert json.loads((docs / "results.json").read_text())["pooled"] == results["pooled"]
+    # A fresh machine: out/ is gone, the docs' records bring back every finished unit.
+    shutil.rmtree(out)
+    fresh = _study(out, docs)
+    assert not [line for line in fresh.splitlines() if line.startswith("+ ")]  # nothing ran
+    again_results = json.loads((docs / "results.json").read_text())
+    for key in ("pooled", "dagger_heldout_curve", "finetune", "ablations"):
+        assert again_results[key] == results[key], key
 
 
 def test_arms_run_on_their_seeds_and_ablations_go_arm_by_arm(tmp_path, monkeypatch):
@@ -123,3 +131,33 @@ def test_the_expert_margin_reaches_collect_dagger_and_eval_only_when_set(tmp_pat
     assert {c[c.index("--expert-margin") + 1] for c in flagged} == {"0.35"}
     assert len([c for c in calls if c[0] in ("collect", "dagger")]) == 2 * len(flagged)
     assert [c.expert_margin for c in configs] == [0.2, 0.35]
+
+
+def test_a_seed_whose_evaluations_are_all_there_trains_nothing(tmp_path, monkeypatch):
+    """What a fresh machine sees after `records.restore`: seed 0's unit is back, seed 1's
+    is not; demos are collected only for the units that train. The `toolkit` calls are
+    recorded, not run."""
+    from dataclasses import replace
+
+    from experiments import study
+
+    calls = []
+    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
+    monkeypatch.setattr(study, "evaluate", lambda *a: None)
+    scale = replace(study.SCALES["smoke"], seeds=(0, 1), ablation_seeds=(), chain_ablation_seeds=())
+    for arm, suites in (("bc", study.SUITES), ("dagger", study.SUITES), ("ours", study.SUITES),
+                        ("dagger-it1", ("heldout",))):  # fmt: skip
+        for suite in suites:
+            (tmp_path / "eval" / f"{arm}-0" / suite).mkdir(parents=True)
+            (tmp_path / "eval" / f"{arm}-0" / suite / "results.json").write_text("{}")
+    study.run_study(tmp_path, scale, workers=1, store=tmp_path / "store")
+    trained = [Path(c[c.index("--out") + 1]).name for c in calls
+               if c[0] in ("pretrain", "dagger", "warmstart", "finetune")]  # fmt: skip
+    assert trained == ["bc-s1", "dagger-s1-r1", "dagger-s1-r2", "warmstart-s1", "ours-s1"]
+    assert [c[0] for c in calls].count("collect") == 2  # seed 1's demos, both families
+    kept = sorted(p.name for p in (tmp_path / "store" / "eval").iterdir())
+    assert kept == ["bc-0", "dagger-0", "dagger-it1-0", "ours-0"]  # seed 1 never evaluated
+    calls.clear()
+    seed0 = replace(scale, seeds=(0,))
+    study.run_study(tmp_path, seed0, workers=1, store=tmp_path / "store")
+    assert calls == []  # not even the demos

@@ -241,6 +241,7 @@ def pretrain(
             row = {
                 "step": step,
                 "train_loss": train_loss,
+                "precision": precision,  # what "auto" resolved to on this machine
                 "samples_per_s": cfg.batch_size
                 * cfg.eval_every
                 / max(time.perf_counter() - t0, 1e-9),
