@@ -75,12 +75,14 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
     assert {"collect", "pretrain", "dagger", "eval"} <= {r["command"] for r in rows}
     again = _study(out, docs)
     assert not [line for line in again.splitlines() if line.startswith("+ ")]  # nothing ran
-    assert f"= done: toolkit dagger {out / 'dagger-s0-r2'}" in again
+    assert "= done" not in again  # every unit's evaluations are there: no stage is visited
+    assert again.startswith("0 records restored")
     assert json.loads((docs / "results.json").read_text())["pooled"] == results["pooled"]
     # A fresh machine: out/ is gone, the docs' records bring back every finished unit.
     shutil.rmtree(out)
     fresh = _study(out, docs)
     assert not [line for line in fresh.splitlines() if line.startswith("+ ")]  # nothing ran
+    assert int(fresh.split(" ", 1)[0]) > 10  # the evaluations, metrics and compute log
     again_results = json.loads((docs / "results.json").read_text())
     for key in ("pooled", "dagger_heldout_curve", "finetune", "ablations"):
         assert again_results[key] == results[key], key
