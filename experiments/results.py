@@ -599,6 +599,12 @@ def write_results(
     lines += [
         "## Probes",
         "",
+        "- [`probe_v32.md`](probe_v32.md): the shipped recipe mirrored (`--mirror`) on seed 2",
+        "  flies 79% held-out on all 60 scenes per row after DAgger round 1 against 74%",
+        "  unmirrored (probe v31; moved-start 90% against 97%), the lift set before the run;",
+        "  mirrored round 1 over seeds 0-2 on the seen scenes: 68%, 83%, 78% (unmirrored",
+        "  74%, 73%, 68%). On the fresh scenes 80%, under the 82% that would replace the",
+        "  shipped policy.",
         "- [`probe_v31.md`](probe_v31.md): the shipped recipe, unchanged, on a third seed",
         "  (seed 2) flies 68% held-out after DAgger round 1 on the 20 seen scenes per row",
         "  (seeds 0 and 1: 70-77%) and 77% on the 40 fresh ones (the shipped policy: 76%;",
