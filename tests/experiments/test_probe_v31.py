@@ -10,13 +10,20 @@ from tests.experiments.test_probe_v5 import SCALE, _flag
 from tests.experiments.test_probe_v19 import _eval, v19_docs
 
 
-def test_it_runs_the_shipped_recipe_on_seed_2(tmp_path, monkeypatch):
+def record_recipe(monkeypatch):
+    """Record `probe_v31.run_seeds`' `toolkit` calls and its evaluations (arm, seed, policy,
+    suites, episodes) instead of running them."""
     calls, evals = [], []
     monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
     monkeypatch.setattr(
         probe_v31, "evaluate", lambda out, arm, seed, policy, suites, s, w: evals.append(
             (arm, seed, policy, suites, s.eval_episodes))
     )  # fmt: skip
+    return calls, evals
+
+
+def test_it_runs_the_shipped_recipe_on_seed_2(tmp_path, monkeypatch):
+    calls, evals = record_recipe(monkeypatch)
     out = tmp_path / "out"
     probe_v31.run_probe(out, SCALE, workers=1)
     collects = [c for c in calls if c[0] == "collect"]

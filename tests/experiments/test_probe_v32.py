@@ -5,18 +5,14 @@ import json
 
 import pytest
 
-from experiments import probe_v28, probe_v31, probe_v32, study
+from experiments import probe_v28, probe_v32, study
 from tests.experiments.test_probe_v5 import SCALE, _flag
 from tests.experiments.test_probe_v19 import _eval, v19_docs
+from tests.experiments.test_probe_v31 import record_recipe
 
 
 def test_it_runs_the_shipped_recipe_mirrored_on_seed_2(tmp_path, monkeypatch):
-    calls, evals = [], []
-    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
-    monkeypatch.setattr(
-        probe_v31, "evaluate", lambda out, arm, seed, policy, suites, s, w: evals.append(
-            (arm, seed, policy, suites, s.eval_episodes))
-    )  # fmt: skip
+    calls, evals = record_recipe(monkeypatch)
     out = tmp_path / "out"
     probe_v32.run_probe(out, SCALE, workers=1)
     collects = [c for c in calls if c[0] == "collect"]
