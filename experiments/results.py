@@ -1,4 +1,4 @@
-"""docs/results.md and docs/results.json from the v3 study's evaluations.
+"""docs/results.md and docs/results.json from the results study's evaluations.
 
 Every arm faces the same scenes (the suites' fixed seeds). Success is pooled over seeds
 with a Wilson 95% interval; the IQM is over seeds x held-out rows (rliable, bootstrap CI).
@@ -467,10 +467,15 @@ def _pct(x: float) -> str:
 
 
 def write_results(
-    out: Path, docs: Path, scale, title: str = "Results study v3", note: str = ""
+    out: Path,
+    docs: Path,
+    scale,
+    title: str = "Results study v3",
+    note: str = "",
+    see_also: str = "",
 ) -> Path:
     """docs/results.md and results.json from the study in `out`; `note` qualifies the
-    per-chain compute line."""
+    per-chain compute line, and `see_also` follows the scale (a pointer to earlier studies)."""
     docs.mkdir(parents=True, exist_ok=True)
     (docs / "figures").mkdir(exist_ok=True)
     pooled = {arm: pool(seeds) for arm in ARMS if (seeds := _episodes(out, arm))}
@@ -488,6 +493,7 @@ def write_results(
             for r in scale.rounds
         )
         + ".",
+        *(["", see_also] if see_also else []),
         "",
         "Success pooled over seeds (Wilson 95% interval). **Bold**: a learned arm beats the",
         "obstacle-blind straight line on that row; *(≤ straight)*: it does not, so on that row",

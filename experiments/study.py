@@ -380,7 +380,14 @@ def main() -> None:
 
     title = {"full": "Results study v3", "v4": "Results study v4"}.get(args.scale, "Results study")
     note = "the gray arms' early BC and DAgger calls predate the log, so it undercounts them"
-    written = write_results(out, args.docs, scale, title, note if args.scale == "full" else "")
+    earlier = (
+        "Study v3, on the recipe before the shipped policy's (the 0.2 m expert, BC at 3000"
+        " steps, three DAgger rounds): [`results-v3.md`](results-v3.md)."
+    )
+    full = args.scale == "full"
+    written = write_results(
+        out, args.docs, scale, title, note if full else "", "" if full else earlier
+    )
     print(f"wrote {written}")
 
 

@@ -90,6 +90,16 @@ def test_pooled_rates_and_curve(study):
     assert (study / "figures" / "dagger_curve.png").stat().st_size > 0
 
 
+def test_title_and_pointer_to_earlier_studies(study, tmp_path):
+    assert (study / "results.md").read_text().startswith("# Results study v3\n")
+    again = tmp_path / "again"
+    write_results(tmp_path / "out", again, SCALE, "Results study v4", see_also="See v3.")
+    lines = (again / "results.md").read_text().splitlines()
+    assert lines[0] == "# Results study v4"
+    scale = next(i for i, line in enumerate(lines) if line.startswith("2-core CPU"))
+    assert lines[scale + 1 : scale + 4] == ["", "See v3.", ""]
+
+
 def test_rows_at_or_below_straight_are_marked(study):
     table = (study / "results.md").read_text()
     bc = next(line for line in table.splitlines() if line.startswith("| bc:"))
