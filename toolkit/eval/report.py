@@ -51,9 +51,10 @@ def bar_chart(evals: list[tuple[str, dict]], path: Path) -> Path:
     )
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("success rate (95% CI)")
-    ax.legend(fontsize=8)
+    # Beside the axes: with many arms, a legend inside hides the last row's bars.
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
 
