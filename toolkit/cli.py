@@ -104,6 +104,7 @@ DIR_OUT = (
     "dagger",
     "ensemble",
     "steer",
+    "fence",
     "eval",
     "report",
     "demo",
@@ -360,6 +361,12 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--gain", required=True, type=float, help="the sideways part's factor")
     st.add_argument("--out", required=True, type=Path)
 
+    fe = sub.add_parser("fence", help="a run whose commands never fly it out of the scene's bounds")
+    fe.add_argument("run", type=Path, help="a pretrain or dagger run, or models/")
+    fe.add_argument("--margin", type=float, default=0.5, help="m short of each face it stops")
+    fe.add_argument("--rate", type=float, default=1.0, help="1/s: speed allowed per metre left")
+    fe.add_argument("--out", required=True, type=Path)
+
     ev = sub.add_parser("eval", help="roll a policy out over a suite or a scene directory")
     ev.add_argument(
         "--policy", required=True, help="a run directory, 'expert' or 'straight' (obstacle-blind)"
@@ -606,6 +613,13 @@ def _steer(args) -> None:
     print(f"{out}: {args.run} steering {args.gain:g}x (toolkit eval --policy {out})")
 
 
+def _fence(args) -> None:
+    from toolkit.agents.ensemble import make_fenced
+
+    out = make_fenced(args.run, args.margin, args.rate, args.out)
+    print(f"{out}: {args.run} inside the scene's bounds (toolkit eval --policy {out})")
+
+
 def _eval(args) -> None:
     from toolkit.eval.runner import EvalConfig, evaluate
 
@@ -702,6 +716,7 @@ def main(argv: list[str] | None = None) -> int:
         "dagger": _dagger,
         "ensemble": _ensemble,
         "steer": _steer,
+        "fence": _fence,
         "eval": _eval,
         "report": _report,
         "bench": _bench,

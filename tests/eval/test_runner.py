@@ -121,10 +121,15 @@ def test_results_json_and_figures(tmp_path):
 
 
 def test_worker_count_does_not_change_results(tmp_path):
-    cfg = dict(policy="expert", suite="heldout", episodes=1, videos=False)
-    a = evaluate(EvalConfig(workers=1, **cfg), tmp_path / "a", progress=False)
-    b = evaluate(EvalConfig(workers=2, **cfg), tmp_path / "b", progress=False)
-    assert a["episodes"] == b["episodes"]
+    from tests.agents.test_ensemble import _run
+
+    actor = _run(tmp_path / "actor", seed=0)  # a learned policy's rounding counts too
+    for policy in ("expert", str(actor)):
+        cfg = dict(policy=policy, suite="heldout", episodes=1, videos=False, max_episode_steps=60)
+        a = evaluate(EvalConfig(workers=1, **cfg), tmp_path / "a", progress=False)
+        b = evaluate(EvalConfig(workers=2, **cfg), tmp_path / "b", progress=False)
+        assert a["episodes"] == b["episodes"]
+        assert sum(e["steps"] for e in a["episodes"]) > 5  # they flew
 
 
 def test_episode_cap_truncates_from_the_cli(tmp_path):

@@ -126,3 +126,37 @@ def test_missing_ray_extra_is_one_line(cli_error, monkeypatch, tmp_path):
 def test_ray_address_needs_the_ray_backend(cli_error, tmp_path):
     argv = ["collect", "--episodes", "1", "--out", str(tmp_path / "x"), "--ray-address", "auto"]
     assert "--ray-address needs --backend ray" in cli_error(argv)
+
+
+def _threads() -> tuple[int, str | None]:
+    import torch
+
+    return torch.get_num_threads(), os.environ.get("LP_NUM_THREADS")
+
+
+def test_rollouts_act_on_one_thread_and_render_on_their_share(monkeypatch):
+    import torch
+
+    from toolkit.utils.backends import cores, make_executor, rollouts_in_process
+
+    for k in ("OMP_NUM_THREADS", "LP_NUM_THREADS"):
+        monkeypatch.delenv(k, raising=False)
+    share = max(1, cores() // 2)
+    pool, slots = make_executor("local", 2)
+    try:
+        assert slots == 4
+        assert {pool.submit(_threads).result() for _ in range(4)} == {(1, str(share))}
+    finally:
+        pool.shutdown()
+    training = torch.get_num_threads()
+    with rollouts_in_process():
+        assert torch.get_num_threads() == 1
+    assert torch.get_num_threads() == training  # training gets its threads back
+    every = str(cores())  # a user's own setting wins
+    monkeypatch.setenv("OMP_NUM_THREADS", every)
+    monkeypatch.setenv("LP_NUM_THREADS", every)
+    pool, _ = make_executor("local", 2)
+    try:
+        assert pool.submit(_threads).result() == (cores(), every)
+    finally:
+        pool.shutdown()

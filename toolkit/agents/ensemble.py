@@ -9,7 +9,8 @@ weights, normaliser and config are copied under DIR/members/K, so `load_policy(D
 `toolkit eval --policy DIR` take it as they take one actor.
 
 `toolkit steer RUN --gain G --out DIR` wraps one run the same way: its commands' part
-across the direction to the goal is scaled by G.
+across the direction to the goal is scaled by G. `toolkit fence RUN --out DIR` wraps it so
+that its commands never fly it out of the scene's bounds (`policy.fence`).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import shutil
 from pathlib import Path
 
 from toolkit.agents import checkpoint as ck
-from toolkit.agents.policy import ENSEMBLE, STEERED, load_actor
+from toolkit.agents.policy import ENSEMBLE, FENCED, STEERED, load_actor
 from toolkit.utils.errors import ConfigError
 
 MEMBER_FILES = ("actor.safetensors", ck.NORMALIZER, ck.CONFIG)
@@ -40,6 +41,17 @@ def make_steered(run: str | Path, gain: float, out: str | Path) -> Path:
     if not (math.isfinite(gain) and gain > 0):
         raise ConfigError(f"--gain must be positive, got {gain!r}")
     return write_members([run], out, {"kind": STEERED, "gain": gain}, "steer")
+
+
+def make_fenced(run: str | Path, margin: float, rate: float, out: str | Path) -> Path:
+    """`run` as a policy held inside the scene's bounds (`policy.FencedPolicy`): each
+    axis's speed toward a face at most `rate` (1/s) times the distance to `margin` (m)
+    short of it."""
+    if not (math.isfinite(margin) and margin >= 0):
+        raise ConfigError(f"--margin must be >= 0, got {margin!r}")
+    if not (math.isfinite(rate) and rate > 0):
+        raise ConfigError(f"--rate must be positive, got {rate!r}")
+    return write_members([run], out, {"kind": FENCED, "margin": margin, "rate": rate}, "fence")
 
 
 def write_members(runs: list[str | Path], out: str | Path, config: dict, what: str) -> Path:

@@ -11,9 +11,11 @@ from toolkit.agents.checkpoint import CheckpointError, load_module, load_normali
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.networks import Actor
 from toolkit.datasets.memory import MinMaxNormalizer
+from toolkit.sim.drone import MAX_SPEED
 
 ENSEMBLE = "ensemble"  # the run kind of `toolkit ensemble`
 STEERED = "steered"  # the run kind of `toolkit steer`
+FENCED = "fenced"  # the run kind of `toolkit fence`
 
 
 class Policy:
@@ -100,9 +102,54 @@ class SteeredPolicy:
         return steer(self.inner.act(obs), np.asarray(obs["state"])[6:9], self.gain)
 
 
-def load_policy(run: str | Path) -> Policy | EnsemblePolicy | SteeredPolicy:
+def fence(
+    action: np.ndarray,
+    position: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    margin: float,
+    rate: float,
+    max_speed: float = MAX_SPEED,
+) -> np.ndarray:
+    """`action` with each axis's speed toward a face of the box [lo, hi] held to `rate`
+    (1/s) times the distance left to `margin` short of it, so the drone slows to a stop
+    there; inside the margin band the command points back in. A barrier on the velocity
+    command: the env's flight volume is invisible in the frames, and a policy that climbs
+    over an obstacle taller than the ceiling leaves it (probes v11, v12)."""
+    up = rate * (hi - margin - position) / max_speed
+    down = rate * (position - lo - margin) / max_speed
+    return np.clip(action, -down, up).astype(np.float32)
+
+
+class FencedPolicy:
+    """A policy whose commands never fly it out of the scene's bounds (`toolkit fence`)."""
+
+    def __init__(self, inner, margin: float, rate: float) -> None:
+        self.inner, self.margin, self.rate = inner, margin, rate
+        self._lo = self._hi = None
+
+    def reset(self, scene=None) -> None:
+        if scene is None:
+            raise ValueError("a fenced policy needs the scene's bounds: reset(scene)")
+        self._lo = np.asarray(scene.bounds_min, np.float64)
+        self._hi = np.asarray(scene.bounds_max, np.float64)
+        self.inner.reset(scene)
+
+    def act(self, obs: dict) -> np.ndarray:
+        position = np.asarray(obs["state"], np.float64)[:3]
+        action = self.inner.act(obs)
+        return fence(action, position, self._lo, self._hi, self.margin, self.rate)
+
+
+def load_policy(run: str | Path) -> Policy | EnsemblePolicy | SteeredPolicy | FencedPolicy:
     run = Path(run)
     config = read_config(run)
+    if config.get("kind") == FENCED:
+        margin, rate, members = (config.get(k) for k in ("margin", "rate", "members"))
+        numbers = all(isinstance(v, int | float) for v in (margin, rate))
+        if not numbers or not isinstance(members, list) or len(members) != 1:
+            raise CheckpointError(f"{run}/config.json: a fenced run needs margin, rate, 1 member")
+        return FencedPolicy(load_policy(run / members[0]), float(margin), float(rate))
     if config.get("kind") == STEERED:
         gain, members = config.get("gain"), config.get("members")
         if not isinstance(gain, int | float) or not isinstance(members, list) or len(members) != 1:

@@ -30,7 +30,12 @@ from toolkit.datasets.writer import drop_last_episodes, replace_dataset, write_c
 from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, DEFAULT_IMAGE, IMAGES
 from toolkit.sim.families import FAMILIES
 from toolkit.sim.scene import load_scene_dir
-from toolkit.utils.backends import DEFAULT_BACKEND, check_backend, make_executor
+from toolkit.utils.backends import (
+    DEFAULT_BACKEND,
+    check_backend,
+    make_executor,
+    rollouts_in_process,
+)
 from toolkit.utils.errors import ConfigError, require_choice, require_int, require_nonneg
 
 STATE_FILE = "collect.json"
@@ -205,7 +210,8 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
                 if block in done:
                     continue
                 if pool is None:
-                    done[block] = run_block(cfg, block, shards, scenes)
+                    with rollouts_in_process():
+                        done[block] = run_block(cfg, block, shards, scenes)
                     frames_new += done[block]["frames"]
                     report()
                 else:

@@ -1,8 +1,9 @@
 """`toolkit eval`: roll a policy (a run directory, or the OMPL expert) out over a suite.
 
-Episodes fan out over processes, one env each; every episode's scene is fixed by the suite,
-so results do not depend on `--workers`. Writes `results.json` (DESIGN §6), trajectory
-figures like the paper's Figs. 6-8, and a GIF per row with the camera beside a chase view.
+Episodes fan out over processes, one env each; every episode's scene is fixed by the suite
+and every rollout acts on one torch thread, so results do not depend on `--workers`. Writes
+`results.json` (DESIGN §6), trajectory figures like the paper's Figs. 6-8, and a GIF per
+row with the camera beside a chase view.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from toolkit.sim.camera import DEFAULT_CAMERA, DEFAULT_IMAGE
 from toolkit.sim.drone import PLAN_MARGIN
 from toolkit.sim.rollout import StraightPolicy, outcome, run_episode
 from toolkit.sim.scene import Scene
-from toolkit.utils.backends import DEFAULT_BACKEND, check_backend, make_executor
+from toolkit.utils import backends
+from toolkit.utils.backends import DEFAULT_BACKEND, check_backend
 from toolkit.utils.errors import ConfigError
 from toolkit.utils.plotting import write_gif
 
@@ -215,14 +217,15 @@ def evaluate(cfg: EvalConfig, out: str | Path, progress: bool = True) -> dict:
         for i, scene in enumerate(scenes)
     ]
     results = []
-    pool, _ = make_executor(cfg.backend, cfg.workers, cfg.ray_address)  # fails first
+    pool, _ = backends.make_executor(cfg.backend, cfg.workers, cfg.ray_address)  # fails first
     bar = tqdm(
         total=len(tasks), desc=f"eval {Path(cfg.policy).name}", unit="ep", disable=not progress
     )
     if pool is None:
-        for t in tasks:
-            results.append(_task(t))
-            bar.update(1)
+        with backends.rollouts_in_process():
+            for t in tasks:
+                results.append(_task(t))
+                bar.update(1)
     else:
         try:
             futures = [pool.submit(_task, t) for t in tasks]

@@ -4,7 +4,9 @@ cluster. Both sit behind `concurrent.futures`' `submit` / `wait`, so the drivers
 
 from __future__ import annotations
 
+import os
 from concurrent.futures import Future, ProcessPoolExecutor
+from contextlib import contextmanager
 from multiprocessing import get_context
 
 from toolkit.utils.errors import ConfigError
@@ -67,12 +69,60 @@ class RayExecutor:
             self.ray.shutdown()
 
 
+def cores() -> int:
+    """The cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def _act_on_one_thread() -> int | None:
+    """Torch on one intra-op thread unless the user set OMP_NUM_THREADS; the count before."""
+    if "OMP_NUM_THREADS" in os.environ:
+        return None
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    return before
+
+
+def rollout_worker(render_threads: int) -> None:
+    """A pool worker's initializer. Rollouts act on one torch thread: the policy's
+    per-step forward passes are too small to split, and with torch's default (every
+    core) in each of K workers they waited on each other (evaluation on 2 cores ran 1.7x
+    as fast so, `eval/shared_vs_all_threads`). One thread everywhere also keeps the
+    numbers the same whatever the worker count: the thread count changes the rounding, so
+    flights diverge. Mesa llvmpipe gets the worker's share of the cores."""
+    os.environ.setdefault("LP_NUM_THREADS", str(render_threads))  # read when GL starts
+    _act_on_one_thread()
+
+
+@contextmanager
+def rollouts_in_process():
+    """Rollouts in this process (`--workers 1`) act on one torch thread, as pool workers
+    do; training threads are restored afterwards."""
+    before = _act_on_one_thread()
+    try:
+        yield
+    finally:
+        if before is not None:
+            import torch
+
+            torch.set_num_threads(before)
+
+
 def make_executor(backend: str, workers: int, ray_address: str | None = None):
     """(executor, slots): what to submit to and how many tasks to keep in flight, or
-    (None, 1) to run in this process."""
+    (None, 1) to run in this process (then use `rollouts_in_process`). Ray runs each
+    task with OMP_NUM_THREADS=1 itself (num_cpus=1)."""
     if backend == "ray":
         ex = RayExecutor(ray_address)
         return ex, 2 * ex.cpus
     if workers > 1:
-        return ProcessPoolExecutor(workers, mp_context=get_context("spawn")), 2 * workers
+        pool = ProcessPoolExecutor(
+            workers,
+            mp_context=get_context("spawn"),
+            initializer=rollout_worker,
+            initargs=(max(1, cores() // workers),),
+        )
+        return pool, 2 * workers
     return None, 1
