@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -26,8 +26,9 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/toolkit bench
 
-# The results study v4 on the shipped recipe (about 35 min per seed on 2 cores; resumes where it
-# stopped, on a fresh machine too, from the records in docs/study-v4/): docs/results.md.
+# The results study v5 on the shipped recipe, with the `fenced` arm (resumes where it stopped,
+# on a fresh machine too, from the records in docs/study-v5/): docs/results.md. Study v4's
+# records: python -m experiments.study --scale v4 (docs/study-v4/).
 results: $(STAMP)
 	$(VENV)/bin/python -m experiments.study
 
@@ -173,6 +174,11 @@ probe-v31: $(STAMP)
 # seed 2, round 1 on 60 scenes per suite row beside probe v31's. docs/probe_v32.md.
 probe-v32: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v32
+
+# Probe v33 (out/probe-v33, about 10 min; no training): the shipped policy inside
+# `toolkit fence`, on probe v19's 60 scenes per suite row. docs/probe_v33.md.
+probe-v33: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v33
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

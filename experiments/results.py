@@ -27,13 +27,14 @@ ARMS = {
     "bc": "BC (consistent velocity-free expert, DART, widened cylinders)",
     "dagger": "BC + DAgger",
     "ours": "BC + DAgger + critic warm-start + DDPG fine-tune",
+    "fenced": "`dagger` inside `toolkit fence` (0.5 m, 1/s): it cannot leave the flight volume",
     "shipped": "the policy in models/ when the study ran (its card says which run)",
     "bc-narrow": "ablation: BC on as many upright `columns` flights, no widened family",
     "scratch": "the paper's DDPG from random initialisation, fine-tuning's env steps",
     "nogru": "ablation: BC + DAgger as `dagger`, frames as channels, no GRU",
     "depth": "ablation: BC + DAgger as `dagger`, inverse-depth frames instead of gray",
 }
-LEARNED = ("bc", "dagger", "ours", "shipped", "bc-narrow", "scratch", "nogru", "depth")
+LEARNED = ("bc", "dagger", "ours", "fenced", "shipped", "bc-narrow", "scratch", "nogru", "depth")
 # Each ablation against the arm it changes one thing of, on the seeds both ran.
 ABLATIONS = {"bc-narrow": "bc", "nogru": "dagger", "depth": "dagger"}
 ROW_ORDER = ["train/columns", "heldout/boxes", "heldout/spheres", "heldout/capsules",

@@ -93,6 +93,8 @@ class Scale:
     seeds: tuple[int, ...] = (0, 1, 2)
     ablation_seeds: tuple[int, ...] = (0,)
     chain_ablation_seeds: tuple[int, ...] | None = None  # nogru and depth; None: `seeds`
+    narrow_ablation: bool = True  # bc-narrow on ablation_seeds
+    fence: tuple[float, float] | None = None  # (margin m, rate 1/s): the `fenced` arm
 
     def round_ends(self) -> list[int]:
         """The cumulative DAgger iteration at the end of each round."""
@@ -107,9 +109,14 @@ V4 = Scale(
     rounds=(Round(2, 1.0, 1000),),
     chain_ablation_seeds=(0,),
 )
+# Study v5 runs v4's recipe on the code whose rollouts act on one torch thread, adds the
+# `fenced` arm (each seed's dagger policy inside `toolkit fence`'s defaults, probe v33), and
+# leaves out bc-narrow (study v4 measured it), to fit the issue's 150 minutes.
+V5 = replace(V4, narrow_ablation=False, fence=(0.5, 1.0))
 SCALES = {
     "full": Scale(),  # study v3's (probe v3's recipe); the probes change one thing of it
     "v4": V4,
+    "v5": V5,
     "smoke": Scale(
         demos_per_family=2,
         bc_steps=20,
@@ -122,6 +129,7 @@ SCALES = {
         finetune_eval_every=15,
         finetune_eval_episodes=1,
         seeds=(0,),
+        fence=(0.5, 1.0),
     ),
 }
 
@@ -277,13 +285,19 @@ def run_study(out: Path, s: Scale, workers: int, store: Path | None = None) -> N
     # 0 is the BC arm), on the held-out suite.
     for seed in s.seeds:
         curve = [(f"dagger-it{n}", seed, ("heldout",)) for n in s.round_ends()[:-1]]
-        evals = (*((a, seed, SUITES) for a in ("bc", "dagger", "ours")), *curve)
+        fenced = [("fenced", seed, SUITES)] if s.fence else []
+        evals = (*((a, seed, SUITES) for a in ("bc", "dagger", "ours")), *curve, *fenced)
         runs = (*(f"dagger-s{seed}-r{k}" for k in range(1, len(s.rounds) + 1)), f"ours-s{seed}")
         if not records.evaluated(out, evals):
             bc = pretrain(out, out / f"bc-s{seed}", demos(), s, seed)
             dagger = dagger_rounds(out, bc, demos(), s, seed, w)
             evaluate(out, "bc", seed, str(bc), SUITES, s, workers)
             evaluate(out, "dagger", seed, str(dagger), SUITES, s, workers)
+            if s.fence:
+                from toolkit.agents.ensemble import make_fenced
+
+                run = make_fenced(dagger, *s.fence, out / f"fenced-s{seed}")
+                evaluate(out, "fenced", seed, str(run), SUITES, s, workers)
             ours = fine_tune(out, dagger, demos(), s, seed)
             evaluate(out, "ours", seed, str(ours), SUITES, s, workers)
             for r, n in enumerate(s.round_ends()[:-1], start=1):
@@ -293,11 +307,12 @@ def run_study(out: Path, s: Scale, workers: int, store: Path | None = None) -> N
     # The widening ablation: as many flights, all upright `columns` (no tilted, lying or
     # floating cylinders), BC only.
     for seed in s.ablation_seeds:
-        if not records.evaluated(out, (("bc-narrow", seed, SUITES),)):
+        if s.narrow_ablation and not records.evaluated(out, (("bc-narrow", seed, SUITES),)):
             narrow = collect_demos(out, "demos-narrow", (("columns", 0), ("columns", 1)), s, w)
             bc = pretrain(out, out / f"bc-narrow-s{seed}", narrow, s, seed)
             evaluate(out, "bc-narrow", seed, str(bc), SUITES, s, workers)
-        unit((("bc-narrow", seed, SUITES),))
+        if s.narrow_ablation:
+            unit((("bc-narrow", seed, SUITES),))
         # The paper's DDPG from random initialisation, with fine-tuning's budget.
         if not records.evaluated(out, (("scratch", seed, SUITES),)):
             run = out / f"scratch-s{seed}"
@@ -359,7 +374,7 @@ def evaluate(
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scale", choices=tuple(SCALES), default="v4")
+    p.add_argument("--scale", choices=tuple(SCALES), default="v5")
     p.add_argument("--out", type=Path, default=None)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--docs", type=Path, default=ROOT / "docs")
@@ -378,7 +393,8 @@ def main() -> None:
     run_study(out, scale, args.workers, store)
     from experiments.results import write_results
 
-    title = {"full": "Results study v3", "v4": "Results study v4"}.get(args.scale, "Results study")
+    titles = {"full": "Results study v3", "v4": "Results study v4", "v5": "Results study v5"}
+    title = titles.get(args.scale, "Results study")
     note = "the gray arms' early BC and DAgger calls predate the log, so it undercounts them"
     earlier = (
         "Study v3, on the recipe before the shipped policy's (the 0.2 m expert, BC at 3000"

@@ -31,6 +31,7 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
         "bc",
         "dagger",
         "ours",
+        "fenced",
         "shipped",
         "bc-narrow",
         "scratch",
@@ -49,6 +50,9 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
     for part in ("demos-columns", "demos-cylinders"):
         key = json.loads((out / part / "collect.json").read_text())["config"]
         assert key["velocity_gain"] == 0.0
+    fenced = json.loads((out / "fenced-s0" / "config.json").read_text())
+    assert (fenced["kind"], fenced["margin"], fenced["rate"]) == ("fenced", 0.5, 1.0)
+    assert fenced["sources"] == [str((out / "dagger-s0-r2").resolve())]  # the dagger arm's
     ws = json.loads((out / "warmstart-s0" / "config.json").read_text())
     assert ws["init"] == str((out / "dagger-s0-r2").resolve())  # ours starts from dagger
     ft = json.loads((out / "ours-s0" / "config.json").read_text())["online"]["ddpg"]
@@ -95,12 +99,18 @@ def test_arms_run_on_their_seeds_and_ablations_go_arm_by_arm(tmp_path, monkeypat
     from dataclasses import replace
 
     from experiments import study
+    from toolkit.agents import ensemble
 
-    calls, evals = [], []
+    calls, evals, fenced = [], [], []
     monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
     monkeypatch.setattr(study, "evaluate", lambda out, arm, seed, *_: evals.append((arm, seed)))
+    monkeypatch.setattr(ensemble, "make_fenced", lambda run, *a: fenced.append((run, a)) or run)
     scale = replace(study.SCALES["smoke"], seeds=(0, 1), ablation_seeds=(0,))
     study.run_study(tmp_path, scale, workers=1)
+    assert fenced == [
+        (tmp_path / f"dagger-s{k}-r2", (0.5, 1.0, tmp_path / f"fenced-s{k}")) for k in (0, 1)
+    ]
+    assert [a for a, s in evals if s == 1][:3] == ["bc", "dagger", "fenced"]
     assert [(a, s) for a, s in evals if a in ("nogru", "depth")] == [
         ("nogru", 0), ("nogru", 1), ("depth", 0), ("depth", 1)
     ]  # fmt: skip
@@ -110,6 +120,10 @@ def test_arms_run_on_their_seeds_and_ablations_go_arm_by_arm(tmp_path, monkeypat
     assert [c[c.index("--seed") + 1] for c in nogru_bc] == ["0", "1"]
     depth_data = {c[c.index("--dataset") + 1] for c in calls if "depth-bc-s1" in " ".join(c)}
     assert depth_data == {str(tmp_path / "demos-depth")}
+    no_narrow = replace(scale, seeds=(), chain_ablation_seeds=(), narrow_ablation=False)
+    evals.clear()
+    study.run_study(tmp_path / "v5", no_narrow, workers=1)
+    assert [a for a, _ in evals] == ["straight", "expert", "shipped", "scratch"]
 
 
 def test_the_expert_margin_reaches_collect_dagger_and_eval_only_when_set(tmp_path, monkeypatch):
@@ -146,7 +160,9 @@ def test_a_seed_whose_evaluations_are_all_there_trains_nothing(tmp_path, monkeyp
     calls = []
     monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
     monkeypatch.setattr(study, "evaluate", lambda *a: None)
-    scale = replace(study.SCALES["smoke"], seeds=(0, 1), ablation_seeds=(), chain_ablation_seeds=())
+    scale = replace(
+        study.SCALES["smoke"], seeds=(0, 1), ablation_seeds=(), chain_ablation_seeds=(), fence=None
+    )
     for arm, suites in (("bc", study.SUITES), ("dagger", study.SUITES), ("ours", study.SUITES),
                         ("dagger-it1", ("heldout",))):  # fmt: skip
         for suite in suites:
