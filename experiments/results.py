@@ -606,6 +606,11 @@ def write_results(
     lines += [
         "## Probes",
         "",
+        "- [`probe_v33.md`](probe_v33.md): the shipped policy inside `toolkit fence` (a",
+        "  barrier on the command at the scene's bounds, 0.5 m, 1/s) flies 82% of the fresh",
+        "  held-out scenes against 76% unfenced (walls 70% against 50%), no row lower and no",
+        "  flight out of the volume, so the README recommends the fence; study v5's `fenced`",
+        "  arm carries it.",
         "- [`probe_v32.md`](probe_v32.md): the shipped recipe mirrored (`--mirror`) on seed 2",
         "  flies 79% held-out on all 60 scenes per row after DAgger round 1 against 74%",
         "  unmirrored (probe v31; moved-start 90% against 97%), the lift set before the run;",
