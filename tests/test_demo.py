@@ -36,8 +36,8 @@ def test_toolkit_demo_runs_the_whole_pipeline_at_tiny_scale(tmp_path, capsys):
     assert expert["episodes"] == 2 and expert["expert_success"] == 1.0
     assert iio.imread(out / "expert_0.png").std() > 5
     shipped = summary.pop("shipped", None)
-    if shipped is not None:  # the shipped policy and the straight line, side by side
-        assert set(shipped["success"]) == {"shipped", "straight"}
+    if shipped is not None:  # the shipped policy, fenced and not, and the straight line
+        assert set(shipped["success"]) == {"shipped", "fenced", "straight"}
         assert set(shipped["success"]["shipped"]) == set(shipped["success"]["straight"])
         assert shipped["figures"] and all(iio.imread(f).std() > 5 for f in shipped["figures"])
     assert set(summary) == set(FAMILIES)

@@ -8,8 +8,9 @@
    evaluate the expert, the obstacle-blind straight line, BC and the fine-tuned policy on
    the train, held-out and moved-start suites, and write a report. Sizes are small so that
    it runs in minutes on a CPU: this is the pipeline check, not a trained policy.
-4. Evaluate the shipped policy (`models/`, from probe v11: see its card) and the straight
-   line on the held-out suite, with their trajectory figures side by side.
+4. Evaluate the shipped policy (`models/`, from probe v11: see its card), the same inside
+   `toolkit fence`, and the straight line on the held-out suite, with their trajectory
+   figures side by side.
 """
 
 from __future__ import annotations
@@ -157,16 +158,20 @@ SHIPPED = Path(__file__).resolve().parents[1] / "models" / "uav-cnn-gru-cylinder
 
 
 def shipped_vs_straight(out: Path, sizes: DemoSizes, model: Path = SHIPPED) -> dict | None:
-    """The shipped policy and the straight line on the same held-out scenes; one PNG per
-    row with the two trajectory figures side by side."""
+    """The shipped policy, the same inside `toolkit fence` (as its card recommends) and the
+    straight line on the same held-out scenes; one PNG per row with their trajectory
+    figures side by side, in that order."""
     import imageio.v3 as iio
 
+    from toolkit.agents.ensemble import make_fenced
     from toolkit.eval.runner import EvalConfig, evaluate
 
     if not (model / "actor.safetensors").exists() or not sizes.shipped_episodes:
         return None
-    rates = {}
-    for name, policy in (("shipped", str(model)), ("straight", "straight")):
+    where = out / "shipped_vs_straight"
+    fenced = make_fenced(model, 0.5, 1.0, where / "fenced-run")
+    rates, names = {}, ("shipped", "fenced", "straight")
+    for name, policy in zip(names, (str(model), str(fenced), "straight"), strict=True):
         cfg = EvalConfig(
             policy=policy,
             suite="heldout",
@@ -175,19 +180,14 @@ def shipped_vs_straight(out: Path, sizes: DemoSizes, model: Path = SHIPPED) -> d
             max_episode_steps=sizes.max_episode_steps,
             videos=False,
         )
-        report = evaluate(cfg, out / "shipped_vs_straight" / name)
+        report = evaluate(cfg, where / name)
         rates[name] = {row: s["success_rate"] for row, s in report["suites"].items()}
     figures = []
-    for png in sorted(
-        (out / "shipped_vs_straight" / "shipped").glob("trajectories_heldout_*_0.png")
-    ):
-        left = iio.imread(png)
-        right = iio.imread(out / "shipped_vs_straight" / "straight" / png.name)
-        h = max(left.shape[0], right.shape[0])
-        pad = [
-            np.pad(x, ((0, h - x.shape[0]), (0, 0), (0, 0)), constant_values=255)
-            for x in (left, right)
-        ]
+    for png in sorted((where / "shipped").glob("trajectories_heldout_*_0.png")):
+        panels = [iio.imread(where / name / png.name) for name in names]
+        h = max(x.shape[0] for x in panels)
+        pad = [np.pad(x, ((0, h - x.shape[0]), (0, 0), (0, 0)), constant_values=255)
+               for x in panels]  # fmt: skip
         path = out / png.name.replace("trajectories_", "shipped_vs_straight_")
         iio.imwrite(path, np.concatenate(pad, axis=1))
         figures.append(str(path))
