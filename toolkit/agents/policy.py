@@ -115,7 +115,7 @@ def fence(
     (1/s) times the distance left to `margin` short of it, so the drone slows to a stop
     there; inside the margin band the command points back in. A barrier on the velocity
     command: the env's flight volume is invisible in the frames, and a policy that climbs
-    over an obstacle taller than the ceiling leaves it (probes v11, v12)."""
+    over an obstacle taller than the ceiling leaves it (probes v11, v12; v33 fenced it)."""
     up = rate * (hi - margin - position) / max_speed
     down = rate * (position - lo - margin) / max_speed
     return np.clip(action, -down, up).astype(np.float32)
