@@ -543,6 +543,8 @@ def write_results(
         ylim=(0, 100),
     )
     lines += ["", "## Targets", "", *targets(pooled["dagger"]["rows"], straight)]
+    if "fenced" in pooled:  # the same policies inside the fence, against the same targets
+        lines += ["", "The `fenced` arm:", "", *targets(pooled["fenced"]["rows"], straight)]
     dips = fine_tune_dips(out, scale.seeds)
     if "ours" in pooled:
         lines += ours_targets(pooled["ours"], pooled["dagger"], dips)
