@@ -88,8 +88,8 @@ def _act_on_one_thread() -> int | None:
 def rollout_worker(render_threads: int) -> None:
     """A pool worker's initializer. Rollouts act on one torch thread: the policy's
     per-step forward passes are too small to split, and with torch's default (every
-    core) in each of K workers they waited on each other (evaluation on 2 cores ran 1.7x
-    as fast so, `eval/shared_vs_all_threads`). One thread everywhere also keeps the
+    core) in each of K workers they waited on each other (evaluation on 2 cores ran
+    1.7-2.0x as fast so, `eval/shared_vs_all_threads`). One thread everywhere also keeps the
     numbers the same whatever the worker count: the thread count changes the rounding, so
     flights diverge. Mesa llvmpipe gets the worker's share of the cores."""
     os.environ.setdefault("LP_NUM_THREADS", str(render_threads))  # read when GL starts
