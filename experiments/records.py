@@ -42,16 +42,23 @@ def keep(out: Path, store: Path, evals: Evals, runs: tuple[str, ...] = ()) -> bo
     for run in runs:
         if (out / run / "metrics.jsonl").exists():
             _copy(out / run / "metrics.jsonl", store / "runs" / run / "metrics.jsonl")
-    if (out / "compute.jsonl").exists():
-        _copy(out / "compute.jsonl", store / "compute.jsonl")
+    if (out / "compute.jsonl").exists():  # as logged wherever each row ran
+        rows = [json.loads(line) for line in (out / "compute.jsonl").read_text().splitlines()]
+        store.mkdir(parents=True, exist_ok=True)
+        (store / "compute.jsonl").write_text(
+            "".join(
+                json.dumps({k: v for k, v in r.items() if k != "restored"}) + "\n" for r in rows
+            )  # fmt: skip
+        )
     return True
 
 
 def restore(store: Path, out: Path) -> int:
     """Copy the kept units into `out` where it lacks them; returns how many files came
-    back. The compute log comes back only into an `out` that has none, without the rows'
-    arguments: those rows still count as compute spent, but `study.toolkit` does not take
-    them for commands whose outputs are here."""
+    back. The compute log comes back only into an `out` that has none, each row marked
+    `restored`: those rows still count as compute spent and keep their arguments (so the
+    store, which `keep` rewrites without the mark, loses nothing), but `study.finished`
+    does not take them for commands whose outputs are here."""
     n = 0
     for f in sorted((store / "eval").glob("*/*.json")):
         n += _copy_new(f, out / "eval" / f.parent.name / f.stem / "results.json")
@@ -62,7 +69,7 @@ def restore(store: Path, out: Path) -> int:
         rows = [json.loads(line) for line in log.read_text().splitlines()]
         out.mkdir(parents=True, exist_ok=True)
         (out / "compute.jsonl").write_text(
-            "".join(json.dumps({k: v for k, v in r.items() if k != "args"}) + "\n" for r in rows)
+            "".join(json.dumps({**r, "restored": True}) + "\n" for r in rows)
         )
         n += 1
     return n

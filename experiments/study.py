@@ -144,10 +144,11 @@ def log_compute(out: Path, command: str, where: Path | str | None, start: float,
 
 
 def finished(out: Path) -> set[tuple[str, ...]]:
-    """The `toolkit` argument lists that this study has run to completion."""
+    """The `toolkit` argument lists that this study has run to completion here (rows that
+    `records.restore` brought back ran on another machine, whose outputs are gone)."""
     path = out / "compute.jsonl"
     rows = map(json.loads, path.read_text().splitlines()) if path.exists() else ()
-    return {tuple(r["args"]) for r in rows if "args" in r}
+    return {tuple(r["args"]) for r in rows if "args" in r and not r.get("restored")}
 
 
 def toolkit(out: Path, *args: str) -> None:

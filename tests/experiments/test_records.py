@@ -2,7 +2,7 @@
 
 import json
 
-from experiments import records
+from experiments import records, study
 
 SUITES = ("train", "heldout")
 
@@ -44,7 +44,9 @@ def test_restore_fills_a_fresh_out_and_keeps_what_is_there(tmp_path):
     got = json.loads((fresh / "eval" / "bc-0" / "heldout" / "results.json").read_text())
     assert len(got["episodes"]) == 3
     # the compute still counts, but names no command that `study.toolkit` would skip
-    assert json.loads((fresh / "compute.jsonl").read_text()) == {"command": "pretrain",
-                                                                 "seconds": 60}  # fmt: skip
+    assert json.loads((fresh / "compute.jsonl").read_text()) == {**row, "restored": True}
+    assert study.finished(fresh) == set() and study.finished(out) == {tuple(row["args"])}
     assert records.restore(store, fresh) == 0  # nothing overwritten
+    assert records.keep(fresh, store, (("bc", 0, SUITES),))  # kept again: the args stay
+    assert json.loads((store / "compute.jsonl").read_text()) == row  # as it was logged
     assert records.restore(tmp_path / "none", tmp_path / "empty") == 0
