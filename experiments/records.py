@@ -48,7 +48,7 @@ def keep(out: Path, store: Path, evals: Evals, runs: tuple[str, ...] = ()) -> bo
         (store / "compute.jsonl").write_text(
             "".join(
                 json.dumps({k: v for k, v in r.items() if k != "restored"}) + "\n" for r in rows
-            )  # fmt: skip
+            )
         )
     return True
 
