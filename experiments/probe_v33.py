@@ -29,15 +29,16 @@ from experiments.probes import probe_main
 from experiments.results import episodes_by_seed, heldout_mean, read_json, write_probe_docs
 from experiments.study import ROOT, SHIPPED, SUITES, Scale, evaluate
 from toolkit.agents.ensemble import make_fenced
+from toolkit.sim.drone import FENCE_MARGIN as MARGIN
+from toolkit.sim.drone import FENCE_RATE as RATE
 
 ARMS = ("shipped-now", "fenced")
-MARGIN, RATE = 0.5, 1.0  # `toolkit fence`'s defaults
 
 
 def run_probe(out: Path, s: Scale, workers: int) -> None:
     fenced = out / "fenced-run"
     if not (fenced / "config.json").exists():
-        make_fenced(SHIPPED, MARGIN, RATE, fenced)
+        make_fenced(SHIPPED, fenced, MARGIN, RATE)
     wide = replace(s, eval_episodes=probe_v19.episodes(s))
     for arm, policy in zip(ARMS, (SHIPPED, fenced), strict=True):
         evaluate(out, arm, SEED, str(policy), SUITES, wide, workers)

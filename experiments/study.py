@@ -50,7 +50,7 @@ from pathlib import Path
 
 from experiments import records
 from experiments.records import Evals
-from toolkit.sim.drone import PLAN_MARGIN
+from toolkit.sim.drone import FENCE_MARGIN, FENCE_RATE, PLAN_MARGIN
 
 ROOT = Path(__file__).resolve().parents[1]
 SUITES = ("train", "heldout", "moved-start")
@@ -111,8 +111,8 @@ V4 = Scale(
 )
 # Study v5 runs v4's recipe on the code whose rollouts act on one torch thread, adds the
 # `fenced` arm (each seed's dagger policy inside `toolkit fence`'s defaults, probe v33), and
-# leaves out bc-narrow (study v4 measured it), to fit the issue's 150 minutes.
-V5 = replace(V4, narrow_ablation=False, fence=(0.5, 1.0))
+# leaves out bc-narrow (study v4 measured it), to come nearer the issue's 150 minutes.
+V5 = replace(V4, narrow_ablation=False, fence=(FENCE_MARGIN, FENCE_RATE))
 SCALES = {
     "full": Scale(),  # study v3's (probe v3's recipe); the probes change one thing of it
     "v4": V4,
@@ -129,7 +129,7 @@ SCALES = {
         finetune_eval_every=15,
         finetune_eval_episodes=1,
         seeds=(0,),
-        fence=(0.5, 1.0),
+        fence=(FENCE_MARGIN, FENCE_RATE),
     ),
 }
 
@@ -297,7 +297,7 @@ def run_study(out: Path, s: Scale, workers: int, store: Path | None = None) -> N
             if s.fence:
                 from toolkit.agents.ensemble import make_fenced
 
-                run = make_fenced(dagger, *s.fence, out / f"fenced-s{seed}")
+                run = make_fenced(dagger, out / f"fenced-s{seed}", *s.fence)
                 evaluate(out, "fenced", seed, str(run), SUITES, s, workers)
             ours = fine_tune(out, dagger, demos(), s, seed)
             evaluate(out, "ours", seed, str(ours), SUITES, s, workers)

@@ -8,6 +8,7 @@ import os
 import sys
 from pathlib import Path
 
+from toolkit.sim.drone import FENCE_MARGIN, FENCE_RATE
 from toolkit.utils.flags import add_flags, from_flags
 
 
@@ -363,8 +364,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     fe = sub.add_parser("fence", help="a run whose commands never fly it out of the scene's bounds")
     fe.add_argument("run", type=Path, help="a pretrain or dagger run, or models/")
-    fe.add_argument("--margin", type=float, default=0.5, help="m short of each face it stops")
-    fe.add_argument("--rate", type=float, default=1.0, help="1/s: speed allowed per metre left")
+    fe.add_argument("--margin", type=float, default=FENCE_MARGIN, help="m short of each face")
+    fe.add_argument("--rate", type=float, default=FENCE_RATE, help="1/s: speed per metre left")
     fe.add_argument("--out", required=True, type=Path)
 
     ev = sub.add_parser("eval", help="roll a policy out over a suite or a scene directory")
@@ -616,7 +617,7 @@ def _steer(args) -> None:
 def _fence(args) -> None:
     from toolkit.agents.ensemble import make_fenced
 
-    out = make_fenced(args.run, args.margin, args.rate, args.out)
+    out = make_fenced(args.run, args.out, args.margin, args.rate)
     print(f"{out}: {args.run} inside the scene's bounds (toolkit eval --policy {out})")
 
 

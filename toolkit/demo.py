@@ -169,7 +169,7 @@ def shipped_vs_straight(out: Path, sizes: DemoSizes, model: Path = SHIPPED) -> d
     if not (model / "actor.safetensors").exists() or not sizes.shipped_episodes:
         return None
     where = out / "shipped_vs_straight"
-    fenced = make_fenced(model, 0.5, 1.0, where / "fenced-run")
+    fenced = make_fenced(model, where / "fenced-run")
     rates, names = {}, ("shipped", "fenced", "straight")
     for name, policy in zip(names, (str(model), str(fenced), "straight"), strict=True):
         cfg = EvalConfig(

@@ -74,7 +74,7 @@ def test_a_fenced_run_flies_its_member_fenced(tmp_path, capsys, empty_scene):
         want = fence(member.act(obs), obs["state"][:3], LO, HI, 0.4, 2.0)
         np.testing.assert_allclose(fenced.act(obs), want, atol=1e-6)
     with pytest.raises(ConfigError, match=r"--rate must be positive, got 0\.0"):
-        make_fenced(run, 0.5, 0.0, tmp_path / "bad")
+        make_fenced(run, tmp_path / "bad", rate=0.0)
     with pytest.raises(SystemExit) as exc:
         raise SystemExit(main(["fence", str(run), "--margin", "-1", "--out", "x"]))
     assert exc.value.code == 2 and "--margin must be >= 0, got -1.0" in capsys.readouterr().err

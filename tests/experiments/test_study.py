@@ -109,7 +109,7 @@ def test_arms_run_on_their_seeds_and_ablations_go_arm_by_arm(tmp_path, monkeypat
     scale = replace(study.SCALES["smoke"], seeds=(0, 1), ablation_seeds=(0,))
     study.run_study(tmp_path, scale, workers=1)
     assert fenced == [
-        (tmp_path / f"dagger-s{k}-r2", (0.5, 1.0, tmp_path / f"fenced-s{k}")) for k in (0, 1)
+        (tmp_path / f"dagger-s{k}-r2", (tmp_path / f"fenced-s{k}", 0.5, 1.0)) for k in (0, 1)
     ]
     assert [a for a, s in evals if s == 1][:3] == ["bc", "dagger", "fenced"]
     assert [(a, s) for a, s in evals if a in ("nogru", "depth")] == [

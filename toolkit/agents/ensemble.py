@@ -22,6 +22,7 @@ from pathlib import Path
 
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.policy import ENSEMBLE, FENCED, STEERED, load_actor
+from toolkit.sim.drone import FENCE_MARGIN, FENCE_RATE
 from toolkit.utils.errors import ConfigError
 
 MEMBER_FILES = ("actor.safetensors", ck.NORMALIZER, ck.CONFIG)
@@ -43,7 +44,9 @@ def make_steered(run: str | Path, gain: float, out: str | Path) -> Path:
     return write_members([run], out, {"kind": STEERED, "gain": gain}, "steer")
 
 
-def make_fenced(run: str | Path, margin: float, rate: float, out: str | Path) -> Path:
+def make_fenced(
+    run: str | Path, out: str | Path, margin: float = FENCE_MARGIN, rate: float = FENCE_RATE
+) -> Path:
     """`run` as a policy held inside the scene's bounds (`policy.FencedPolicy`): each
     axis's speed toward a face at most `rate` (1/s) times the distance to `margin` (m)
     short of it."""

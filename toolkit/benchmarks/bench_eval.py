@@ -1,7 +1,7 @@
 """Evaluation throughput: expert episodes/s over the held-out suite with 1 and 2 workers
 (pool start-up included, as a user pays it), and the scaling ratio; and the shipped
-policy's episodes/s on 2 workers with each worker's share of the cores for torch and
-llvmpipe (the default) against every core each (what the workers ran before), interleaved
+policy's episodes/s on 2 workers, each acting on one torch thread (the default) against
+each running torch and llvmpipe on every core (what the workers ran before), interleaved
 repeat by repeat."""
 
 from __future__ import annotations

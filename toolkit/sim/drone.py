@@ -23,6 +23,9 @@ PLAN_MARGIN = 0.2
 IMAGES = ("gray", "depth")  # what the camera renders: intensity, or inverse depth
 DEFAULT_IMAGE = "gray"  # the paper's
 FRAME_STACK = 4  # camera frames per observation, oldest first (env, networks, datasets)
+# `toolkit fence`'s defaults, from the drone's velocity lag rather than tuned (probe v33).
+FENCE_MARGIN = 0.5  # m short of each face of the scene's bounds that it stops
+FENCE_RATE = 1.0  # 1/s: the speed allowed toward a face per metre left
 
 
 @dataclass(frozen=True)
