@@ -474,11 +474,14 @@ def write_results(
     title: str = "Results study v3",
     note: str = "",
     see_also: str = "",
+    stem: str = "results",
+    figures: str = "",
 ) -> Path:
-    """docs/results.md and results.json from the study in `out`; `note` qualifies the
-    per-chain compute line, and `see_also` follows the scale (a pointer to earlier studies)."""
-    docs.mkdir(parents=True, exist_ok=True)
-    (docs / "figures").mkdir(exist_ok=True)
+    """docs/STEM.md and STEM.json from the study in `out`, its figures in
+    docs/figures/FIGURES/; `note` qualifies the per-chain compute line, and `see_also` follows
+    the scale (a pointer to earlier studies)."""
+    figs = Path("figures", figures)
+    (docs / figs).mkdir(parents=True, exist_ok=True)
     pooled = {arm: pool(seeds) for arm in ARMS if (seeds := _episodes(out, arm))}
     straight = pooled["straight"]["rows"]
     lines = [
@@ -534,7 +537,7 @@ def write_results(
         i: _heldout_mean(p) for i, p in sorted(stages.items()) if all(r in p["rows"] for r in held)
     }
     figure = line_plot(
-        docs / "figures" / "dagger_curve.png",
+        docs / figs / "dagger_curve.png",
         [(list(curve), [100 * c for c in curve.values()], "held-out success (mean of rows)")],
         "DAgger iteration (0 = BC)",
         "success (%)",
@@ -564,7 +567,9 @@ def write_results(
     if dips:
         lines += ["", "## Fine-tuning", ""]
         what = "each seed's dagger policy"
-        lines += fine_tune_lines(docs, dips, scale, "the dagger policy", what)
+        lines += fine_tune_lines(
+            docs, dips, scale, "the dagger policy", what, str(Path(figures, "finetune_dip"))
+        )
     found = ablations(out)
     if found:
         lines += ["", "## Ablations", ""]
@@ -603,7 +608,7 @@ def write_results(
             + (f" ({note})." if note else ".")
         )
     evals = [(arm, {"suites": p["rows"]}) for arm, p in pooled.items()]
-    chart = bar_chart(evals, docs / "figures" / "success.png")
+    chart = bar_chart(evals, docs / figs / "success.png")
     lines += ["", f"![success per row]({chart.relative_to(docs)})", ""]
     lines += [
         "## Probes",
@@ -736,7 +741,7 @@ def write_results(
         "- [`probe_v3.md`](probe_v3.md): study v2's DAgger drop and longer BC schedules.",
         "",
     ]
-    (docs / "results.json").write_text(
+    (docs / f"{stem}.json").write_text(
         json.dumps(
             {
                 "scale": asdict(scale),
@@ -751,6 +756,6 @@ def write_results(
             indent=2,
         )
     )
-    path = docs / "results.md"
+    path = docs / f"{stem}.md"
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -373,6 +373,25 @@ def evaluate(
             log_compute(out, "eval", where, start)
 
 
+V3_NOTE = "the gray arms' early BC and DAgger calls predate the log, so it undercounts them"
+V3 = (
+    "Study v3, on the recipe before the shipped policy's (the 0.2 m expert, BC at 3000"
+    " steps, three DAgger rounds): [`results-v3.md`](results-v3.md)."
+)
+V4 = (
+    "Study v4, the shipped recipe with a `bc-narrow` ablation and no fence:"
+    " [`results-v4.md`](results-v4.md)."
+)
+# Per scale: title, compute note, pointer to earlier studies, file stem, figures folder. The
+# newest study is docs/results.md; earlier ones keep their own files.
+WRITTEN = {
+    "full": ("Results study v3", V3_NOTE, "", "results-v3", "v3"),
+    "v4": ("Results study v4", "", V3, "results-v4", "v4"),
+    "v5": ("Results study v5", "", f"{V4} {V3}", "results", ""),
+    "smoke": ("Results study (smoke)", "", "", "results", ""),
+}
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scale", choices=tuple(SCALES), default="v5")
@@ -394,17 +413,7 @@ def main() -> None:
     run_study(out, scale, args.workers, store)
     from experiments.results import write_results
 
-    titles = {"full": "Results study v3", "v4": "Results study v4", "v5": "Results study v5"}
-    title = titles.get(args.scale, "Results study")
-    note = "the gray arms' early BC and DAgger calls predate the log, so it undercounts them"
-    earlier = (
-        "Study v3, on the recipe before the shipped policy's (the 0.2 m expert, BC at 3000"
-        " steps, three DAgger rounds): [`results-v3.md`](results-v3.md)."
-    )
-    full = args.scale == "full"
-    written = write_results(
-        out, args.docs, scale, title, note if full else "", "" if full else earlier
-    )
+    written = write_results(out, args.docs, scale, *WRITTEN[args.scale])
     print(f"wrote {written}")
 
 

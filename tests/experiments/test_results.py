@@ -100,6 +100,23 @@ def test_title_and_pointer_to_earlier_studies(study, tmp_path):
     assert lines[scale + 1 : scale + 4] == ["", "See v3.", ""]
 
 
+def test_an_earlier_study_keeps_its_own_files(study, tmp_path):
+    """A study written under another stem and figures folder leaves results.md alone and
+    links its own figures."""
+    docs = tmp_path / "docs"
+    before = (docs / "results.md").read_text()
+    write_results(tmp_path / "out", docs, SCALE, "Results study v4", stem="results-v4",
+                  figures="v4")  # fmt: skip
+    assert (docs / "results.md").read_text() == before
+    text = (docs / "results-v4.md").read_text()
+    assert json.loads((docs / "results-v4.json").read_text())["pooled"].keys() == {
+        "straight", "expert", "bc", "dagger", "ours", "shipped"
+    }  # fmt: skip
+    for figure in ("dagger_curve", "finetune_dip", "success"):
+        assert f"](figures/v4/{figure}.png)" in text
+        assert (docs / "figures" / "v4" / f"{figure}.png").stat().st_size > 0
+
+
 def test_rows_at_or_below_straight_are_marked(study):
     table = (study / "results.md").read_text()
     bc = next(line for line in table.splitlines() if line.startswith("| bc:"))
