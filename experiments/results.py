@@ -546,11 +546,11 @@ def write_results(
         ylim=(0, 100),
     )
     lines += ["", "## Targets", "", *targets(pooled["dagger"]["rows"], straight)]
-    if "fenced" in pooled:  # the same policies inside the fence, against the same targets
-        lines += ["", "The `fenced` arm:", "", *targets(pooled["fenced"]["rows"], straight)]
     dips = fine_tune_dips(out, scale.seeds)
     if "ours" in pooled:
         lines += ours_targets(pooled["ours"], pooled["dagger"], dips)
+    if "fenced" in pooled:  # the same policies inside the fence, against the same targets
+        lines += ["", "The `fenced` arm:", "", *targets(pooled["fenced"]["rows"], straight)]
     lines += ["", "## DAgger iterations", ""]
     lines.append(
         "Held-out success (mean of the five rows, pooled over seeds) at the end of each DAgger"

@@ -74,7 +74,10 @@ def test_smoke_study_chains_rounds_and_resumes(tmp_path):
     depth_info = json.loads((out / "demos-depth" / "meta" / "info.json").read_text())
     assert depth_info["total_frames"] == gray_info["total_frames"]  # the same flights
     assert "ablations" in results and set(results["ablations"]) >= {"nogru", "depth"}
-    assert "The `fenced` arm:" in (docs / "results.md").read_text()  # its own targets
+    # The fenced arm's own targets, after dagger's and ours's, none of them about `ours`.
+    targets = (docs / "results.md").read_text().split("## Targets")[1].split("\n## ")[0]
+    dagger, fenced = targets.split("The `fenced` arm:")
+    assert "`ours`" in dagger and "`ours`" not in fenced and fenced.count("- ") == 4
     assert "+ eval straight-0 on heldout" in first
     rows = [json.loads(line) for line in (out / "compute.jsonl").read_text().splitlines()]
     assert {"collect", "pretrain", "dagger", "eval"} <= {r["command"] for r in rows}
