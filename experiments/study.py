@@ -1,7 +1,9 @@
-"""Results study v4 (`make results`): does a vision policy trained on consistent expert
+"""Results study v5 (`make results`): does a vision policy trained on consistent expert
 labels, with DAgger, avoid obstacles it has never seen, and beat an obstacle-blind straight
-line? Its default scale (`v4`) is the shipped policy's recipe (probes v10 and v11); `full`
-is study v3's, the recipe of probe v3, which the probes change one thing of.
+line? Its default scale (`v5`) is the shipped policy's recipe (probes v10 and v11) with the
+`fenced` arm; `v4` is study v4's (the same recipe with `bc-narrow`, no fence); `full` is
+study v3's, the recipe of probe v3, which the probes change one thing of. The default scale
+writes docs/results.md; the others their own docs/results-v4.md and results-v3.md.
 
 Arms (keys of docs/results.json -> pooled):
   straight  obstacle-blind: full speed at the goal
@@ -10,8 +12,11 @@ Arms (keys of docs/results.json -> pooled):
   dagger    bc + DAgger (the learner flies on new `cylinders` scenes, the expert relabels)
   ours      dagger -> critic warm-start -> DDPG fine-tune with the paper's reward, held
             near the dagger policy (TD3+BC term on demos, anchor term on every state)
+  fenced    dagger inside `toolkit fence` (the scale's `fence`: margin, rate), so it
+            cannot leave the flight volume
   shipped   the policy in models/ (evaluated as it is, like `straight`)
-  bc-narrow ablation (ablation_seeds): bc on as many flights of upright `columns` only
+  bc-narrow ablation (ablation_seeds, with `narrow_ablation`): bc on as many flights of
+            upright `columns` only
   scratch   ablation (ablation_seeds): the paper's DDPG from random init, fine-tuning's steps
   nogru     ablation (chain_ablation_seeds): bc + DAgger as `dagger`, frames as channels
             instead of the GRU
@@ -30,7 +35,7 @@ docs/study-SCALE/ (`records`), so the study resumes on a fresh machine from the 
 docs and trains only the units not yet there. Evaluations run in this process (what
 `toolkit eval` runs, without a fresh interpreter per suite).
 
-    python -m experiments.study  # v4: about 35 min per seed, 20-25 per ablation (2 cores)
+    python -m experiments.study  # v5: about 35 min per seed, 20-25 per ablation (2 cores)
     python -m experiments.study --scale full  # study v3: about 70 min per seed
     python -m experiments.study --scale smoke  # minutes: the plumbing only
 """
