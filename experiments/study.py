@@ -387,13 +387,13 @@ V4 = (
     "Study v4, the shipped recipe with a `bc-narrow` ablation and no fence:"
     " [`results-v4.md`](results-v4.md)."
 )
-# Per scale: title, compute note, pointer to earlier studies, file stem, figures folder. The
-# newest study is docs/results.md; earlier ones keep their own files.
-WRITTEN = {
-    "full": ("Results study v3", V3_NOTE, "", "results-v3", "v3"),
-    "v4": ("Results study v4", "", V3, "results-v4", "v4"),
-    "v5": ("Results study v5", "", f"{V4} {V3}", "results", ""),
-    "smoke": ("Results study (smoke)", "", "", "results", ""),
+# Per scale, write_results's keywords. The newest study is docs/results.md; earlier ones keep
+# their own files.
+WRITTEN: dict[str, dict[str, str]] = {
+    "full": dict(title="Results study v3", note=V3_NOTE, stem="results-v3", figures="v3"),
+    "v4": dict(title="Results study v4", see_also=V3, stem="results-v4", figures="v4"),
+    "v5": dict(title="Results study v5", see_also=f"{V4} {V3}"),
+    "smoke": dict(title="Results study (smoke)"),
 }
 
 
@@ -418,7 +418,7 @@ def main() -> None:
     run_study(out, scale, args.workers, store)
     from experiments.results import write_results
 
-    written = write_results(out, args.docs, scale, *WRITTEN[args.scale])
+    written = write_results(out, args.docs, scale, **WRITTEN[args.scale])
     print(f"wrote {written}")
 
 
