@@ -9,11 +9,20 @@ had stopped falling). Here both move together, on seed 0:
                DART noise 0.15, cosine rate from 3e-4, batches of 64) on 400 `columns` +
                400 `cylinders` flights (collect seeds 0-3 of 100 each; seed 0 is the
                shipped demos) at 24000 steps: about the shipped BC's 24 epochs
+  dagger-x4-it2  the shipped policy's DAgger round 1 (2 iterations of 30 learner flights
+               on `cylinders`, +1 m per iteration, 1000 updates, relabelled at 0.35 m, the
+               same seeds and scenes) from bc-wide-x4 on its demos
+  dagger-x4-60  that round on probe v19's 60 scenes per suite row: the first 20 (they
+               repeat its row above, evaluation being deterministic) and 40 fresh ones,
+               beside probe v19's shipped policy and straight line on the same scenes
 
-Rule, set before the run: the lever counts if bc-wide-x4 flies >= 75% held-out (mean of
+Rules, set before the run: the lever counts if bc-wide-x4 flies >= 75% held-out (mean of
 rows), above every BC on the 200 shipped flights so far (52-69%) and probe v15's 300
-(72%, 71%). The references are study v5's `bc` and `dagger` arms on the same suite scenes
-(its records under docs/study-v5). No held-out shape is trained on.
+(72%, 71%); its round 1 is a candidate to replace the shipped policy (77% on these scenes)
+if it flies >= 80% held-out here, to be checked on fresh scenes. The references are study
+v5's `bc`, `dagger` and `shipped` arms on the same suite scenes (its records under
+docs/study-v5). The shipped policy stays unless its round 1 also beats it on the fresh
+scenes. No held-out shape is trained on.
 
     python -m experiments.probe_v34   # about 90 min on 2 cores; it resumes
 """
@@ -24,24 +33,31 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from experiments import probe_v10, records
+from experiments import probe_v10, probe_v12, probe_v19, probe_v28, records
 from experiments.probe_v7 import SEED
-from experiments.probe_v13 import val_losses
+from experiments.probe_v13 import round_one, val_losses
 from experiments.probes import probe_main
 from experiments.results import (
     compute_spent,
+    exit_faces,
+    flight_rates,
     heldout_by_seed,
+    heldout_mean,
+    learner_success,
     left_bounds_line,
     minutes_line,
     probe_table,
     read_json,
     write_probe_docs,
 )
-from experiments.study import ROOT, SUITES, Scale, collect_demos, evaluate
+from experiments.study import ROOT, SUITES, Scale, collect_demos, dagger_rounds, evaluate
 from experiments.study import pretrain as run_pretrain
 
 ARM, PARTS, STEPS = "bc-wide-x4", 4, 24000
+DAGGER = "dagger-x4"
+FRESH = "dagger-x4-60"  # the round on probe v19's 60 scenes per row
 RULE = 0.75  # held-out mean of rows that would make data + epochs the lever
+CANDIDATE = 0.80  # ... and that would make its round 1 a candidate for the fresh scenes
 STUDY = ROOT / "docs" / "study-v5"  # study v5's committed records: its bc and dagger arms
 
 
@@ -53,11 +69,20 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
     bc = run_pretrain(out, out / f"{ARM}-s{SEED}", demos, replace(labels, bc_steps=steps(s)), SEED)
     evaluate(out, ARM, SEED, str(bc), SUITES, s, workers)
+    c = probe_v12.chain_scale(s, (round_one(s),))
+    run = dagger_rounds(out, bc, demos, c, SEED, w, name=DAGGER)
+    evaluate(out, dagger_arm(s), SEED, str(run), SUITES, s, workers)
+    wide = replace(s, eval_episodes=probe_v19.episodes(s))
+    evaluate(out, FRESH, SEED, str(run), SUITES, wide, workers)
 
 
 def steps(s: Scale) -> int:
     """24000 at full scale; the smoke scale keeps its own tiny count."""
     return STEPS if s.bc_steps == Scale.bc_steps else s.bc_steps
+
+
+def dagger_arm(s: Scale) -> str:
+    return f"{DAGGER}-it{s.rounds[0].iterations}"
 
 
 def frames(demos: Path) -> int | None:
@@ -66,11 +91,11 @@ def frames(demos: Path) -> int | None:
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
-    arms, table = probe_table(out, ("straight", ARM))
-    held = heldout_by_seed(out, ARM).get(SEED)
+    arms, table = probe_table(out, ("straight", ARM, dagger_arm(s)))
+    held = {a: heldout_by_seed(out, a).get(SEED) for a in (ARM, dagger_arm(s))}
     with tempfile.TemporaryDirectory() as tmp:  # the store's layout is not eval's
         records.restore(STUDY, Path(tmp))
-        study = {a: heldout_by_seed(Path(tmp), a) for a in ("bc", "dagger")}
+        study = {a: heldout_by_seed(Path(tmp), a) for a in ("bc", "dagger", "shipped")}
     v10, v15 = read_json(docs / "probe_v10.json"), read_json(docs / "probe_v15.json")
     n = frames(out / "demos-wide-x4")
     lines = [
@@ -82,6 +107,8 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         f"{probe_v10.WIDE} m expert, DART noise {s.noise}, cosine rate from {s.bc_lr}, "
         f"batches of 64, BC seed {SEED}) on {PARTS * s.demos_per_family} `columns` + "
         f"{PARTS * s.demos_per_family} `cylinders` flights ({n} frames) at {steps(s)} steps. "
+        f"`{dagger_arm(s)}` is the shipped policy's DAgger round 1 (the same seeds and scenes) "
+        f"from `{ARM}` on those demos. "
         f"Success, {s.eval_episodes} episodes per row (Wilson 95% interval). **Bold**: "
         "better than the obstacle-blind line on that row; *(≤ straight)*: not.",
         "",
@@ -90,34 +117,66 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "Held-out mean of rows on the same suite scenes, for reference:",
         "",
     ]
-    what = {"bc": "200 flights, 6000 steps", "dagger": "that BC + one DAgger round"}
+    what = {
+        "bc": "200 flights, 6000 steps",
+        "dagger": "that BC + one DAgger round",
+        "shipped": "the shipped policy",
+    }
     for arm, by_seed in study.items():
         cells = ", ".join(f"seed {k} {100 * x:.0f}%" for k, x in sorted(by_seed.items()))
         lines.append(f"- study v5 `{arm}` ({what[arm]}): {cells}")
-    for name, ref, what in (
+    for name, ref, whose in (
         (probe_v10.WIDE_ARM, v10.get("wide_by_seed", {}), "probe v10, 200 flights, 6000 steps"),
         ("bc-wide-forest", v15.get("heldout_by_seed", {}).get("bc-wide-forest", {}),
          "probe v15, 300 flights, 6000 steps"),
     ):  # fmt: skip
         cells = ", ".join(f"seed {k} {100 * x:.0f}%" for k, x in sorted(ref.items()))
-        lines.append(f"- `{name}` ({what}): {cells}")
-    if held is not None:
-        verdict = "passes" if held >= RULE else "misses"
-        lines += ["", f"`{ARM}` seed {SEED}: {100 * held:.0f}% held-out; it {verdict} the "
-                  f"{100 * RULE:.0f}% set before the run."]  # fmt: skip
+        lines.append(f"- `{name}` ({whose}): {cells}")
+    lines.append("")
+    for arm, rule in ((ARM, RULE), (dagger_arm(s), CANDIDATE)):
+        if held[arm] is not None:
+            verdict = "passes" if held[arm] >= rule else "misses"
+            lines.append(f"`{arm}` seed {SEED}: {100 * held[arm]:.0f}% held-out; it {verdict} "
+                         f"the {100 * rule:.0f}% set before the run.")  # fmt: skip
+    flights = learner_success(out, DAGGER, SEED, 1).get(1)
+    shipped = read_json(docs / "probe_v11.json").get("learner_success", {}).get(str(SEED), {})
+    if flights:
+        ref = f" (the shipped policy's round 1: {flight_rates({1: shipped['1']})})" \
+            if "1" in shipped else ""  # fmt: skip
+        lines += ["", f"`{DAGGER}`'s learner-flight success per iteration on new training "
+                  f"scenes: {flight_rates({1: flights})}{ref}."]  # fmt: skip
     loss = val_losses(out / f"{ARM}-s{SEED}")
+    parts = probe_v28.split(out, s, FRESH)
+    parts = {k: p for k, p in parts.items() if not k.startswith(f"{FRESH}-s")}
+    v19 = read_json(docs / "probe_v19.json").get("arms", {})
+    fresh = probe_v19.beside(parts, v19)
+    if fresh:
+        lines += ["", f"`{FRESH}` is `{dagger_arm(s)}` on the first {probe_v19.episodes(s)} "
+                  f"scenes of every suite row: `(seen)` pools the first {probe_v19.seen(s)} "
+                  "(the scenes of the table above), `(fresh)` the others; the straight line "
+                  "and the shipped policy flew the same scenes in probe v19.", "",
+                  *fresh]  # fmt: skip
+    means = {k: heldout_mean(p["rows"]) for k, p in {**v19, **parts}.items()}
+    if f"{FRESH} (fresh)" in means and "shipped (fresh)" in means:
+        lines.append(f"Held-out mean of rows on the fresh scenes: `{FRESH}` "
+                     f"{100 * means[f'{FRESH} (fresh)']:.0f}%, the shipped policy "
+                     f"{100 * means['shipped (fresh)']:.0f}%.")  # fmt: skip
+    old = v10.get("losses", {}).get(probe_v10.WIDE_ARM)
     if loss:
         m = loss
+        ref = f" The shipped demos' 6000-step BC: {old['val_loss']:.4f} (probe v10)." if old else ""
         lines += ["", f"Demo validation loss (MSE on held-back demo episodes; BC keeps the "
                   f"best weights): best {m['best_val_loss']:.4f} at step {m['best_step']} "
                   f"(training loss {m['train_loss_at_best']:.4f}; ran to step "
-                  f"{m['last_step']} in {m['minutes']:g} min). The shipped demos' 6000-step "
-                  "BC: 0.0064 (probe v10)."]  # fmt: skip
+                  f"{m['last_step']} in {m['minutes']:g} min).{ref}"]  # fmt: skip
     lines += ["", "Failed flights that left the flight volume rather than hit an obstacle:", ""]
-    lines += [f"- {a}: {left_bounds_line(p)}" for a, p in arms.items() if a != "straight"]
+    lines += [f"- {a}: {left_bounds_line(p)}{probe_v12.faces(exit_faces(out, a))}"
+              for a, p in arms.items() if a != "straight"]  # fmt: skip
     minutes = compute_spent(out)
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
-    data = {"arms": arms, "frames": n, "heldout": held, "rule": RULE,
+    held = {a: x for a, x in held.items() if x is not None}
+    data = {"arms": arms, "fresh": parts, "frames": n, "heldout": held, "means": means,
+            "rules": [RULE, CANDIDATE],
             "losses": {ARM: loss} if loss else {}, "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v34", lines, data)
 
