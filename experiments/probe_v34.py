@@ -46,6 +46,7 @@ from experiments.results import (
     learner_success,
     left_bounds_line,
     minutes_line,
+    pooled_table,
     probe_table,
     read_json,
     write_probe_docs,
@@ -59,6 +60,7 @@ FRESH = "dagger-x4-60"  # the round on probe v19's 60 scenes per row
 RULE = 0.75  # held-out mean of rows that would make data + epochs the lever
 CANDIDATE = 0.80  # ... and that would make its round 1 a candidate for the fresh scenes
 STUDY = ROOT / "docs" / "study-v5"  # study v5's committed records: its bc and dagger arms
+FIRST = "probe_v34_run1.json"  # the first run's docs: another machine, cut off after its BC
 
 
 def run_probe(out: Path, s: Scale, workers: int) -> None:
@@ -92,6 +94,13 @@ def frames(demos: Path) -> int | None:
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arms, table = probe_table(out, ("straight", ARM, dagger_arm(s)))
+    first = read_json(docs / FIRST) if (docs / FIRST).exists() else {}
+    if ARM in first.get("arms", {}) and ARM in arms:  # beside this run's BC, in the table
+        again = f"{ARM} (first run)"
+        both = {**arms, again: first["arms"][ARM]}
+        table = pooled_table(
+            {a: both[a] for a in ("straight", ARM, again, dagger_arm(s)) if a in both}
+        )
     held = {a: heldout_by_seed(out, a).get(SEED) for a in (ARM, dagger_arm(s))}
     with tempfile.TemporaryDirectory() as tmp:  # the store's layout is not eval's
         records.restore(STUDY, Path(tmp))
@@ -133,6 +142,14 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         cells = ", ".join(f"seed {k} {100 * x:.0f}%" for k, x in sorted(ref.items()))
         lines.append(f"- `{name}` ({whose}): {cells}")
     lines.append("")
+    if "heldout" in first and held[ARM] is not None:
+        lines += [f"`{ARM} (first run)` is the same command on another 2-core machine "
+                  f"({first['frames']} demo frames against {n}; fp32 rounding differs there), "
+                  f"cut off after its BC: {100 * first['heldout']:.0f}% held-out against this "
+                  f"run's {100 * held[ARM]:.0f}%, so one seed's verdict spans the noise of a "
+                  f"rerun. Its validation loss: best "
+                  f"{first['losses'][ARM]['best_val_loss']:.4f} at step "
+                  f"{first['losses'][ARM]['best_step']}.", ""]  # fmt: skip
     for arm, rule in ((ARM, RULE), (dagger_arm(s), CANDIDATE)):
         if held[arm] is not None:
             verdict = "passes" if held[arm] >= rule else "misses"

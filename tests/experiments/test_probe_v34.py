@@ -107,3 +107,21 @@ def test_the_probe_judges_its_bc_by_the_rule_set_before_the_run(tmp_path):
     assert data["rules"] == [0.75, 0.8]
     _eval(out, "bc-wide-x4", 2, seed=1)  # a second seed does not change seed 0's verdict
     assert "seed 0: 75% held-out; it passes" in probe_v34.write_probe(out, docs, SCALE).read_text()
+
+
+def test_the_first_run_sits_beside_this_runs_bc(tmp_path):
+    out = tmp_path / "out"
+    _eval(out, "straight", 1)
+    _eval(out, "bc-wide-x4", 3)  # this run: 75%
+    row = {"episodes": 20, "success_rate": 0.8, "success_ci": [0.58, 0.92]}
+    loss = {"best_val_loss": 0.0032, "best_step": 8400}
+    first = {"arms": {"bc-wide-x4": {"rows": {r: row for r in ROW_ORDER}}}, "heldout": 0.8,
+             "frames": 62902, "losses": {"bc-wide-x4": loss}}  # fmt: skip
+    docs = reference_docs(tmp_path, probe_v34_run1=first)
+    text = probe_v34.write_probe(out, docs, SCALE).read_text()
+    table = [line.split(" | ")[0][2:] for line in text.splitlines() if line[:2] == "| "]
+    assert table[1:] == ["straight", "bc-wide-x4", "bc-wide-x4 (first run)"]
+    (again,) = [line for line in text.splitlines() if line.startswith("| bc-wide-x4 (first")]
+    assert again.endswith("| 80% |")
+    assert "cut off after its BC: 80% held-out against this run's 75%" in text
+    assert "62902 demo frames against" in text and "best 0.0032 at step 8400" in text
