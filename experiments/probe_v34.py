@@ -15,6 +15,8 @@ had stopped falling). Here both move together, on seed 0:
   dagger-x4-60  that round on probe v19's 60 scenes per suite row: the first 20 (they
                repeat its row above, evaluation being deterministic) and 40 fresh ones,
                beside probe v19's shipped policy and straight line on the same scenes
+  dagger-x4-60-fenced  the same inside `toolkit fence` at the defaults (added after the
+               verdicts, as the README flies the shipped policy fenced: probe v33)
 
 Rules, set before the run: the lever counts if bc-wide-x4 flies >= 75% held-out (mean of
 rows), above every BC on the 200 shipped flights so far (52-69%) and probe v15's 300
@@ -22,7 +24,8 @@ rows), above every BC on the 200 shipped flights so far (52-69%) and probe v15's
 if it flies >= 80% held-out here, to be checked on fresh scenes. The references are study
 v5's `bc`, `dagger` and `shipped` arms on the same suite scenes (its records under
 docs/study-v5). The shipped policy stays unless its round 1 also beats it on the fresh
-scenes. No held-out shape is trained on.
+scenes; on them, probe v27's rule to replace it asks >= 82% held-out and >= 90%
+moved-start. No held-out shape is trained on.
 
     python -m experiments.probe_v34   # about 90 min on 2 cores; it resumes
 """
@@ -33,7 +36,7 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from experiments import probe_v10, probe_v12, probe_v19, probe_v28, records
+from experiments import probe_v10, probe_v12, probe_v19, records
 from experiments.probe_v7 import SEED
 from experiments.probe_v13 import round_one, val_losses
 from experiments.probes import probe_main
@@ -53,12 +56,16 @@ from experiments.results import (
 )
 from experiments.study import ROOT, SUITES, Scale, collect_demos, dagger_rounds, evaluate
 from experiments.study import pretrain as run_pretrain
+from toolkit.agents.ensemble import make_fenced
+from toolkit.sim.drone import FENCE_MARGIN, FENCE_RATE
 
 ARM, PARTS, STEPS = "bc-wide-x4", 4, 24000
 DAGGER = "dagger-x4"
 FRESH = "dagger-x4-60"  # the round on probe v19's 60 scenes per row
+FENCED = "dagger-x4-60-fenced"  # ... inside `toolkit fence`, as the README flies the shipped one
 RULE = 0.75  # held-out mean of rows that would make data + epochs the lever
 CANDIDATE = 0.80  # ... and that would make its round 1 a candidate for the fresh scenes
+SHIPS = (0.82, 0.90)  # probe v27's rule for a new shipped policy: fresh held-out, moved-start
 STUDY = ROOT / "docs" / "study-v5"  # study v5's committed records: its bc and dagger arms
 FIRST = "probe_v34_run1.json"  # the first run's docs: another machine, cut off after its BC
 
@@ -76,6 +83,10 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     evaluate(out, dagger_arm(s), SEED, str(run), SUITES, s, workers)
     wide = replace(s, eval_episodes=probe_v19.episodes(s))
     evaluate(out, FRESH, SEED, str(run), SUITES, wide, workers)
+    fenced = out / f"{DAGGER}-fenced-run"
+    if not (fenced / "config.json").exists():
+        make_fenced(run, fenced, FENCE_MARGIN, FENCE_RATE)
+    evaluate(out, FENCED, SEED, str(fenced), SUITES, wide, workers)
 
 
 def steps(s: Scale) -> int:
@@ -163,21 +174,36 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         lines += ["", f"`{DAGGER}`'s learner-flight success per iteration on new training "
                   f"scenes: {flight_rates({1: flights})}{ref}."]  # fmt: skip
     loss = val_losses(out / f"{ARM}-s{SEED}")
-    parts = probe_v28.split(out, s, FRESH)
-    parts = {k: p for k, p in parts.items() if not k.startswith(f"{FRESH}-s")}
+    v33 = read_json(docs / "probe_v33.json").get("arms", {})  # the shipped policy fenced
+    parts = {f"shipped-fenced ({p})": v33[f"fenced ({p})"] for p in ("seen", "fresh")
+             if f"fenced ({p})" in v33}  # fmt: skip
+    parts |= probe_v19.split(out, s, (FRESH, FENCED))
     v19 = read_json(docs / "probe_v19.json").get("arms", {})
     fresh = probe_v19.beside(parts, v19)
     if fresh:
         lines += ["", f"`{FRESH}` is `{dagger_arm(s)}` on the first {probe_v19.episodes(s)} "
                   f"scenes of every suite row: `(seen)` pools the first {probe_v19.seen(s)} "
                   "(the scenes of the table above), `(fresh)` the others; the straight line "
-                  "and the shipped policy flew the same scenes in probe v19.", "",
-                  *fresh]  # fmt: skip
+                  f"and the shipped policy flew the same scenes in probe v19. `{FENCED}` is "
+                  f"the same inside `toolkit fence` (margin {FENCE_MARGIN} m, rate "
+                  f"{FENCE_RATE}/s), `shipped-fenced` the shipped policy fenced likewise "
+                  "(probe v33's `fenced`).", "", *fresh]  # fmt: skip
     means = {k: heldout_mean(p["rows"]) for k, p in {**v19, **parts}.items()}
+    ships = None
     if f"{FRESH} (fresh)" in means and "shipped (fresh)" in means:
+        pct = {k: f"{100 * x:.0f}%" for k, x in means.items()}
         lines.append(f"Held-out mean of rows on the fresh scenes: `{FRESH}` "
-                     f"{100 * means[f'{FRESH} (fresh)']:.0f}%, the shipped policy "
-                     f"{100 * means['shipped (fresh)']:.0f}%.")  # fmt: skip
+                     f"{pct[f'{FRESH} (fresh)']}, the shipped policy {pct['shipped (fresh)']}"
+                     + (f"; fenced, {pct[f'{FENCED} (fresh)']} against "
+                        f"{pct['shipped-fenced (fresh)']}" if f"{FENCED} (fresh)" in pct
+                        and "shipped-fenced (fresh)" in pct else "") + ".")  # fmt: skip
+        moved = parts[f"{FRESH} (fresh)"]["rows"]["moved-start"]["success_rate"]
+        ships = means[f"{FRESH} (fresh)"] >= SHIPS[0] and moved >= SHIPS[1]
+        lines += ["", f"Probe v27's rule for replacing the shipped policy (set before probe "
+                  f"v27's run, used by probe v32 too): at least {100 * SHIPS[0]:.0f}% fresh "
+                  f"held-out and {100 * SHIPS[1]:.0f}% fresh moved-start. `{FRESH}` flies "
+                  f"{pct[f'{FRESH} (fresh)']} and {100 * moved:.0f}%: it "
+                  f"{'replaces' if ships else 'does not replace'} the shipped policy."]  # fmt: skip
     old = v10.get("losses", {}).get(probe_v10.WIDE_ARM)
     if loss:
         m = loss
@@ -193,7 +219,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     lines += ["", minutes_line(minutes, "Wall-clock minutes per kind of command")]
     held = {a: x for a, x in held.items() if x is not None}
     data = {"arms": arms, "fresh": parts, "frames": n, "heldout": held, "means": means,
-            "rules": [RULE, CANDIDATE],
+            "rules": [RULE, CANDIDATE], "ships": ships,
             "losses": {ARM: loss} if loss else {}, "minutes": minutes}  # fmt: skip
     return write_probe_docs(docs, "probe_v34", lines, data)
 

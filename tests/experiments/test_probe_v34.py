@@ -16,6 +16,8 @@ def test_four_collect_seeds_per_family_feed_one_bc_at_four_times_the_steps(tmp_p
     monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
     monkeypatch.setattr(probe_v34, "evaluate", lambda out, arm, seed, policy, suites, s, w: (
         evals.append((arm, policy, s.eval_episodes))))  # fmt: skip
+    fences = []
+    monkeypatch.setattr(probe_v34, "make_fenced", lambda run, out, m, r: fences.append((run, m, r)))
     out = tmp_path / "out"
     probe_v34.run_probe(out, SCALE, workers=1)
     collects = [c for c in calls if c[0] == "collect"]
@@ -52,7 +54,10 @@ def test_four_collect_seeds_per_family_feed_one_bc_at_four_times_the_steps(tmp_p
         ("dagger-x4-it2", str(out / "dagger-x4-s0-r1"), n),
         # the round again on probe v19's scenes: the seen ones, then as many fresh twice over
         ("dagger-x4-60", str(out / "dagger-x4-s0-r1"), 3 * n),
+        # ... and fenced at the defaults, as the README flies the shipped policy
+        ("dagger-x4-60-fenced", str(out / "dagger-x4-fenced-run"), 3 * n),
     ]
+    assert fences == [(out / "dagger-x4-s0-r1", 0.5, 1.0)]
 
 
 def _scenes(out, arm, seen_wins, fresh_wins, seed=0):
@@ -81,11 +86,14 @@ def test_the_probe_judges_its_bc_by_the_rule_set_before_the_run(tmp_path):
     _losses(out / "bc-wide-x4-s0", {100: 0.02, 12000: 0.0050, 24000: 0.0053})
     _flights(out / "dagger-x4-s0-r1", (0.75, 0.5))
     _scenes(out, "dagger-x4-60", seen_wins=3, fresh_wins=1)
+    _scenes(out, "dagger-x4-60-fenced", seen_wins=3, fresh_wins=2)
     forest = {"bc-wide-forest": {"0": 0.72, "1": 0.71}}
     row = {"episodes": 40, "success_rate": 0.5, "success_ci": [0.35, 0.65]}
     v19 = {f"{a} ({part})": {"rows": {r: row for r in ROW_ORDER}}
            for a in ("straight", "shipped") for part in ("seen", "fresh")}  # fmt: skip
-    docs = reference_docs(tmp_path, probe_v15={"heldout_by_seed": forest}, probe_v19={"arms": v19})
+    v33 = {f"fenced ({part})": {"rows": {r: row for r in ROW_ORDER}} for part in ("seen", "fresh")}
+    docs = reference_docs(tmp_path, probe_v15={"heldout_by_seed": forest}, probe_v19={"arms": v19},
+                          probe_v33={"arms": v33})  # fmt: skip
     text = probe_v34.write_probe(out, docs, SCALE).read_text()
     table = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line[:2] == "| "}
     assert table["bc-wide-x4"].endswith("| 75% |")
@@ -95,7 +103,11 @@ def test_the_probe_judges_its_bc_by_the_rule_set_before_the_run(tmp_path):
     assert table["dagger-x4-60 (seen)"].endswith("| 75% |")  # the first 20 scenes
     assert table["dagger-x4-60 (fresh)"].endswith("| 25% |")
     assert table["shipped (fresh)"].endswith("| 50% |")
-    assert "on the fresh scenes: `dagger-x4-60` 25%, the shipped policy 50%." in text
+    assert table["dagger-x4-60-fenced (fresh)"].endswith("| 50% |")
+    assert table["shipped-fenced (fresh)"].endswith("| 50% |")  # probe v33's fenced arm
+    assert "on the fresh scenes: `dagger-x4-60` 25%, the shipped policy 50%; fenced, 50% " \
+        "against 50%." in text  # fmt: skip
+    assert "`dagger-x4-60` flies 25% and 25%: it does not replace the shipped policy." in text
     assert "best 0.0050 at step 12000" in text and "6000-step BC: 0.0064 (probe v10)" in text
     assert "- `bc-taut-wide` (probe v10, 200 flights, 6000 steps): seed 0 69%, seed 1 62%" in text
     assert "- `bc-wide-forest` (probe v15, 300 flights, 6000 steps): seed 0 72%, seed 1 71%" in text
@@ -104,7 +116,7 @@ def test_the_probe_judges_its_bc_by_the_rule_set_before_the_run(tmp_path):
     assert "- study v5 `shipped` (the shipped policy): seed 0 77%" in text
     data = json.loads((docs / "probe_v34.json").read_text())
     assert data["heldout"] == {"bc-wide-x4": 0.75, "dagger-x4-it2": 0.75}
-    assert data["rules"] == [0.75, 0.8]
+    assert data["rules"] == [0.75, 0.8] and data["ships"] is False
     _eval(out, "bc-wide-x4", 2, seed=1)  # a second seed does not change seed 0's verdict
     assert "seed 0: 75% held-out; it passes" in probe_v34.write_probe(out, docs, SCALE).read_text()
 
@@ -117,11 +129,16 @@ def test_the_first_run_sits_beside_this_runs_bc(tmp_path):
     loss = {"best_val_loss": 0.0032, "best_step": 8400}
     first = {"arms": {"bc-wide-x4": {"rows": {r: row for r in ROW_ORDER}}}, "heldout": 0.8,
              "frames": 62902, "losses": {"bc-wide-x4": loss}}  # fmt: skip
-    docs = reference_docs(tmp_path, probe_v34_run1=first)
+    _scenes(out, "dagger-x4-60", seen_wins=3, fresh_wins=4)  # every fresh flight succeeds
+    v19 = {f"{a} ({part})": {"rows": {r: row for r in ROW_ORDER}}
+           for a in ("straight", "shipped") for part in ("seen", "fresh")}  # fmt: skip
+    docs = reference_docs(tmp_path, probe_v34_run1=first, probe_v19={"arms": v19})
     text = probe_v34.write_probe(out, docs, SCALE).read_text()
     table = [line.split(" | ")[0][2:] for line in text.splitlines() if line[:2] == "| "]
-    assert table[1:] == ["straight", "bc-wide-x4", "bc-wide-x4 (first run)"]
+    assert table[1:4] == ["straight", "bc-wide-x4", "bc-wide-x4 (first run)"]
     (again,) = [line for line in text.splitlines() if line.startswith("| bc-wide-x4 (first")]
     assert again.endswith("| 80% |")
     assert "cut off after its BC: 80% held-out against this run's 75%" in text
     assert "62902 demo frames against" in text and "best 0.0032 at step 8400" in text
+    assert "`dagger-x4-60` flies 100% and 100%: it replaces the shipped policy." in text
+    assert json.loads((docs / "probe_v34.json").read_text())["ships"] is True
