@@ -8,7 +8,7 @@
    evaluate the expert, the obstacle-blind straight line, BC and the fine-tuned policy on
    the train, held-out and moved-start suites, and write a report. Sizes are small so that
    it runs in minutes on a CPU: this is the pipeline check, not a trained policy.
-4. Evaluate the shipped policy (`models/`, from probe v11: see its card), the same inside
+4. Evaluate the shipped policy (`models/`, from probe v34: see its card), the same inside
    `toolkit fence`, and the straight line on the held-out suite, with their trajectory
    figures side by side.
 """
