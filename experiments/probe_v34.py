@@ -105,7 +105,7 @@ def frames(demos: Path) -> int | None:
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arms, table = probe_table(out, ("straight", ARM, dagger_arm(s)))
-    first = read_json(docs / FIRST) if (docs / FIRST).exists() else {}
+    first = read_json(docs / FIRST)
     if ARM in first.get("arms", {}) and ARM in arms:  # beside this run's BC, in the table
         again = f"{ARM} (first run)"
         both = {**arms, again: first["arms"][ARM]}
@@ -192,11 +192,14 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     ships = None
     if f"{FRESH} (fresh)" in means and "shipped (fresh)" in means:
         pct = {k: f"{100 * x:.0f}%" for k, x in means.items()}
+        fenced = (
+            f"; fenced, {pct[f'{FENCED} (fresh)']} against {pct['shipped-fenced (fresh)']}"
+            if {f"{FENCED} (fresh)", "shipped-fenced (fresh)"} <= pct.keys()
+            else ""
+        )
         lines.append(f"Held-out mean of rows on the fresh scenes: `{FRESH}` "
-                     f"{pct[f'{FRESH} (fresh)']}, the shipped policy {pct['shipped (fresh)']}"
-                     + (f"; fenced, {pct[f'{FENCED} (fresh)']} against "
-                        f"{pct['shipped-fenced (fresh)']}" if f"{FENCED} (fresh)" in pct
-                        and "shipped-fenced (fresh)" in pct else "") + ".")  # fmt: skip
+                     f"{pct[f'{FRESH} (fresh)']}, the shipped policy "
+                     f"{pct['shipped (fresh)']}{fenced}.")  # fmt: skip
         moved = parts[f"{FRESH} (fresh)"]["rows"]["moved-start"]["success_rate"]
         ships = means[f"{FRESH} (fresh)"] >= SHIPS[0] and moved >= SHIPS[1]
         lines += ["", f"Probe v27's rule for replacing the shipped policy (set before probe "
@@ -205,8 +208,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
                   f"{pct[f'{FRESH} (fresh)']} and {100 * moved:.0f}%: it "
                   f"{'replaces' if ships else 'does not replace'} the shipped policy."]  # fmt: skip
     old = v10.get("losses", {}).get(probe_v10.WIDE_ARM)
-    if loss:
-        m = loss
+    if m := loss:
         ref = f" The shipped demos' 6000-step BC: {old['val_loss']:.4f} (probe v10)." if old else ""
         lines += ["", f"Demo validation loss (MSE on held-back demo episodes; BC keeps the "
                   f"best weights): best {m['best_val_loss']:.4f} at step {m['best_step']} "
