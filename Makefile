@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -184,6 +184,11 @@ probe-v33: $(STAMP)
 # (800 flights) at 4x the steps (24000), so the same epochs. docs/probe_v34.md.
 probe-v34: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v34
+
+# Probe v35 (out/probe-v35, about 95 min past its demos; resumes): probe v34's recipe, the
+# shipped policy's, on seeds 1 and 2. docs/probe_v35.md.
+probe-v35: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v35
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -56,13 +56,17 @@ def run_seeds(
     dagger: str,
     flags: tuple[str, ...] = (),
     retrain: tuple[str, ...] = (),
+    demos: Path | None = None,
+    bc_steps: int | None = None,
 ) -> None:
     """The shipped recipe with BC's extra `flags` (and DAgger's retraining's, `retrain`):
     each seed's round 1 on the first `probe_v19.episodes` scenes per row, evaluated before
-    the next seed trains; the BCs on the seen scenes last."""
+    the next seed trains; the BCs on the seen scenes last. `demos` and `bc_steps` replace
+    the recipe's (probe v10's 200 wide flights, 6000 steps)."""
     w = ["--workers", str(workers)]
-    demos = probe_v13.wide_demos(out, s, w)
-    recipe = replace(s, bc_steps=probe_v10.wide_steps(s), bc_schedule="cosine")
+    demos = demos or probe_v13.wide_demos(out, s, w)
+    steps = bc_steps or probe_v10.wide_steps(s)
+    recipe = replace(s, bc_steps=steps, bc_schedule="cosine")
     chain = probe_v12.chain_scale(s, (probe_v13.round_one(s),))
     wide = replace(s, eval_episodes=probe_v19.episodes(s))
     bcs = {}

@@ -72,11 +72,9 @@ FIRST = "probe_v34_run1.json"  # the first run's docs: another machine, cut off 
 
 def run_probe(out: Path, s: Scale, workers: int) -> None:
     w = ["--workers", str(workers)]
-    labels = replace(s, velocity_gain=0.0, expert_margin=probe_v10.WIDE)
-    parts = tuple((f, k) for f in probe_v10.FAMILIES for k in range(PARTS))
-    demos = collect_demos(out, "demos-wide-x4", parts, labels, w, prefix="demos-wide")
+    demos = x4_demos(out, s, w)
     evaluate(out, "straight", SEED, "straight", SUITES, s, workers)
-    bc = run_pretrain(out, out / f"{ARM}-s{SEED}", demos, replace(labels, bc_steps=steps(s)), SEED)
+    bc = run_pretrain(out, out / f"{ARM}-s{SEED}", demos, replace(s, bc_steps=steps(s)), SEED)
     evaluate(out, ARM, SEED, str(bc), SUITES, s, workers)
     c = probe_v12.chain_scale(s, (round_one(s),))
     run = dagger_rounds(out, bc, demos, c, SEED, w, name=DAGGER)
@@ -87,6 +85,14 @@ def run_probe(out: Path, s: Scale, workers: int) -> None:
     if not (fenced / "config.json").exists():
         make_fenced(run, fenced, FENCE_MARGIN, FENCE_RATE)
     evaluate(out, FENCED, SEED, str(fenced), SUITES, wide, workers)
+
+
+def x4_demos(out: Path, s: Scale, w: list[str]) -> Path:
+    """The 400 `columns` + 400 `cylinders` DART flights (collect seeds 0-3), velocity-free
+    labels from the 0.35 m expert, merged into out/demos-wide-x4."""
+    labels = replace(s, velocity_gain=0.0, expert_margin=probe_v10.WIDE)
+    parts = tuple((f, k) for f in probe_v10.FAMILIES for k in range(PARTS))
+    return collect_demos(out, "demos-wide-x4", parts, labels, w, prefix="demos-wide")
 
 
 def steps(s: Scale) -> int:
