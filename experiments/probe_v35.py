@@ -10,6 +10,8 @@ runs, unchanged, on seeds 1 and 2:
   dagger-x4-v35  the shipped policy's DAgger round 1 from it (2 iterations of 30 learner
                  flights on `cylinders`, +1 m per iteration, 1000 updates, relabelled at
                  0.35 m), DAgger seeds 1 and 2
+  dagger-x4-v35-fenced  that round inside `toolkit fence` at the defaults, as the README
+                 flies the shipped policy (added after seed 1's round had flown)
 
 Round 1 flies the first 60 scenes of every suite row, as probe v19 flew the straight line
 and probe v34 the shipped policy (`(fresh)`: the 40 that no pick has seen); BC flies the
@@ -18,7 +20,7 @@ flies >= 80% fresh held-out (mean of rows) on each seed, probe v34's candidate r
 beats the recipe it replaced (probe v11's, study v5's `dagger`: 73% and 73% on seeds 1
 and 2, seen scenes) on each seed. No held-out shape is trained on.
 
-    python -m experiments.probe_v35   # about 95 min on 2 cores, 110 with its demos; resumes
+    python -m experiments.probe_v35   # about 100 min on 2 cores, 115 with its demos; resumes
 
 The demos are probe v34's command: hardlinking out/probe-v34/demos-wide-x4 into out/probe-v35
 saves their 16 minutes.
@@ -27,6 +29,7 @@ saves their 16 minutes.
 from __future__ import annotations
 
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 from experiments import probe_v19, probe_v28, probe_v31, probe_v34, records
@@ -42,10 +45,13 @@ from experiments.results import (
     targets,
     write_probe_docs,
 )
-from experiments.study import ROOT, Scale
+from experiments.study import ROOT, SUITES, Scale, evaluate
+from toolkit.agents.ensemble import make_fenced
 from toolkit.eval.metrics import wilson_interval
+from toolkit.sim.drone import FENCE_MARGIN, FENCE_RATE
 
 BC_ARM, DAGGER = "bc-x4-v35", "dagger-x4-v35"
+FENCED = f"{DAGGER}-fenced"  # round 1 inside `toolkit fence`, on the same 60 scenes per row
 SEEDS = (1, 2)  # seed 0 is probe v34's
 HOLDS = 0.80  # fresh held-out per seed that the recipe must fly (probe v34's candidate rule)
 
@@ -55,6 +61,12 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS)
     probe_v31.run_seeds(
         out, s, workers, seeds, BC_ARM, DAGGER, demos=demos, bc_steps=probe_v34.steps(s)
     )
+    wide = replace(s, eval_episodes=probe_v19.episodes(s))
+    for seed in seeds:  # as the README flies the shipped policy (added after seed 1's verdict)
+        fenced = out / f"{DAGGER}-s{seed}-fenced-run"
+        if not (fenced / "config.json").exists():
+            make_fenced(out / f"{DAGGER}-s{seed}-r1", fenced, FENCE_MARGIN, FENCE_RATE)
+        evaluate(out, FENCED, seed, str(fenced), SUITES, wide, workers)
 
 
 def dagger_arm(s: Scale) -> str:
@@ -67,8 +79,10 @@ def seed_zero(docs: Path) -> dict[str, dict]:
     fresh = v34.get("fresh", {})
     parts = {k.replace(probe_v34.FRESH, "shipped-x4-s0"): p for k, p in fresh.items()
              if k.startswith(f"{probe_v34.FRESH} (")}  # fmt: skip
+    fenced = {k.replace(probe_v34.FENCED, f"{FENCED}-s0"): p for k, p in fresh.items()
+              if k.startswith(f"{probe_v34.FENCED} (")}  # fmt: skip
     bc = v34.get("heldout", {}).get(probe_v34.ARM)
-    return {"parts": parts, "bc": {} if bc is None else {"0": bc}}
+    return {"parts": parts, "fenced": fenced, "bc": {} if bc is None else {"0": bc}}
 
 
 def merge(parts: list[dict]) -> dict:
@@ -139,19 +153,34 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         data["holds"] = holds
         lines += ["", f"The rule set before the run: round 1 flies at least {100 * HOLDS:.0f}% "
                   "fresh held-out on each new seed and beats study v5's `dagger` (the recipe "
-                  f"it replaced) on the seen scenes on each. Seeds {', '.join(ran)}: the "
+                  f"it replaced) on the seen scenes on each. Seed{'s' * (len(ran) > 1)} "
+                  f"{', '.join(ran)}: the "
                   f"recipe {'holds' if holds else 'does not hold'}."]  # fmt: skip
         mean = sum(fresh.values()) / len(fresh)
         lines.append(f"Mean over the {len(fresh)} seeds of round 1's fresh held-out: "
                      f"{100 * mean:.0f}%.")  # fmt: skip
-    runs = [p for k, p in {**zero["parts"], **parts}.items() if k.endswith("(fresh)")]
-    if len(runs) > 1 and "straight (fresh)" in v19:
-        name = f"round 1, {len(runs)} seeds (fresh)"
-        data["pooled_fresh"] = merged = merge(runs)
-        lines += ["", "Round 1's fresh scenes pooled over the seeds, against the issue's "
-                  "targets for `dagger`:", "",
-                  *pooled_table({"straight (fresh)": v19["straight (fresh)"], name: merged}),
-                  "", *targets(merged["rows"], v19["straight (fresh)"]["rows"])]  # fmt: skip
+    fenced = {k: p for k, p in probe_v28.split(out, s, FENCED).items()
+              if k.startswith(f"{FENCED}-s")}  # fmt: skip
+    data["fenced"] = fenced
+    pooled = {}
+    for name, group in (("round 1", {**zero["parts"], **parts}),
+                        ("fenced", {**zero["fenced"], **fenced})):  # fmt: skip
+        runs = [p for k, p in group.items() if k.endswith("(fresh)")]
+        if len(runs) > 1:
+            pooled[f"{name}, {len(runs)} seeds (fresh)"] = merge(runs)
+    if pooled and "straight (fresh)" in v19:
+        straight = v19["straight (fresh)"]
+        data["pooled_fresh"] = pooled
+        lines += ["", f"`{FENCED}` is each seed's round 1 inside `toolkit fence` (margin "
+                  f"{FENCE_MARGIN} m, rate {FENCE_RATE}/s, as the README flies the shipped "
+                  "policy; seed 0: probe v34's `dagger-x4-60-fenced`). The fresh scenes "
+                  "seed by seed, then pooled over the seeds:", "",
+                  *pooled_table({"straight (fresh)": straight}
+                                | {k: p for k, p in {**zero["fenced"], **fenced}.items()
+                                   if k.endswith("(fresh)")} | pooled), ""]  # fmt: skip
+        for name, merged in pooled.items():
+            lines += [f"The issue's targets for `dagger`, on `{name}`:", "",
+                      *targets(merged["rows"], straight["rows"]), ""]  # fmt: skip
     data["minutes"] = compute_spent(out)
     if data["minutes"]:
         lines += ["", minutes_line(data["minutes"], "Wall-clock minutes on 2 cores")]

@@ -13,6 +13,10 @@ from tests.experiments.test_probe_v31 import record_recipe
 
 def test_it_runs_probe_v34s_recipe_on_seeds_1_and_2_from_the_same_demos(tmp_path, monkeypatch):
     calls, evals = record_recipe(monkeypatch)
+    monkeypatch.setattr(probe_v35, "evaluate", lambda out, arm, seed, policy, suites, s, w: (
+        evals.append((arm, seed, policy, suites, s.eval_episodes))))  # fmt: skip
+    fences = []
+    monkeypatch.setattr(probe_v35, "make_fenced", lambda run, out, m, r: fences.append((run, m, r)))
     out = tmp_path / "out"
     probe_v35.run_probe(out, SCALE, workers=1)
     collects = [c for c in calls if c[0] == "collect"]
@@ -38,7 +42,11 @@ def test_it_runs_probe_v34s_recipe_on_seeds_1_and_2_from_the_same_demos(tmp_path
         ("dagger-x4-v35-it2", 2, str(out / "dagger-x4-v35-s2-r1"), study.SUITES, 3 * n),
         ("bc-x4-v35", 1, str(out / "bc-x4-v35-s1"), study.SUITES, n),
         ("bc-x4-v35", 2, str(out / "bc-x4-v35-s2"), study.SUITES, n),
+        # each round fenced at the defaults, on the same scenes
+        ("dagger-x4-v35-fenced", 1, str(out / "dagger-x4-v35-s1-fenced-run"), study.SUITES, 3 * n),
+        ("dagger-x4-v35-fenced", 2, str(out / "dagger-x4-v35-s2-fenced-run"), study.SUITES, 3 * n),
     ]
+    assert fences == [(out / f"dagger-x4-v35-s{k}-r1", 0.5, 1.0) for k in (1, 2)]
 
 
 @pytest.mark.parametrize(("fresh_wins", "holds"), [(34, True), (30, False)])
@@ -47,11 +55,16 @@ def test_the_table_puts_each_seed_beside_probe_v34s_seed_0_and_study_v5(
 ):
     out, v34 = tmp_path / "out", tmp_path / "v34"
     _eval(v34, "dagger-x4-60", 17, 34, seed=0)  # probe v34's seed 0: seen 85%, fresh 85%
+    _eval(v34, "dagger-x4-60-fenced", 17, 36, seed=0)  # ... fenced: fresh 90%
+    _eval(out, "dagger-x4-v35-fenced", 16, 36, seed=1)
     _eval(out, "dagger-x4-v35-it2", 16, 34, seed=1)  # seen 80% against study v5's 73%
     _eval(out, "dagger-x4-v35-it2", 16, fresh_wins, seed=2)
     _eval(out, "bc-x4-v35", 14, 0, seed=1)  # seen 70%
     docs = v19_docs(tmp_path)
-    parts = probe_v28.split(v34, SCALE, "dagger-x4-60")
+    parts = {
+        **probe_v28.split(v34, SCALE, "dagger-x4-60"),
+        **probe_v28.split(v34, SCALE, "dagger-x4-60-fenced"),
+    }
     (docs / "probe_v34.json").write_text(json.dumps({
         "fresh": {k: p for k, p in parts.items() if "-s" not in k},
         "heldout": {"bc-wide-x4": 0.71}}))  # fmt: skip
@@ -70,7 +83,14 @@ def test_the_table_puts_each_seed_beside_probe_v34s_seed_0_and_study_v5(
     assert f"| round 1, 3 seeds (fresh) | **{pooled:.0%} [" in text
     assert f"- **missed**: >= 90% on train/columns ({pooled:.0%})" in text
     assert ("- met: >= 80% on every held-out row" in text) == (pooled >= 0.8)
+    # fenced: seed 0 from probe v34, seed 1 here (seed 2 did not fly fenced)
+    assert "| dagger-x4-v35-fenced-s0 (fresh) | **90% [" in text
+    assert "| dagger-x4-v35-fenced-s1 (fresh) | **90% [" in text
+    assert "| fenced, 2 seeds (fresh) | **90% [" in text
+    assert "The issue's targets for `dagger`, on `fenced, 2 seeds (fresh)`:" in text
     data = json.loads((docs / "probe_v35.json").read_text())
-    assert data["pooled_fresh"]["rows"]["heldout/walls"]["episodes"] == 120
+    assert (
+        data["pooled_fresh"]["round 1, 3 seeds (fresh)"]["rows"]["heldout/walls"]["episodes"] == 120
+    )
     assert data["holds"] is holds
     assert data["fresh_by_seed"] == {"0": 0.85, "1": 0.85, "2": fresh_wins / 40}
