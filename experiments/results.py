@@ -613,6 +613,10 @@ def write_results(
     lines += [
         "## Probes",
         "",
+        "- [`probe_v35.md`](probe_v35.md): probe v34's recipe, unchanged, on seeds 1 and 2:",
+        "  round 1 flies 85% and 85% of the fresh held-out scenes (seed 0: 84%) and 79% and",
+        "  86% of these first 20 per row, against this study's `dagger` 73% and 73%. Pooled",
+        "  over seeds 0-2 on the fresh scenes: walls 70% and train/columns 81% still miss.",
         "- [`probe_v34.md`](probe_v34.md): probe v11's recipe on four times the demos (800",
         "  flights) at four times the steps, seed 0: BC 71% held-out (a first run on another",
         "  machine: 77%), its DAgger round 1 82%, and 84% on the fresh held-out scenes against",
