@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 results-v6 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -31,6 +31,12 @@ bench: $(STAMP)
 # records: python -m experiments.study --scale v4 (docs/study-v4/).
 results: $(STAMP)
 	$(VENV)/bin/python -m experiments.study
+
+# Study v6: the shipped policy's recipe (probe v34's: 4x the demos, BC over 24000 steps) with
+# every arm; about 280 min on 2 cores, so it spans sessions, resuming from docs/study-v6/.
+# Writes docs/results-v6.md when every unit is in.
+results-v6: $(STAMP)
+	$(VENV)/bin/python -m experiments.study --scale v6
 
 # Probe v5 on study v3's seed-0 chain (out/probe-v5, about 90 min; resumes): more DAgger
 # flights, or more updates? docs/probe_v5.md. (probe_v3 needs study v2's runs.)

@@ -54,7 +54,15 @@ from experiments.results import (
     read_json,
     write_probe_docs,
 )
-from experiments.study import ROOT, SUITES, Scale, collect_demos, dagger_rounds, evaluate
+from experiments.study import (
+    ROOT,
+    SUITES,
+    Scale,
+    collect_demos,
+    dagger_rounds,
+    demo_parts,
+    evaluate,
+)
 from experiments.study import pretrain as run_pretrain
 from toolkit.agents.ensemble import make_fenced
 from toolkit.sim.drone import FENCE_MARGIN, FENCE_RATE
@@ -91,7 +99,7 @@ def x4_demos(out: Path, s: Scale, w: list[str]) -> Path:
     """The 400 `columns` + 400 `cylinders` DART flights (collect seeds 0-3), velocity-free
     labels from the 0.35 m expert, merged into out/demos-wide-x4."""
     labels = replace(s, velocity_gain=0.0, expert_margin=probe_v10.WIDE)
-    parts = tuple((f, k) for f in probe_v10.FAMILIES for k in range(PARTS))
+    parts = demo_parts(replace(s, demo_parts=PARTS))
     return collect_demos(out, "demos-wide-x4", parts, labels, w, prefix="demos-wide")
 
 

@@ -28,7 +28,7 @@ ARMS = {
     "dagger": "BC + DAgger",
     "ours": "BC + DAgger + critic warm-start + DDPG fine-tune",
     "fenced": "`dagger` inside `toolkit fence` (0.5 m, 1/s): it cannot leave the flight volume",
-    "shipped": "the policy in models/ when the study ran (probe v11's, replaced by probe v34's)",
+    "shipped": "the policy in models/ when the study ran (v5: probe v11's; v6: probe v34's)",
     "bc-narrow": "ablation: BC on as many upright `columns` flights, no widened family",
     "scratch": "the paper's DDPG from random initialisation, fine-tuning's env steps",
     "nogru": "ablation: BC + DAgger as `dagger`, frames as channels, no GRU",

@@ -76,6 +76,7 @@ class Round:
 @dataclass(frozen=True)
 class Scale:
     demos_per_family: int = 100
+    demo_parts: int = 1  # collect seeds per family, demos_per_family flights each
     noise: float = 0.15
     velocity_gain: float = 0.0
     expert_margin: float = PLAN_MARGIN  # m; toolkit's default
@@ -118,10 +119,15 @@ V4 = Scale(
 # `fenced` arm (each seed's dagger policy inside `toolkit fence`'s defaults, probe v33), and
 # leaves out bc-narrow (study v4 measured it), to come nearer the issue's 150 minutes.
 V5 = replace(V4, narrow_ablation=False, fence=(FENCE_MARGIN, FENCE_RATE))
+# Study v6 runs the policy shipped since probe v34: v5's recipe on four times the demos (400
+# `columns` + 400 `cylinders` flights, collect seeds 0-3) and BC scheduled over 24000 steps
+# (about the same epochs; early stopping ends it near 12000). Probe v35 flew it on seeds 1-2.
+V6 = replace(V5, demo_parts=4, bc_steps=24000)
 SCALES = {
     "full": Scale(),  # study v3's (probe v3's recipe); the probes change one thing of it
     "v4": V4,
     "v5": V5,
+    "v6": V6,
     "smoke": Scale(
         demos_per_family=2,
         bc_steps=20,
@@ -263,6 +269,11 @@ def collect_demos(
     return merged
 
 
+def demo_parts(s: Scale) -> tuple[tuple[str, int], ...]:
+    """The (family, collect seed) parts of a scale's demos: `columns` and `cylinders`."""
+    return tuple((f, k) for f in ("columns", "cylinders") for k in range(s.demo_parts))
+
+
 def pretrain(out: Path, run: Path, demos: Path, s: Scale, seed: int, *extra: str) -> Path:
     toolkit(out, "pretrain", "--dataset", str(demos), "--out", str(run), "--steps",
             str(s.bc_steps), "--seed", str(seed), "--lr", str(s.bc_lr),
@@ -281,7 +292,7 @@ def run_study(out: Path, s: Scale, workers: int, store: Path | None = None) -> N
 
     @cache
     def demos() -> Path:
-        return collect_demos(out, "demos", (("columns", 0), ("cylinders", 0)), s, w)
+        return collect_demos(out, "demos", demo_parts(s), s, w)
 
     for arm, policy in (("straight", "straight"), ("expert", "expert"), ("shipped", str(SHIPPED))):
         evaluate(out, arm, 0, policy, SUITES, s, workers)
@@ -328,7 +339,7 @@ def run_study(out: Path, s: Scale, workers: int, store: Path | None = None) -> N
     # What the GRU and the image buy: the dagger arm's whole chain with one thing changed,
     # arm by arm, so a stopped study has one ablation on every seed before the next starts.
     depth_demos = cache(lambda: collect_demos(
-        out, "demos-depth", (("columns", 0), ("cylinders", 0)), s, w, image="depth"))  # fmt: skip
+        out, "demos-depth", demo_parts(s), s, w, image="depth"))  # fmt: skip
     for arm, data, extra in (("nogru", demos, ("--no-gru",)), ("depth", depth_demos, ())):
         for seed in s.seeds if s.chain_ablation_seeds is None else s.chain_ablation_seeds:
             runs = tuple(f"{arm}-s{seed}-r{k}" for k in range(1, len(s.rounds) + 1))
@@ -387,12 +398,22 @@ V4 = (
     "Study v4, the shipped recipe with a `bc-narrow` ablation and no fence:"
     " [`results-v4.md`](results-v4.md)."
 )
+V5_SEE = (
+    "Study v5, the same recipe on a quarter of the demos and BC at 6000 steps:"
+    " [`results.md`](results.md)."
+)
 # Per scale, write_results's keywords. The newest study is docs/results.md; earlier ones keep
 # their own files.
 WRITTEN: dict[str, dict[str, str]] = {
     "full": dict(title="Results study v3", note=V3_NOTE, stem="results-v3", figures="v3"),
     "v4": dict(title="Results study v4", see_also=V3, stem="results-v4", figures="v4"),
     "v5": dict(title="Results study v5", see_also=f"{V4} {V3}"),
+    "v6": dict(
+        title="Results study v6",
+        see_also=f"{V5_SEE} {V4} {V3}",
+        stem="results-v6",
+        figures="v6",
+    ),
     "smoke": dict(title="Results study (smoke)"),
 }
 

@@ -183,3 +183,37 @@ def test_a_seed_whose_evaluations_are_all_there_trains_nothing(tmp_path, monkeyp
     seed0 = replace(scale, seeds=(0,))
     study.run_study(tmp_path, seed0, workers=1, store=tmp_path / "store")
     assert calls == []  # not even the demos
+
+
+def test_v6_runs_the_shipped_policys_recipe_as_probes_v34_and_v35_ran_it(tmp_path, monkeypatch):
+    """Study v6 is the recipe the shipped policy came from: the same demos (collect seeds 0-3
+    of both wide families), BC and DAgger round as probe v35's seeds, path for path but the
+    run names. The `toolkit` calls are recorded, not run."""
+    from dataclasses import replace
+
+    from experiments import probe_v31, probe_v35, study
+    from toolkit.agents import ensemble
+
+    def recorded(run) -> list[tuple[str, ...]]:
+        calls = []
+        monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append(args))
+        run()
+        paths = ("--out", "--init", "--dataset")
+        return [
+            tuple(a for i, a in enumerate(c) if i == 0 or c[i - 1] not in paths)
+            for c in calls
+            if c[0] in ("collect", "pretrain", "dagger")
+        ]
+
+    monkeypatch.setattr(study, "evaluate", lambda *a: None)
+    for module in (probe_v31, probe_v35):
+        monkeypatch.setattr(module, "evaluate", lambda *a: None)
+    monkeypatch.setattr(probe_v35, "make_fenced", lambda *a: None)
+    monkeypatch.setattr(ensemble, "make_fenced", lambda *a: None)
+    v6 = replace(study.SCALES["v6"], seeds=(1,), ablation_seeds=(), chain_ablation_seeds=())
+    ours = recorded(lambda: study.run_study(tmp_path / "v6", v6, workers=1))
+    probe = recorded(lambda: probe_v35.run_probe(tmp_path / "v35", study.SCALES["full"], 1, (1,)))
+    assert ours == probe
+    assert [c[0] for c in ours] == ["collect"] * 8 + ["pretrain", "dagger"]
+    assert ours[8][ours[8].index("--steps") + 1] == "24000"
+    assert study.demo_parts(v6) == tuple((f, k) for f in ("columns", "cylinders") for k in range(4))
