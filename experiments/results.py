@@ -476,16 +476,19 @@ def write_results(
     see_also: str = "",
     stem: str = "results",
     figures: str = "",
+    progress: str = "",
 ) -> Path:
     """docs/STEM.md and STEM.json from the study in `out`, its figures in
-    docs/figures/FIGURES/; `note` qualifies the per-chain compute line, and `see_also` follows
-    the scale (a pointer to earlier studies)."""
+    docs/figures/FIGURES/; `note` qualifies the per-chain compute line, `see_also` follows
+    the scale (a pointer to earlier studies), and `progress` (what is still to run) marks
+    a study written part way."""
     figs = Path("figures", figures)
     (docs / figs).mkdir(parents=True, exist_ok=True)
     pooled = {arm: pool(seeds) for arm in ARMS if (seeds := _episodes(out, arm))}
     straight = pooled["straight"]["rows"]
     lines = [
-        f"# {title}",
+        f"# {title}" + (" (in progress)" if progress else ""),
+        *(["", progress] if progress else []),
         "",
         "Written by `python -m experiments.study` (`make results`) from a real run on a",
         "2-core CPU, no GPU. Scale: "
@@ -754,6 +757,7 @@ def write_results(
         json.dumps(
             {
                 "scale": asdict(scale),
+                "in_progress": progress,
                 "pooled": pooled,
                 "dagger": curves,
                 "dagger_heldout_curve": curve,

@@ -350,6 +350,31 @@ def run_study(out: Path, s: Scale, workers: int, store: Path | None = None) -> N
             unit(((arm, seed, SUITES),), runs)
 
 
+def planned_seeds(s: Scale) -> dict[str, tuple[int, ...]]:
+    """Each arm's seeds at scale `s` (the units `run_study` trains and evaluates)."""
+    chain = s.seeds if s.chain_ablation_seeds is None else s.chain_ablation_seeds
+    return {
+        **{arm: (0,) for arm in ("straight", "expert", "shipped")},
+        **{arm: s.seeds for arm in ("bc", "dagger", "ours")},
+        **({"fenced": s.seeds} if s.fence else {}),
+        **({"bc-narrow": s.ablation_seeds} if s.narrow_ablation else {}),
+        "scratch": s.ablation_seeds,
+        "nogru": chain,
+        "depth": chain,
+    }
+
+
+def progress(out: Path, s: Scale) -> str:
+    """'' when every planned arm's seeds are evaluated in `out`, else what is still to run
+    (a study written part way, between sessions)."""
+    todo = []
+    for arm, seeds in planned_seeds(s).items():
+        done = [k for k in seeds if records.evaluated(out, ((arm, k, SUITES),))]
+        if len(done) < len(seeds):
+            todo.append(f"`{arm}` {len(done)} of {len(seeds)} seeds")
+    return "" if not todo else "In progress; evaluated so far: " + ", ".join(todo) + "."
+
+
 def evaluate(
     out: Path,
     arm: str,
@@ -425,6 +450,9 @@ def main() -> None:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--docs", type=Path, default=ROOT / "docs")
     p.add_argument("--seeds", type=int, nargs="+", default=None, help="default: the scale's")
+    p.add_argument(
+        "--docs-only", action="store_true", help="write the docs from the records, train nothing"
+    )
     args = p.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
@@ -436,10 +464,14 @@ def main() -> None:
     # machine resumes from them.
     store = args.docs / f"study-{args.scale}"
     print(f"{records.restore(store, out)} records restored from {store}", flush=True)
-    run_study(out, scale, args.workers, store)
+    if not args.docs_only:
+        run_study(out, scale, args.workers, store)
     from experiments.results import write_results
 
-    written = write_results(out, args.docs, scale, **WRITTEN[args.scale])
+    full = SCALES[args.scale]  # what is still to run counts the scale's seeds, not --seeds'
+    written = write_results(
+        out, args.docs, scale, **WRITTEN[args.scale], progress=progress(out, full)
+    )
     print(f"wrote {written}")
 
 

@@ -98,6 +98,16 @@ def test_title_and_pointer_to_earlier_studies(study, tmp_path):
     assert lines[0] == "# Results study v4"
     scale = next(i for i, line in enumerate(lines) if line.startswith("2-core CPU"))
     assert lines[scale + 1 : scale + 4] == ["", "See v3.", ""]
+    assert json.loads((again / "results.json").read_text())["in_progress"] == ""
+
+
+def test_a_study_written_part_way_says_so(study, tmp_path):
+    again = tmp_path / "again"
+    todo = "In progress; evaluated so far: `bc` 1 of 3 seeds."
+    write_results(tmp_path / "out", again, SCALE, "Results study v6", progress=todo)
+    lines = (again / "results.md").read_text().splitlines()
+    assert lines[:3] == ["# Results study v6 (in progress)", "", todo]
+    assert json.loads((again / "results.json").read_text())["in_progress"] == todo
 
 
 def test_an_earlier_study_keeps_its_own_files(study, tmp_path):

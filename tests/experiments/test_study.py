@@ -217,3 +217,35 @@ def test_v6_runs_the_shipped_policys_recipe_as_probes_v34_and_v35_ran_it(tmp_pat
     assert [c[0] for c in ours] == ["collect"] * 8 + ["pretrain", "dagger"]
     assert ours[8][ours[8].index("--steps") + 1] == "24000"
     assert study.demo_parts(v6) == tuple((f, k) for f in ("columns", "cylinders") for k in range(4))
+
+
+def test_progress_names_each_arm_whose_planned_seeds_are_not_all_evaluated(tmp_path):
+    """A study written between sessions says what is still to run; a whole one says nothing."""
+    from dataclasses import replace
+
+    from experiments import study
+
+    s = replace(study.SCALES["smoke"], seeds=(0, 1), ablation_seeds=(0,), chain_ablation_seeds=(0,))
+    planned = study.planned_seeds(s)
+    assert planned["bc"] == planned["fenced"] == (0, 1)
+    assert planned["scratch"] == planned["nogru"] == planned["depth"] == (0,)
+    assert "bc-narrow" in planned
+    assert "bc-narrow" not in study.planned_seeds(study.SCALES["v6"])
+
+    def evaluated(arm: str, seed: int, suites=study.SUITES) -> None:
+        for suite in suites:
+            (tmp_path / "eval" / f"{arm}-{seed}" / suite).mkdir(parents=True)
+            (tmp_path / "eval" / f"{arm}-{seed}" / suite / "results.json").write_text("{}")
+
+    for arm, seeds in planned.items():
+        for seed in seeds:
+            if (arm, seed) not in (("bc", 1), ("depth", 0)):
+                evaluated(arm, seed, study.SUITES[:-1] if arm == "ours" and seed else study.SUITES)
+    assert study.progress(tmp_path, s) == (
+        "In progress; evaluated so far: `bc` 1 of 2 seeds, `ours` 1 of 2 seeds,"
+        " `depth` 0 of 1 seeds."
+    )
+    evaluated("bc", 1)
+    evaluated("depth", 0)
+    evaluated("ours", 1, study.SUITES[-1:])
+    assert study.progress(tmp_path, s) == ""
