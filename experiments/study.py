@@ -438,6 +438,8 @@ WRITTEN: dict[str, dict[str, str]] = {
         see_also=f"{V5_SEE} {V4} {V3}",
         stem="results-v6",
         figures="v6",
+        command="make results-v6",
+        probes=False,
     ),
     "smoke": dict(title="Results study (smoke)"),
 }
