@@ -33,8 +33,8 @@ results: $(STAMP)
 	$(VENV)/bin/python -m experiments.study
 
 # Study v6: the shipped policy's recipe (probe v34's: 4x the demos, BC over 24000 steps) with
-# every arm; about 280 min on 2 cores, so it spans sessions, resuming from docs/study-v6/.
-# Writes docs/results-v6.md when every unit is in.
+# every arm; about 250 min on 2 cores in fp32, so it spans sessions, resuming from
+# docs/study-v6/. Writes docs/results-v6.md, titled "in progress" until every unit is in.
 results-v6: $(STAMP)
 	$(VENV)/bin/python -m experiments.study --scale v6
 

@@ -1,9 +1,11 @@
 """Results study v5 (`make results`): does a vision policy trained on consistent expert
 labels, with DAgger, avoid obstacles it has never seen, and beat an obstacle-blind straight
-line? Its default scale (`v5`) is the shipped policy's recipe (probes v10 and v11) with the
-`fenced` arm; `v4` is study v4's (the same recipe with `bc-narrow`, no fence); `full` is
-study v3's, the recipe of probe v3, which the probes change one thing of. The default scale
-writes docs/results.md; the others their own docs/results-v4.md and results-v3.md.
+line? Its default scale (`v5`) is the previous shipped policy's recipe (probes v10 and v11)
+with the `fenced` arm; `v6` (`make results-v6`) is the same on four times the demos, the
+recipe shipped since probe v34; `v4` is study v4's (v5's recipe with `bc-narrow`, no
+fence); `full` is study v3's, the recipe of probe v3, which the probes change one thing of.
+The default scale writes docs/results.md; the others their own docs/results-v6.md,
+results-v4.md and results-v3.md.
 
 Arms (keys of docs/results.json -> pooled):
   straight  obstacle-blind: full speed at the goal
@@ -36,6 +38,8 @@ docs and trains only the units not yet there. Evaluations run in this process (w
 `toolkit eval` runs, without a fresh interpreter per suite).
 
     python -m experiments.study  # v5: about 35 min per seed, 20-25 per ablation (2 cores)
+    python -m experiments.study --scale v6  # the shipped recipe: about 50 min per seed
+    python -m experiments.study --scale v6 --docs-only  # docs/results-v6.md from the records
     python -m experiments.study --scale full  # study v3: about 70 min per seed
     python -m experiments.study --scale smoke  # minutes: the plumbing only
 """
