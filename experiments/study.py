@@ -345,7 +345,7 @@ def run_study(out: Path, s: Scale, workers: int, store: Path | None = None) -> N
     depth_demos = cache(lambda: collect_demos(
         out, "demos-depth", demo_parts(s), s, w, image="depth"))  # fmt: skip
     for arm, data, extra in (("nogru", demos, ("--no-gru",)), ("depth", depth_demos, ())):
-        for seed in s.seeds if s.chain_ablation_seeds is None else s.chain_ablation_seeds:
+        for seed in planned_seeds(s)[arm]:
             runs = tuple(f"{arm}-s{seed}-r{k}" for k in range(1, len(s.rounds) + 1))
             if not records.evaluated(out, ((arm, seed, SUITES),)):
                 bc = pretrain(out, out / f"{arm}-bc-s{seed}", data(), s, seed, *extra)
@@ -355,7 +355,8 @@ def run_study(out: Path, s: Scale, workers: int, store: Path | None = None) -> N
 
 
 def planned_seeds(s: Scale) -> dict[str, tuple[int, ...]]:
-    """Each arm's seeds at scale `s` (the units `run_study` trains and evaluates)."""
+    """Each arm's seeds at scale `s`: the units `run_study` trains and evaluates, and
+    `progress` counts."""
     chain = s.seeds if s.chain_ablation_seeds is None else s.chain_ablation_seeds
     return {
         **{arm: (0,) for arm in ("straight", "expert", "shipped")},
