@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 results-v6 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 results-v5 lint clean
 
 $(STAMP): pyproject.toml
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -26,17 +26,18 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/toolkit bench
 
-# The results study v5 on the shipped recipe, with the `fenced` arm (resumes where it stopped,
-# on a fresh machine too, from the records in docs/study-v5/): docs/results.md. Study v4's
-# records: python -m experiments.study --scale v4 (docs/study-v4/).
+# Results study v6 on the shipped policy's recipe (probe v34's: 800 demo flights, BC over
+# 24000 steps) with every arm: about 250 min on 2 cores in fp32, so it spans sessions,
+# resuming where it stopped, on a fresh machine too, from the records in docs/study-v6/.
+# Writes docs/results.md, titled "in progress" until every unit is in. `--docs-only`
+# rewrites it from the records without training.
 results: $(STAMP)
 	$(VENV)/bin/python -m experiments.study
 
-# Study v6: the shipped policy's recipe (probe v34's: 4x the demos, BC over 24000 steps) with
-# every arm; about 250 min on 2 cores in fp32, so it spans sessions, resuming from
-# docs/study-v6/. Writes docs/results-v6.md, titled "in progress" until every unit is in.
-results-v6: $(STAMP)
-	$(VENV)/bin/python -m experiments.study --scale v6
+# Study v5, the previous shipped recipe (200 demo flights), with the probe list:
+# docs/results-v5.md from docs/study-v5/. Study v4's: --scale v4 (docs/study-v4/).
+results-v5: $(STAMP)
+	$(VENV)/bin/python -m experiments.study --scale v5
 
 # Probe v5 on study v3's seed-0 chain (out/probe-v5, about 90 min; resumes): more DAgger
 # flights, or more updates? docs/probe_v5.md. (probe_v3 needs study v2's runs.)

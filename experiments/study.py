@@ -1,10 +1,11 @@
-"""Results study v5 (`make results`): does a vision policy trained on consistent expert
+"""Results study v6 (`make results`): does a vision policy trained on consistent expert
 labels, with DAgger, avoid obstacles it has never seen, and beat an obstacle-blind straight
-line? Its default scale (`v5`) is the previous shipped policy's recipe (probes v10 and v11)
-with the `fenced` arm; `v6` (`make results-v6`) is the same on four times the demos, the
-recipe shipped since probe v34; `v4` is study v4's (v5's recipe with `bc-narrow`, no
-fence); `full` is study v3's, the recipe of probe v3, which the probes change one thing of.
-The default scale writes docs/results.md; the others their own docs/results-v6.md,
+line? Its default scale (`v6`) is the recipe shipped since probe v34 (800 DART demo
+flights, BC over 24000 steps, one DAgger round) with every arm; `v5` (`make results-v5`) is
+the same on a quarter of the demos and BC over 6000 steps, the previous shipped policy's
+recipe (probes v10 and v11); `v4` is study v4's (v5's recipe with `bc-narrow`, no fence);
+`full` is study v3's, the recipe of probe v3, which the probes change one thing of. The
+default scale writes docs/results.md; the others their own docs/results-v5.md,
 results-v4.md and results-v3.md.
 
 Arms (keys of docs/results.json -> pooled):
@@ -37,9 +38,9 @@ docs/study-SCALE/ (`records`), so the study resumes on a fresh machine from the 
 docs and trains only the units not yet there. Evaluations run in this process (what
 `toolkit eval` runs, without a fresh interpreter per suite).
 
-    python -m experiments.study  # v5: about 35 min per seed, 20-25 per ablation (2 cores)
-    python -m experiments.study --scale v6  # the shipped recipe: about 50 min per seed
-    python -m experiments.study --scale v6 --docs-only  # docs/results-v6.md from the records
+    python -m experiments.study  # v6, the shipped recipe: about 50 min per seed (2 cores)
+    python -m experiments.study --docs-only  # docs/results.md from the records
+    python -m experiments.study --scale v5  # about 35 min per seed, 20-25 per ablation
     python -m experiments.study --scale full  # study v3: about 70 min per seed
     python -m experiments.study --scale smoke  # minutes: the plumbing only
 """
@@ -429,30 +430,29 @@ V4 = (
     " [`results-v4.md`](results-v4.md)."
 )
 V5_SEE = (
-    "Study v5, the same recipe on a quarter of the demos and BC at 6000 steps:"
-    " [`results.md`](results.md)."
+    "Study v5, the same recipe on a quarter of the demos and BC at 6000 steps, with the"
+    " probes that led to this recipe: [`results-v5.md`](results-v5.md)."
 )
 # Per scale, write_results's keywords. The newest study is docs/results.md; earlier ones keep
 # their own files.
-WRITTEN: dict[str, dict[str, str]] = {
+WRITTEN: dict[str, dict[str, str | bool]] = {
     "full": dict(title="Results study v3", note=V3_NOTE, stem="results-v3", figures="v3"),
     "v4": dict(title="Results study v4", see_also=V3, stem="results-v4", figures="v4"),
-    "v5": dict(title="Results study v5", see_also=f"{V4} {V3}"),
-    "v6": dict(
-        title="Results study v6",
-        see_also=f"{V5_SEE} {V4} {V3}",
-        stem="results-v6",
-        figures="v6",
-        command="make results-v6",
-        probes=False,
+    "v5": dict(
+        title="Results study v5",
+        see_also=f"{V4} {V3}",
+        stem="results-v5",
+        figures="v5",
+        command="make results-v5",
     ),
+    "v6": dict(title="Results study v6", see_also=f"{V5_SEE} {V4} {V3}", probes=False),
     "smoke": dict(title="Results study (smoke)"),
 }
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scale", choices=tuple(SCALES), default="v5")
+    p.add_argument("--scale", choices=tuple(SCALES), default="v6")
     p.add_argument("--out", type=Path, default=None)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--docs", type=Path, default=ROOT / "docs")
