@@ -38,7 +38,7 @@ docs/study-SCALE/ (`records`), so the study resumes on a fresh machine from the 
 docs and trains only the units not yet there. Evaluations run in this process (what
 `toolkit eval` runs, without a fresh interpreter per suite).
 
-    python -m experiments.study  # v6, the shipped recipe: about 50 min per seed (2 cores)
+    python -m experiments.study  # v6, the shipped recipe: 50-60 min per seed (2 cores)
     python -m experiments.study --docs-only  # docs/results.md from the records
     python -m experiments.study --scale v5  # about 35 min per seed, 20-25 per ablation
     python -m experiments.study --scale full  # study v3: about 70 min per seed
