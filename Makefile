@@ -27,7 +27,7 @@ bench: $(STAMP)
 	$(VENV)/bin/toolkit bench
 
 # Results study v6 on the shipped policy's recipe (probe v34's: 800 demo flights, BC over
-# 24000 steps) with every arm: about 250 min on 2 cores in fp32, so it spans sessions,
+# 24000 steps) with every arm: about 270 min on 2 cores in fp32, so it spans sessions,
 # resuming where it stopped, on a fresh machine too, from the records in docs/study-v6/.
 # Writes docs/results.md, titled "in progress" until every unit is in. `--docs-only`
 # rewrites it from the records without training.
