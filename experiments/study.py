@@ -421,6 +421,11 @@ def evaluate(
 
 
 V3_NOTE = "the gray arms' early BC and DAgger calls predate the log, so it undercounts them"
+V6_NOTE = (
+    "but `depth`'s: its first BC call (steps 0-11.8k, about 25 minutes) and first demo calls"
+    " were killed to end a session, and a killed call logs nothing, so it and the total leave"
+    " out about 30 minutes"
+)
 V3 = (
     "Study v3, on the recipe before the shipped policy's (the 0.2 m expert, BC at 3000"
     " steps, three DAgger rounds): [`results-v3.md`](results-v3.md)."
@@ -445,7 +450,9 @@ WRITTEN: dict[str, dict[str, str | bool]] = {
         figures="v5",
         command="make results-v5",
     ),
-    "v6": dict(title="Results study v6", see_also=f"{V5_SEE} {V4} {V3}", probes=False),
+    "v6": dict(
+        title="Results study v6", note=V6_NOTE, see_also=f"{V5_SEE} {V4} {V3}", probes=False
+    ),
     "smoke": dict(title="Results study (smoke)"),
 }
 

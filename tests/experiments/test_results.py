@@ -105,11 +105,11 @@ def test_a_study_written_part_way_says_so(study, tmp_path):
     again = tmp_path / "again"
     todo = "In progress; evaluated so far: `bc` 1 of 3 seeds."
     write_results(tmp_path / "out", again, SCALE, "Results study v6", progress=todo,
-                  command="make results-v6", probes=False)  # fmt: skip
+                  command="make results", probes=False)  # fmt: skip
     text = (again / "results.md").read_text()
     lines = text.splitlines()
     assert lines[:3] == ["# Results study v6 (in progress)", "", todo]
-    assert lines[4].startswith("Written by `python -m experiments.study` (`make results-v6`)")
+    assert lines[4].startswith("Written by `python -m experiments.study` (`make results`)")
     assert "## Probes" not in text and "## Probes" in (study / "results.md").read_text()
     assert json.loads((again / "results.json").read_text())["in_progress"] == todo
 
