@@ -84,6 +84,7 @@ DAGGER_FLAGS = (
     "velocity_gain",
     "expert_margin",
     "expert_slow",
+    "fenced_rollouts",
 )
 DEMO_FLAGS = (
     "expert_episodes",
@@ -348,6 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
             "velocity_gain": "the relabelling expert's, as the demos were collected with",
             "expert_margin": "the relabelling expert's, as the demos were collected with",
             "expert_slow": "the relabelling expert's, as the demos were collected with",
+            "fenced_rollouts": "the learner flies inside `toolkit fence`'s defaults",
         },
     )
     bc_args(dag, dd.bc)

@@ -93,5 +93,33 @@ def test_the_relabelling_expert_gets_the_margin_and_gain(
     assert read_config(tmp_path / "dg")["dagger"]["expert_slow"] == 1.5
     with pytest.raises(KeyboardInterrupt):  # at its default it is absent: older runs resume
         dagger(bc_run, tiny_dataset, tmp_path / "dg0", DaggerConfig(iterations=1, episodes=2))
-    assert "expert_slow" not in read_config(tmp_path / "dg0")["dagger"]
+    assert {"expert_slow", "fenced_rollouts"}.isdisjoint(read_config(tmp_path / "dg0")["dagger"])
     assert seen[0].learner == str(bc_run.resolve()) and seen[0].keep_failures
+
+
+def test_fenced_rollouts_fly_the_learner_inside_the_fence(
+    bc_run, tiny_dataset, tmp_path, monkeypatch
+):
+    from toolkit.agents.dagger import DaggerConfig, dagger
+    from toolkit.agents.policy import FencedPolicy, load_policy
+    from toolkit.collect import collector
+    from toolkit.sim.drone import FENCE_MARGIN, FENCE_RATE
+
+    seen = []
+
+    def stop(cfg, out, progress=True):
+        seen.append(cfg)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(collector, "collect", stop)
+    out = tmp_path / "dg"
+    with pytest.raises(KeyboardInterrupt):
+        dagger(bc_run, tiny_dataset, out, DaggerConfig(iterations=1, episodes=2,
+               fenced_rollouts=True), progress=False)  # fmt: skip
+    learner = out / "iter-1" / "learner"
+    assert seen[0].learner == str(learner.resolve())
+    assert read_config(learner)["sources"] == [str(bc_run.resolve())]
+    pilot = load_policy(learner)
+    assert isinstance(pilot, FencedPolicy)
+    assert (pilot.margin, pilot.rate) == (FENCE_MARGIN, FENCE_RATE)
+    assert read_config(out)["dagger"]["fenced_rollouts"] is True

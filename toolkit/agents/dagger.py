@@ -1,10 +1,11 @@
 """`toolkit dagger`: the learner flies, the OMPL expert relabels every state it visits.
 
 Each iteration k = 1..N:
-1. fly `episodes` new training scenes with the current policy; the expert takes over
-   beyond a fallback radius of k * `fallback_step` metres from its plan (growing from 0,
-   as in Agile Autonomy), and every visited state's expert command is stored as
-   `action.expert` (a `toolkit collect --learner` dataset, so crash-safe and parallel);
+1. fly `episodes` new training scenes with the current policy (inside `toolkit fence` with
+   `fenced_rollouts`); the expert takes over beyond a fallback radius of k * `fallback_step`
+   metres from its plan (growing from 0, as in Agile Autonomy), and every visited state's
+   expert command is stored as `action.expert` (a `toolkit collect --learner` dataset, so
+   crash-safe and parallel);
 2. merge the demos and all iterations' flights with lerobot's `aggregate_datasets`;
 3. retrain on the aggregate, starting from the previous iteration's weights;
 4. evaluate on the held-out suite and append a row to `metrics.jsonl`.
@@ -53,6 +54,8 @@ class DaggerConfig:
     velocity_gain: float = ExpertConfig.velocity_gain  # the relabelling expert's: as the demos'
     expert_margin: float = PlannerConfig.margin  # the relabelling expert's, as the demos'
     expert_slow: float = ExpertConfig.slow_radius  # the relabelling expert's, as the demos'
+    # The learner flies inside `toolkit fence`'s defaults, so no flight leaves the volume.
+    fenced_rollouts: bool = False
     ray_address: str | None = None
 
     def __post_init__(self) -> None:
@@ -85,6 +88,7 @@ def dagger(
     cfg: DaggerConfig,
     progress: bool = True,
 ) -> dict:
+    from toolkit.agents.ensemble import make_fenced
     from toolkit.agents.policy import load_actor
     from toolkit.collect.collector import CollectConfig, collect
     from toolkit.datasets import tools
@@ -99,8 +103,11 @@ def dagger(
             f"{dataset} holds {image} frames, {init} sees {ck.run_image(init_config)}"
         )
     settings = {**asdict(cfg), "bc": bc_dict(cfg.bc)}
-    if not cfg.expert_slow:  # absent at its default, so runs started before it existed resume
+    # absent at their defaults, so runs started before they existed resume
+    if not cfg.expert_slow:
         del settings["expert_slow"]
+    if not cfg.fenced_rollouts:
+        del settings["fenced_rollouts"]
     config = {
         "kind": "dagger",
         "init": str(init.resolve()),
@@ -118,6 +125,7 @@ def dagger(
         it = out / f"iter-{k}"
         radius = k * cfg.fallback_step
         data = it / "flights"
+        learner = make_fenced(policy, it / "learner") if cfg.fenced_rollouts else Path(policy)
         flights = collect(
             CollectConfig(
                 episodes=cfg.episodes,
@@ -126,7 +134,7 @@ def dagger(
                 keep_failures=True,
                 workers=cfg.workers,
                 block_size=max(1, cfg.episodes // (2 * cfg.workers)),
-                learner=str(Path(policy).resolve()),
+                learner=str(learner.resolve()),
                 fallback_radius=radius,
                 image=image,
                 velocity_gain=cfg.velocity_gain,

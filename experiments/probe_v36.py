@@ -1,0 +1,142 @@
+"""Probe v36 (issue 13): DAgger on fenced rollouts. Study v6's `fenced` arm flies each
+seed's DAgger policy inside `toolkit fence`, but that policy's learner flights flew
+unfenced, so some of the states it was relabelled on lie past the fence, where the fenced
+policy never goes. Here study v6's DAgger round runs again from the same BC on each seed,
+one thing changed: the learner flies inside `toolkit fence`'s defaults (`toolkit dagger
+--fenced-rollouts`).
+
+  dagger-fr         that round, evaluated as it is (beside study v6's `dagger`)
+  dagger-fr-fenced  that round inside `toolkit fence` (beside study v6's `fenced`)
+
+Both fly the study's scenes (the first 20 per suite row). Decided before the run: fenced
+rollouts are worth adopting if `dagger-fr-fenced` beats study v6's `fenced` on the
+held-out mean of rows on at least two of the three seeds and by at least 3 points pooled
+over them. No held-out shape is trained on.
+
+    python -m experiments.probe_v36 --scale v6   # about 20 min per seed on 2 cores
+
+The BC runs and demos are study v6's, under out/study-v6 (the same commands, so they are
+found done there; on a fresh machine they are trained again, about 45 min per seed).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+from experiments import records
+from experiments.probes import probe_main
+from experiments.results import (
+    compute_spent,
+    episodes_by_seed,
+    heldout_mean,
+    minutes_line,
+    pool,
+    pooled_table,
+    write_probe_docs,
+)
+from experiments.study import (
+    ROOT,
+    SUITES,
+    Scale,
+    collect_demos,
+    dagger_rounds,
+    demo_parts,
+    evaluate,
+    pretrain,
+)
+from toolkit.agents.ensemble import make_fenced
+
+ARM, FENCED = "dagger-fr", "dagger-fr-fenced"
+SEEDS = (0, 1, 2)
+STUDY_OUT = ROOT / "out" / "study-v6"  # the study's BC runs and demos
+STUDY = ROOT / "docs" / "study-v6"  # its committed records: the arms compared against
+GAIN = 0.03  # pooled held-out mean that fenced rollouts must add, set before the run
+
+
+def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
+    w = ["--workers", str(workers)]
+    demos = collect_demos(STUDY_OUT, "demos", demo_parts(s), s, w)
+    for seed in seeds:  # seed by seed, so a stopped probe has whole seeds
+        bc = pretrain(STUDY_OUT, STUDY_OUT / f"bc-s{seed}", demos, s, seed)
+        run = dagger_rounds(out, bc, demos, s, seed, w, name=ARM, extra=("--fenced-rollouts",))
+        evaluate(out, ARM, seed, str(run), SUITES, s, workers)
+        assert s.fence is not None, "the probe compares against the study's fenced arm"
+        fenced = out / f"{ARM}-s{seed}-fenced"
+        if not (fenced / "config.json").exists():
+            make_fenced(run, fenced, *s.fence)
+        evaluate(out, FENCED, seed, str(fenced), SUITES, s, workers)
+
+
+def write_probe(out: Path, docs: Path, s: Scale) -> Path:
+    with tempfile.TemporaryDirectory() as tmp:
+        records.restore(STUDY, Path(tmp))
+        study = {a: episodes_by_seed(Path(tmp), a) for a in ("straight", "dagger", "fenced")}
+    ours = {a: episodes_by_seed(out, a) for a in (ARM, FENCED)}
+    seeds = sorted(ours[FENCED])
+    pooled = {"straight": pool(list(study["straight"].values()))}
+    for name, arm in (("dagger", study["dagger"]), (ARM, ours[ARM]),
+                      ("fenced", study["fenced"]), (FENCED, ours[FENCED])):  # fmt: skip
+        if any(k in arm for k in seeds):
+            pooled[f"{name} ({len(seeds)} seeds)"] = pool([arm[k] for k in seeds if k in arm])
+    lines = [
+        "# Probe v36: DAgger on fenced rollouts",
+        "",
+        "Written by `python -m experiments.probe_v36` from a real run on a 2-core CPU.",
+        "",
+        f"`{ARM}` is study v6's DAgger round (2 iterations of {s.dagger_episodes} learner "
+        "flights on `cylinders`, +1 m fallback radius per iteration) from the same BC run on "
+        "each seed, with one change: the learner flies inside `toolkit fence`'s defaults "
+        f"(`--fenced-rollouts`). `{FENCED}` is that round inside `toolkit fence` at the "
+        "defaults. `dagger`, `fenced` and `straight` are study v6's, on the same scenes "
+        f"({s.eval_episodes} per suite row), pooled over seeds {', '.join(map(str, seeds))}. "
+        "Success (Wilson 95% interval). **Bold**: better than the obstacle-blind line; "
+        "*(≤ straight)*: not.",
+        "",
+        *pooled_table(pooled),
+        "",
+        "Held-out mean of rows, seed by seed:",
+        "",
+        f"| seed | dagger | {ARM} | fenced | {FENCED} |",
+        "|---|---|---|---|---|",
+    ]
+    mean = {
+        name: {k: heldout_mean(pool([arm[k]])["rows"]) for k in seeds if k in arm}
+        for name, arm in (
+            ("dagger", study["dagger"]),
+            (ARM, ours[ARM]),
+            ("fenced", study["fenced"]),
+            (FENCED, ours[FENCED]),
+        )  # fmt: skip
+    }
+    for k in seeds:
+        cells = [f"{100 * mean[n][k]:.0f}%" if k in mean[n] else "–" for n in mean]
+        lines.append(f"| {k} | " + " | ".join(cells) + " |")
+    data: dict = {"pooled": pooled, "heldout_by_seed": mean, "gain_at": GAIN}
+    if seeds and all(k in mean["fenced"] for k in seeds):
+        wins = sum(mean[FENCED][k] > mean["fenced"][k] for k in seeds)
+        both = [f"fenced ({len(seeds)} seeds)", f"{FENCED} ({len(seeds)} seeds)"]
+        gain = heldout_mean(pooled[both[1]]["rows"]) - heldout_mean(pooled[both[0]]["rows"])
+        adopt = len(seeds) == len(SEEDS) and wins >= 2 and gain >= GAIN
+        data |= {"wins": wins, "gain": gain, "adopt": adopt}
+        lines += [
+            "",
+            f"The rule set before the run: `{FENCED}` beats study v6's `fenced` on the "
+            f"held-out mean on at least two of the {len(SEEDS)} seeds and by at least "
+            f"{100 * GAIN:.0f} points pooled. It wins on {wins} of {len(seeds)} seeds, "
+            f"{100 * gain:+.1f} points pooled: fenced rollouts are "
+            + ("worth adopting." if adopt else "not adopted.")
+            + ("" if len(seeds) == len(SEEDS) else " (Not all seeds have run.)"),
+        ]
+    data["minutes"] = compute_spent(out)
+    if data["minutes"]:
+        lines += ["", minutes_line(data["minutes"], "Wall-clock minutes on 2 cores")]
+    return write_probe_docs(docs, "probe_v36", lines, data)
+
+
+def main() -> None:
+    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v36", seeds=SEEDS)
+
+
+if __name__ == "__main__":
+    main()
