@@ -13,7 +13,7 @@ rollouts are worth adopting if `dagger-fr-fenced` beats study v6's `fenced` on t
 held-out mean of rows on at least two of the three seeds and by at least 3 points pooled
 over them. No held-out shape is trained on.
 
-    python -m experiments.probe_v36 --scale v6   # about 20 min per seed on 2 cores
+    python -m experiments.probe_v36   # study v6's scale; about 20 min per seed on 2 cores
 
 The BC runs and demos are study v6's, under out/study-v6 (the same commands, so they are
 found done there; on a fresh machine they are trained again, about 45 min per seed).
@@ -135,7 +135,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
 
 
 def main() -> None:
-    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v36", seeds=SEEDS)
+    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v36", SEEDS, scale="v6")
 
 
 if __name__ == "__main__":

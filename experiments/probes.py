@@ -10,11 +10,19 @@ from pathlib import Path
 from experiments.study import ROOT, SCALES
 
 
-def probe_main(doc: str, run, write, out: Path, seeds: tuple[int, ...] | None = None) -> None:
+def probe_main(
+    doc: str,
+    run,
+    write,
+    out: Path,
+    seeds: tuple[int, ...] | None = None,
+    scale: str = "full",
+) -> None:
     """The command line that the probes share: `run(out, scale, workers[, seeds])`, then
-    `write(out, docs, scale)`. A probe that takes `seeds` also gets `--seeds`."""
+    `write(out, docs, scale)`, at `--scale` (default `scale`). A probe that takes `seeds`
+    also gets `--seeds`."""
     p = argparse.ArgumentParser(description=doc.splitlines()[0])
-    p.add_argument("--scale", choices=tuple(SCALES), default="full")
+    p.add_argument("--scale", choices=tuple(SCALES), default=scale)
     p.add_argument("--out", type=Path, default=out)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--docs", type=Path, default=ROOT / "docs")
