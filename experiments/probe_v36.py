@@ -55,13 +55,14 @@ GAIN = 0.03  # pooled held-out mean that fenced rollouts must add, set before th
 
 
 def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
+    if s.fence is None:
+        raise SystemExit("probe v36 compares fenced arms: pick a scale with a fence (v5, v6)")
     w = ["--workers", str(workers)]
     demos = collect_demos(STUDY_OUT, "demos", demo_parts(s), s, w)
     for seed in seeds:  # seed by seed, so a stopped probe has whole seeds
         bc = pretrain(STUDY_OUT, STUDY_OUT / f"bc-s{seed}", demos, s, seed)
         run = dagger_rounds(out, bc, demos, s, seed, w, name=ARM, extra=("--fenced-rollouts",))
         evaluate(out, ARM, seed, str(run), SUITES, s, workers)
-        assert s.fence is not None, "the probe compares against the study's fenced arm"
         fenced = out / f"{ARM}-s{seed}-fenced"
         if not (fenced / "config.json").exists():
             make_fenced(run, fenced, *s.fence)
