@@ -71,10 +71,8 @@ def test_dagger_bad_input(cli_error, bc_run, tiny_dataset, tmp_path):
     assert msg.endswith("--expert-slow must be >= 0, got -1.0")
 
 
-def test_the_relabelling_expert_gets_the_margin_and_gain(
-    bc_run, tiny_dataset, tmp_path, monkeypatch
-):
-    from toolkit.agents.dagger import DaggerConfig, dagger
+def _stop_at_collect(monkeypatch) -> list:
+    """Make DAgger's first collection record its config and stop the run there."""
     from toolkit.collect import collector
 
     seen = []
@@ -84,6 +82,15 @@ def test_the_relabelling_expert_gets_the_margin_and_gain(
         raise KeyboardInterrupt
 
     monkeypatch.setattr(collector, "collect", stop)
+    return seen
+
+
+def test_the_relabelling_expert_gets_the_margin_and_gain(
+    bc_run, tiny_dataset, tmp_path, monkeypatch
+):
+    from toolkit.agents.dagger import DaggerConfig, dagger
+
+    seen = _stop_at_collect(monkeypatch)
     cfg = DaggerConfig(
         iterations=1, episodes=2, velocity_gain=0.0, expert_margin=0.35, expert_slow=1.5
     )
@@ -102,16 +109,9 @@ def test_fenced_rollouts_fly_the_learner_inside_the_fence(
 ):
     from toolkit.agents.dagger import DaggerConfig, dagger
     from toolkit.agents.policy import FencedPolicy, load_policy
-    from toolkit.collect import collector
     from toolkit.sim.drone import FENCE_MARGIN, FENCE_RATE
 
-    seen = []
-
-    def stop(cfg, out, progress=True):
-        seen.append(cfg)
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(collector, "collect", stop)
+    seen = _stop_at_collect(monkeypatch)
     out = tmp_path / "dg"
     with pytest.raises(KeyboardInterrupt):
         dagger(bc_run, tiny_dataset, out, DaggerConfig(iterations=1, episodes=2,
