@@ -33,6 +33,7 @@ from experiments.results import (
     minutes_line,
     pool,
     pooled_table,
+    seed_table,
     write_probe_docs,
 )
 from experiments.study import (
@@ -75,9 +76,10 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         study = {a: episodes_by_seed(Path(tmp), a) for a in ("straight", "dagger", "fenced")}
     ours = {a: episodes_by_seed(out, a) for a in (ARM, FENCED)}
     seeds = sorted(ours[FENCED])
+    arms = {"dagger": study["dagger"], ARM: ours[ARM], "fenced": study["fenced"],
+            FENCED: ours[FENCED]}  # fmt: skip
     pooled = {"straight": pool(list(study["straight"].values()))}
-    for name, arm in (("dagger", study["dagger"]), (ARM, ours[ARM]),
-                      ("fenced", study["fenced"]), (FENCED, ours[FENCED])):  # fmt: skip
+    for name, arm in arms.items():
         if any(k in arm for k in seeds):
             pooled[f"{name} ({len(seeds)} seeds)"] = pool([arm[k] for k in seeds if k in arm])
     lines = [
@@ -98,21 +100,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "",
         "Held-out mean of rows, seed by seed:",
         "",
-        f"| seed | dagger | {ARM} | fenced | {FENCED} |",
-        "|---|---|---|---|---|",
     ]
-    mean = {
-        name: {k: heldout_mean(pool([arm[k]])["rows"]) for k in seeds if k in arm}
-        for name, arm in (
-            ("dagger", study["dagger"]),
-            (ARM, ours[ARM]),
-            ("fenced", study["fenced"]),
-            (FENCED, ours[FENCED]),
-        )  # fmt: skip
-    }
-    for k in seeds:
-        cells = [f"{100 * mean[n][k]:.0f}%" if k in mean[n] else "–" for n in mean]
-        lines.append(f"| {k} | " + " | ".join(cells) + " |")
+    mean, table = seed_table(arms, seeds)
+    lines += table
     data: dict = {"pooled": pooled, "heldout_by_seed": mean, "gain_at": GAIN}
     if seeds and all(k in mean["fenced"] for k in seeds):
         wins = sum(mean[FENCED][k] > mean["fenced"][k] for k in seeds)

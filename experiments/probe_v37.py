@@ -38,6 +38,7 @@ from experiments.results import (
     minutes_line,
     pool,
     pooled_table,
+    seed_table,
     write_probe_docs,
 )
 from experiments.study import (
@@ -115,16 +116,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "",
         "Held-out mean of rows, seed by seed:",
         "",
-        f"| seed | bc | {ARM} | {CONTROL} |",
-        "|---|---|---|---|",
     ]
-    mean = {
-        name: {k: heldout_mean(pool([arm[k]])["rows"]) for k in seeds if k in arm}
-        for name, arm in arms.items()
-    }
-    for k in seeds:
-        cells = [f"{100 * mean[n][k]:.0f}%" if k in mean[n] else "–" for n in mean]
-        lines.append(f"| {k} | " + " | ".join(cells) + " |")
+    mean, table = seed_table(arms, seeds)
+    lines += table
     data: dict = {"pooled": pooled, "heldout_by_seed": mean, "gain_at": GAIN}
     if seeds and all(k in mean["bc"] for k in seeds):
         wins = sum(mean[ARM][k] > mean["bc"][k] for k in seeds)

@@ -198,6 +198,20 @@ def heldout_mean(rows: dict[str, dict]) -> float:
     return float(np.mean([rows[r]["success_rate"] for r in held if r in rows]))
 
 
+def seed_table(arms: dict[str, dict[int, list[dict]]], seeds: list[int]):
+    """Arm -> seed -> held-out mean of rows (the seeds each arm ran), and that as a
+    markdown table, one row per seed ("–" where an arm has not run it)."""
+    mean = {
+        name: {k: heldout_mean(pool([arm[k]])["rows"]) for k in seeds if k in arm}
+        for name, arm in arms.items()
+    }
+    lines = ["| seed | " + " | ".join(mean) + " |", "|---" * (1 + len(mean)) + "|"]
+    for k in seeds:
+        cells = [f"{100 * mean[n][k]:.0f}%" if k in mean[n] else "–" for n in mean]
+        lines.append(f"| {k} | " + " | ".join(cells) + " |")
+    return mean, lines
+
+
 def pool(seeds: list[list[dict]]) -> dict:
     rows = {}
     for name in ROW_ORDER:
