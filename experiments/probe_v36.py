@@ -32,6 +32,7 @@ from experiments.results import (
     heldout_mean,
     minutes_line,
     pool,
+    pool_arms,
     pooled_table,
     seed_table,
     write_probe_docs,
@@ -79,9 +80,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     arms = {"dagger": study["dagger"], ARM: ours[ARM], "fenced": study["fenced"],
             FENCED: ours[FENCED]}  # fmt: skip
     pooled = {"straight": pool(list(study["straight"].values()))}
-    for name, arm in arms.items():
-        if any(k in arm for k in seeds):
-            pooled[f"{name} ({len(seeds)} seeds)"] = pool([arm[k] for k in seeds if k in arm])
+    pooled |= pool_arms(arms, seeds)
     lines = [
         "# Probe v36: DAgger on fenced rollouts",
         "",

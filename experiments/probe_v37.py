@@ -37,6 +37,7 @@ from experiments.results import (
     heldout_mean,
     minutes_line,
     pool,
+    pool_arms,
     pooled_table,
     seed_table,
     write_probe_docs,
@@ -92,9 +93,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     seeds = sorted(ours[ARM])
     arms = {"bc": study["bc"], ARM: ours[ARM]}
     pooled = {"straight": pool(list(study["straight"].values()))}
-    for name, arm in arms.items():
-        if any(k in arm for k in seeds):
-            pooled[f"{name} ({len(seeds)} seeds)"] = pool([arm[k] for k in seeds if k in arm])
+    pooled |= pool_arms(arms, seeds)
     arms[CONTROL] = ours[CONTROL]
     for k in sorted(ours[CONTROL]):
         pooled[f"{CONTROL} (seed {k})"] = pool([ours[CONTROL][k]])

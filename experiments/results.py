@@ -198,6 +198,16 @@ def heldout_mean(rows: dict[str, dict]) -> float:
     return float(np.mean([rows[r]["success_rate"] for r in held if r in rows]))
 
 
+def pool_arms(arms: dict[str, dict[int, list[dict]]], seeds: list[int]) -> dict[str, dict]:
+    """Name "NAME (N seeds)" -> each arm pooled over those of `seeds` it ran (arms that ran none
+    are left out)."""
+    return {
+        f"{name} ({len(seeds)} seeds)": pool([arm[k] for k in seeds if k in arm])
+        for name, arm in arms.items()
+        if any(k in arm for k in seeds)
+    }
+
+
 def seed_table(arms: dict[str, dict[int, list[dict]]], seeds: list[int]):
     """Arm -> seed -> held-out mean of rows (the seeds each arm ran), and that as a
     markdown table, one row per seed ("–" where an arm has not run it)."""
