@@ -63,9 +63,13 @@ STUDY = ROOT / "docs" / "study-v6"  # its committed records: the arms compared a
 GAIN = 0.03  # pooled held-out mean that twice the demos must add, set before the run
 
 
-def more_bc(out: Path, name: str, bc: Path, demos: Path, s: Scale, seed: int, workers: int):
-    """`bc` trained on for STEPS more steps on `demos`, then evaluated as arm `name`."""
-    run = out / f"{name}-s{seed}"
+def more_bc(
+    out: Path, name: str, bc: Path, demos: Path, s: Scale, seed: int, workers: int,
+    runs: Path | None = None,
+) -> None:  # fmt: skip
+    """`bc` trained on for STEPS more steps on `demos` (the run under `runs`, default
+    `out`), then evaluated as arm `name`."""
+    run = (runs or out) / f"{name}-s{seed}"
     pretrain(out, run, demos, replace(s, bc_steps=STEPS, bc_lr=LR), seed,
              "--init", str(bc), "--keep", "last")  # fmt: skip
     evaluate(out, name, seed, str(run), SUITES, s, workers)
