@@ -87,7 +87,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "Held-out mean of rows, seed by seed (`bc2x`: probe v37's, the same steps on 1600 "
         "flights):",
         "",
-        table[0][:-1] + "bc2x |",
+        table[0] + " bc2x |",
         table[1] + "---|",
         *(row + f" {100 * twice[str(k)]:.0f}% |" if str(k) in twice else row + " – |"
           for k, row in zip(seeds, table[2:], strict=True)),
