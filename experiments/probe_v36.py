@@ -27,14 +27,13 @@ from pathlib import Path
 from experiments import records
 from experiments.probes import probe_main
 from experiments.results import (
-    compute_spent,
     episodes_by_seed,
-    heldout_mean,
-    minutes_line,
     pool,
     pool_arms,
     pooled_table,
     seed_table,
+    seed_verdict,
+    with_minutes,
     write_probe_docs,
 )
 from experiments.study import (
@@ -103,24 +102,19 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     mean, table = seed_table(arms, seeds)
     lines += table
     data: dict = {"pooled": pooled, "heldout_by_seed": mean, "gain_at": GAIN}
-    if seeds and all(k in mean["fenced"] for k in seeds):
-        wins = sum(mean[FENCED][k] > mean["fenced"][k] for k in seeds)
-        both = [f"fenced ({len(seeds)} seeds)", f"{FENCED} ({len(seeds)} seeds)"]
-        gain = heldout_mean(pooled[both[1]]["rows"]) - heldout_mean(pooled[both[0]]["rows"])
-        adopt = len(seeds) == len(SEEDS) and wins >= 2 and gain >= GAIN
-        data |= {"wins": wins, "gain": gain, "adopt": adopt}
+    verdict = seed_verdict(mean, pooled, FENCED, "fenced", seeds, SEEDS, GAIN)
+    if verdict is not None:
+        data |= verdict
         lines += [
             "",
             f"The rule set before the run: `{FENCED}` beats study v6's `fenced` on the "
             f"held-out mean on at least two of the {len(SEEDS)} seeds and by at least "
-            f"{100 * GAIN:.0f} points pooled. It wins on {wins} of {len(seeds)} seeds, "
-            f"{100 * gain:+.1f} points pooled: fenced rollouts are "
-            + ("worth adopting." if adopt else "not adopted.")
+            f"{100 * GAIN:.0f} points pooled. It wins on {verdict['wins']} of {len(seeds)} "
+            f"seeds, {100 * verdict['gain']:+.1f} points pooled: fenced rollouts are "
+            + ("worth adopting." if verdict["adopt"] else "not adopted.")
             + ("" if len(seeds) == len(SEEDS) else " (Not all seeds have run.)"),
         ]
-    data["minutes"] = compute_spent(out)
-    if data["minutes"]:
-        lines += ["", minutes_line(data["minutes"], "Wall-clock minutes on 2 cores")]
+    with_minutes(out, lines, data)
     return write_probe_docs(docs, "probe_v36", lines, data)
 
 

@@ -32,14 +32,13 @@ from pathlib import Path
 from experiments import records
 from experiments.probes import probe_main
 from experiments.results import (
-    compute_spent,
     episodes_by_seed,
-    heldout_mean,
-    minutes_line,
     pool,
     pool_arms,
     pooled_table,
     seed_table,
+    seed_verdict,
+    with_minutes,
     write_probe_docs,
 )
 from experiments.study import (
@@ -123,13 +122,12 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     mean, table = seed_table(arms, seeds)
     lines += table
     data: dict = {"pooled": pooled, "heldout_by_seed": mean, "gain_at": GAIN}
-    if seeds and all(k in mean["bc"] for k in seeds):
-        wins = sum(mean[ARM][k] > mean["bc"][k] for k in seeds)
-        names = [f"bc ({len(seeds)} seeds)", f"{ARM} ({len(seeds)} seeds)"]
-        gain = heldout_mean(pooled[names[1]]["rows"]) - heldout_mean(pooled[names[0]]["rows"])
+    verdict = seed_verdict(mean, pooled, ARM, "bc", seeds, SEEDS, GAIN)
+    if verdict is not None:
+        wins, gain = verdict["wins"], verdict["gain"]
         control = all(k in mean[CONTROL] for k in CONTROL_SEEDS)
         beats = control and all(mean[ARM][k] > mean[CONTROL][k] for k in CONTROL_SEEDS)
-        adopt = len(seeds) == len(SEEDS) and wins >= 2 and gain >= GAIN and beats
+        adopt = verdict["adopt"] and beats
         data |= {"wins": wins, "gain": gain, "beats_control": beats, "adopt": adopt}
         lines += [
             "",
@@ -143,9 +141,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
             + ("is worth adopting." if adopt else "is not adopted.")
             + ("" if len(seeds) == len(SEEDS) else " (Not all seeds have run.)"),
         ]
-    data["minutes"] = compute_spent(out)
-    if data["minutes"]:
-        lines += ["", minutes_line(data["minutes"], "Wall-clock minutes on 2 cores")]
+    with_minutes(out, lines, data)
     return write_probe_docs(docs, "probe_v37", lines, data)
 
 

@@ -32,14 +32,13 @@ from experiments import records
 from experiments.probe_v37 import CONTROL, LR, STEPS, more_bc
 from experiments.probes import probe_main
 from experiments.results import (
-    compute_spent,
     episodes_by_seed,
-    heldout_mean,
-    minutes_line,
     pool,
     pool_arms,
     pooled_table,
     seed_table,
+    seed_verdict,
+    with_minutes,
     write_probe_docs,
 )
 from experiments.study import ROOT, Scale, collect_demos, demo_parts, pretrain
@@ -93,24 +92,19 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
           for k, row in zip(seeds, table[2:], strict=True)),
     ]  # fmt: skip
     data: dict = {"pooled": pooled, "heldout_by_seed": mean, "gain_at": GAIN}
-    if seeds and all(k in mean["bc"] for k in seeds):
-        wins = sum(mean[ARM][k] > mean["bc"][k] for k in seeds)
-        names = [f"bc ({len(seeds)} seeds)", f"{ARM} ({len(seeds)} seeds)"]
-        gain = heldout_mean(pooled[names[1]]["rows"]) - heldout_mean(pooled[names[0]]["rows"])
-        adopt = len(seeds) == len(SEEDS) and wins >= 2 and gain >= GAIN
-        data |= {"wins": wins, "gain": gain, "adopt": adopt}
+    verdict = seed_verdict(mean, pooled, ARM, "bc", seeds, SEEDS, GAIN)
+    if verdict is not None:
+        data |= verdict
         lines += [
             "",
             f"The rule set before seeds 1 and 2 ran: `{ARM}` beats study v6's `bc` on the "
             f"held-out mean on at least two of the {len(SEEDS)} seeds and by at least "
-            f"{100 * GAIN:.0f} points pooled. It wins on {wins} of {len(seeds)} seeds, "
-            f"{100 * gain:+.1f} points pooled: training on "
-            + ("is worth adopting as BC's recipe." if adopt else "is not adopted.")
+            f"{100 * GAIN:.0f} points pooled. It wins on {verdict['wins']} of {len(seeds)} "
+            f"seeds, {100 * verdict['gain']:+.1f} points pooled: training on "
+            + ("is worth adopting as BC's recipe." if verdict["adopt"] else "is not adopted.")
             + ("" if len(seeds) == len(SEEDS) else " (Not all seeds have run.)"),
         ]
-    data["minutes"] = compute_spent(out)
-    if data["minutes"]:
-        lines += ["", minutes_line(data["minutes"], "Wall-clock minutes on 2 cores")]
+    with_minutes(out, lines, data)
     return write_probe_docs(docs, "probe_v38", lines, data)
 
 

@@ -222,6 +222,34 @@ def seed_table(arms: dict[str, dict[int, list[dict]]], seeds: list[int]):
     return mean, lines
 
 
+def seed_verdict(
+    mean: dict, pooled: dict, arm: str, base: str, seeds: list[int], planned: tuple[int, ...],
+    gain_at: float,
+) -> dict | None:  # fmt: skip
+    """The probes' rule: `arm` beats `base` on the held-out mean on at least two seeds and by
+    at least `gain_at` pooled (`pool_arms`' names), adopted once all `planned` seeds ran.
+    {"wins", "gain", "adopt"}, or None while `base` lacks one of `seeds`."""
+    if not seeds or not all(k in mean[base] for k in seeds):
+        return None
+    wins = sum(mean[arm][k] > mean[base][k] for k in seeds)
+    n = len(seeds)
+    gain = heldout_mean(pooled[f"{arm} ({n} seeds)"]["rows"]) - heldout_mean(
+        pooled[f"{base} ({n} seeds)"]["rows"]
+    )
+    return {
+        "wins": wins,
+        "gain": gain,
+        "adopt": n == len(planned) and wins >= 2 and gain >= gain_at,
+    }
+
+
+def with_minutes(out: Path, lines: list[str], data: dict) -> None:
+    """The probe's compute, from out/compute.jsonl, into `data` and (if any) `lines`."""
+    data["minutes"] = compute_spent(out)
+    if data["minutes"]:
+        lines += ["", minutes_line(data["minutes"], "Wall-clock minutes on 2 cores")]
+
+
 def pool(seeds: list[list[dict]]) -> dict:
     rows = {}
     for name in ROW_ORDER:

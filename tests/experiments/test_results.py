@@ -15,6 +15,7 @@ from experiments.results import (
     left_bounds,
     ours_targets,
     pool,
+    seed_verdict,
     write_results,
 )
 from experiments.study import Round, Scale
@@ -310,3 +311,20 @@ def test_crash_labels_split_the_last_seconds_commands_along_and_across_the_goal(
     )
     np.testing.assert_allclose(crash_labels(tmp_path, "arm", "train/columns"),
                                [[0.6, 0.0, 0.2, 0.7]], atol=1e-9)  # fmt: skip
+
+
+def test_a_seed_verdict_needs_two_seeds_the_pooled_gain_and_every_planned_seed():
+    mean = {"bc": {0: 0.8, 1: 0.8, 2: 0.8}, "new": {0: 0.9, 1: 0.85, 2: 0.7}}
+    rows = {f"heldout/{r}": {"success_rate": 0.0} for r in ("boxes", "walls")}
+
+    def pooled(base: float, new: float, n: int) -> dict:
+        return {f"{a} ({n} seeds)": {"rows": {r: {"success_rate": x} for r in rows}}
+                for a, x in (("bc", base), ("new", new))}  # fmt: skip
+
+    v = seed_verdict(mean, pooled(0.8, 0.84, 3), "new", "bc", [0, 1, 2], (0, 1, 2), 0.03)
+    assert v["wins"] == 2 and v["gain"] == pytest.approx(0.04) and v["adopt"]
+    v = seed_verdict(mean, pooled(0.8, 0.82, 3), "new", "bc", [0, 1, 2], (0, 1, 2), 0.03)
+    assert not v["adopt"]  # two wins, too little gain
+    v = seed_verdict(mean, pooled(0.8, 0.875, 2), "new", "bc", [0, 1], (0, 1, 2), 0.03)
+    assert v["wins"] == 2 and not v["adopt"]  # a seed still to run
+    assert seed_verdict({"bc": {0: 0.8}, "new": {1: 0.9}}, {}, "new", "bc", [1], (1,), 0) is None
