@@ -38,6 +38,7 @@ from experiments.results import (
     pooled_table,
     seed_table,
     seed_verdict,
+    with_column,
     with_minutes,
     write_probe_docs,
 )
@@ -86,11 +87,8 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "Held-out mean of rows, seed by seed (`bc2x`: probe v37's, the same steps on 1600 "
         "flights):",
         "",
-        table[0] + " bc2x |",
-        table[1] + "---|",
-        *(row + f" {100 * twice[str(k)]:.0f}% |" if str(k) in twice else row + " – |"
-          for k, row in zip(seeds, table[2:], strict=True)),
-    ]  # fmt: skip
+        *with_column(table, "bc2x", twice, seeds),
+    ]
     data: dict = {"pooled": pooled, "heldout_by_seed": mean, "gain_at": GAIN}
     verdict = seed_verdict(mean, pooled, ARM, "bc", seeds, SEEDS, GAIN)
     if verdict is not None:

@@ -222,6 +222,14 @@ def seed_table(arms: dict[str, dict[int, list[dict]]], seeds: list[int]):
     return mean, lines
 
 
+def with_column(table: list[str], name: str, by_seed: dict[str, float], seeds: list[int]):
+    """`seed_table`'s lines with one more column: held-out means read back from a probe's
+    JSON (seed as a string -> mean), "–" where it lacks a seed."""
+    cells = [f" {100 * by_seed[str(k)]:.0f}% |" if str(k) in by_seed else " – |" for k in seeds]
+    rows = [row + cell for row, cell in zip(table[2:], cells, strict=True)]
+    return [table[0] + f" {name} |", table[1] + "---|", *rows]
+
+
 def seed_verdict(
     mean: dict, pooled: dict, arm: str, base: str, seeds: list[int], planned: tuple[int, ...],
     gain_at: float,
