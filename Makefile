@@ -1,5 +1,5 @@
 # `make test` and `make demo` bootstrap .venv once; the stamp is rebuilt only when
-# pyproject.toml changes.
+# pyproject.toml or constraints.txt (the pinned simulator, planner and numerics) changes.
 PYTHON ?= $(shell command -v python3.12 || echo $(HOME)/.pyenv/versions/3.12.1/bin/python)
 VENV := .venv
 STAMP := $(VENV)/.installed
@@ -9,10 +9,10 @@ export PYTHONDONTWRITEBYTECODE := 1
 
 .PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 probe-v36 probe-v37 probe-v38 probe-v39 results-v5 lint clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/python -m pip install --quiet --upgrade pip
-	$(VENV)/bin/python -m pip install --quiet -e '.[dev]'
+	$(VENV)/bin/python -m pip install --quiet -c constraints.txt -e '.[dev]'
 	@touch $(STAMP)
 
 venv: $(STAMP)
