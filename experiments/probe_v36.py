@@ -31,6 +31,7 @@ from experiments.results import (
     pool,
     pool_arms,
     pooled_table,
+    rule_line,
     seed_table,
     seed_verdict,
     with_minutes,
@@ -105,15 +106,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     verdict = seed_verdict(mean, pooled, FENCED, "fenced", seeds, SEEDS, GAIN)
     if verdict is not None:
         data |= verdict
-        lines += [
-            "",
-            f"The rule set before the run: `{FENCED}` beats study v6's `fenced` on the "
-            f"held-out mean on at least two of the {len(SEEDS)} seeds and by at least "
-            f"{100 * GAIN:.0f} points pooled. It wins on {verdict['wins']} of {len(seeds)} "
-            f"seeds, {100 * verdict['gain']:+.1f} points pooled: fenced rollouts are "
-            + ("worth adopting." if verdict["adopt"] else "not adopted.")
-            + ("" if len(seeds) == len(SEEDS) else " (Not all seeds have run.)"),
-        ]
+        lines += ["", rule_line(verdict, FENCED, "study v6's `fenced`", seeds, SEEDS, GAIN,
+                                "fenced rollouts", yes="are worth adopting.",
+                                no="are not adopted.")]  # fmt: skip
     with_minutes(out, lines, data)
     return write_probe_docs(docs, "probe_v36", lines, data)
 

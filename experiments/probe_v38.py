@@ -36,6 +36,7 @@ from experiments.results import (
     pool,
     pool_arms,
     pooled_table,
+    rule_line,
     seed_table,
     seed_verdict,
     with_column,
@@ -93,15 +94,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     verdict = seed_verdict(mean, pooled, ARM, "bc", seeds, SEEDS, GAIN)
     if verdict is not None:
         data |= verdict
-        lines += [
-            "",
-            f"The rule set before seeds 1 and 2 ran: `{ARM}` beats study v6's `bc` on the "
-            f"held-out mean on at least two of the {len(SEEDS)} seeds and by at least "
-            f"{100 * GAIN:.0f} points pooled. It wins on {verdict['wins']} of {len(seeds)} "
-            f"seeds, {100 * verdict['gain']:+.1f} points pooled: training on "
-            + ("is worth adopting as BC's recipe." if verdict["adopt"] else "is not adopted.")
-            + ("" if len(seeds) == len(SEEDS) else " (Not all seeds have run.)"),
-        ]
+        lines += ["", rule_line(verdict, ARM, "study v6's `bc`", seeds, SEEDS, GAIN,
+                                "training on", when="seeds 1 and 2 ran",
+                                yes="is worth adopting as BC's recipe.")]  # fmt: skip
     with_minutes(out, lines, data)
     return write_probe_docs(docs, "probe_v38", lines, data)
 

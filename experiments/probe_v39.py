@@ -35,6 +35,7 @@ from experiments.results import (
     pool,
     pool_arms,
     pooled_table,
+    rule_line,
     seed_table,
     seed_verdict,
     with_column,
@@ -91,20 +92,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     verdict = seed_verdict(mean, pooled, ARM, "bc", seeds, SEEDS, GAIN)
     if verdict is not None:
         data |= verdict
-        lines += [
-            "",
-            f"The rule set before the run: `{ARM}` beats study v6's `bc` on the held-out "
-            f"mean on at least two of the {len(SEEDS)} seeds and by at least "
-            f"{100 * GAIN:.0f} points pooled. It wins on {verdict['wins']} of {len(seeds)} "
-            f"seeds, {100 * verdict['gain']:+.1f} points pooled: the full schedule "
-            + (
-                "is worth adopting as BC's recipe."
-                if verdict["adopt"]
-                else "is not adopted."
-                if len(seeds) == len(SEEDS)
-                else "is not decided yet: not all seeds have run."
-            ),
-        ]
+        lines += ["", rule_line(verdict, ARM, "study v6's `bc`", seeds, SEEDS, GAIN,
+                                "the full schedule",
+                                yes="is worth adopting as BC's recipe.")]  # fmt: skip
     with_minutes(out, lines, data)
     return write_probe_docs(docs, "probe_v39", lines, data)
 

@@ -251,6 +251,22 @@ def seed_verdict(
     }
 
 
+def rule_line(
+    verdict: dict, arm: str, base: str, seeds: list[int], planned: tuple[int, ...],
+    gain_at: float, what: str, when: str = "the run", yes: str = "is worth adopting.",
+    no: str = "is not adopted.", undecided: str = "is not decided yet: not all seeds have run.",
+) -> str:  # fmt: skip
+    """`seed_verdict`'s rule and outcome as a sentence: "The rule set before WHEN: ...: WHAT
+    YES|NO|UNDECIDED" (`base` as the text names it, such as "study v6's `bc`")."""
+    outcome = yes if verdict["adopt"] else no if len(seeds) == len(planned) else undecided
+    return (
+        f"The rule set before {when}: `{arm}` beats {base} on the held-out mean on at least "
+        f"two of the {len(planned)} seeds and by at least {100 * gain_at:.0f} points pooled. "
+        f"It wins on {verdict['wins']} of {len(seeds)} seeds, {100 * verdict['gain']:+.1f} "
+        f"points pooled: {what} {outcome}"
+    )
+
+
 def with_minutes(out: Path, lines: list[str], data: dict) -> None:
     """The probe's compute, from out/compute.jsonl, into `data` and (if any) `lines`."""
     data["minutes"] = compute_spent(out)
