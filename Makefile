@@ -212,7 +212,7 @@ probe-v37: $(STAMP)
 probe-v38: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v38
 
-# Probe v39 (out/probe-v39, about 45 min per seed past study v6's demos; resumes): study v6's
+# Probe v39 (out/probe-v39, about 65 min per seed past study v6's demos; resumes): study v6's
 # BC recipe with no early stop. docs/probe_v39.md.
 probe-v39: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v39

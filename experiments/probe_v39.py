@@ -16,7 +16,7 @@ as BC's recipe if `bc-full` beats study v6's `bc` on the held-out mean of rows o
 two of the three seeds and by at least 3 points pooled over them. Seeds run one by one; a
 probe stopped part way says so and decides nothing. No held-out shape is trained on.
 
-    python -m experiments.probe_v39   # about 45 min per seed
+    python -m experiments.probe_v39   # about 65 min per seed in fp32
 
 The demos are study v6's, under out/study-v6 (the same command, so they are found done
 there; on a fresh machine they are collected again, about 15 min).
