@@ -68,10 +68,15 @@ def more_bc(
 ) -> None:  # fmt: skip
     """`bc` trained on for STEPS more steps on `demos` (the run under `runs`, default
     `out`), then evaluated as arm `name`."""
-    run = (runs or out) / f"{name}-s{seed}"
+    run = train_on(out, (runs or out) / f"{name}-s{seed}", bc, demos, s, seed)
+    evaluate(out, name, seed, str(run), SUITES, s, workers)
+
+
+def train_on(out: Path, run: Path, bc: Path, demos: Path, s: Scale, seed: int) -> Path:
+    """`bc` trained on for STEPS more steps on `demos` into `run` (logged under `out`)."""
     pretrain(out, run, demos, replace(s, bc_steps=STEPS, bc_lr=LR), seed,
              "--init", str(bc), "--keep", "last")  # fmt: skip
-    evaluate(out, name, seed, str(run), SUITES, s, workers)
+    return run
 
 
 def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:

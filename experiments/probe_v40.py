@@ -1,0 +1,175 @@
+"""Probe v40 (issue 13): does DAgger add on top of training on, and does the trained-on
+recipe fly better than the shipped one where no pick has looked? Probe v38 adopted training
+BC on (study v6's `bc-sK`, 8000 more steps on its own 800 flights: 85% held-out on each
+seed, against `bc`'s 80% pooled and `dagger`'s 79%), judged on the first 20 scenes per
+suite row. Here, on seeds 0-2:
+
+  bc-more      probe v38's runs as they are (under out/probe-v37)
+  more-dagger  study v6's DAgger round from each `bc-more` run, unchanged (2 iterations of
+               30 learner flights on `cylinders`, +1 m fallback radius per iteration, 1000
+               updates at 1e-4, relabelled by the 0.35 m expert)
+
+Both fly the first 60 scenes of every suite row, as probe v35 flew the shipped policy's
+recipe on seeds 0-2 (its `dagger-x4-v35-it2`, `shipped recipe` here): `(seen)` pools the
+first 20, `(fresh)` the other 40, which no pick has seen.
+
+Decided before the run, on the fresh held-out mean of rows:
+- DAgger adds on top of training on if `more-dagger` beats `bc-more` on at least two of the
+  three seeds and by at least 3 points pooled;
+- the recipe that wins that rule (`more-dagger` if DAgger adds, else `bc-more`) replaces the
+  shipped policy's if it beats the shipped recipe (probe v35's seeds) on at least two of the
+  three seeds and by at least 2 points pooled, and its seed 0 (fixed now, not picked from
+  the three) flies probe v27's bar: 82% fresh held-out and 90% fresh moved-start. Its seed-0
+  run would then be shipped.
+No held-out shape is trained on.
+
+    python -m experiments.probe_v40   # about 6 min per seed for `bc-more`, 25 for DAgger
+
+The `bc-more` runs and demos are probe v38's and study v6's; on a fresh machine they are
+trained again (about 70 min per seed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from experiments import probe_v19, probe_v28
+from experiments.probe_v37 import CONTROL, train_on
+from experiments.probes import probe_main
+from experiments.results import (
+    heldout_mean,
+    read_json,
+    rule_line,
+    seed_verdict,
+    targets,
+    with_minutes,
+    write_probe_docs,
+)
+from experiments.study import (
+    ROOT,
+    SUITES,
+    Scale,
+    collect_demos,
+    dagger_rounds,
+    demo_parts,
+    evaluate,
+    pretrain,
+)
+
+ARM, DAGGER = CONTROL, "more-dagger"
+SHIPPED_RECIPE = "shipped recipe"
+SEEDS = (0, 1, 2)
+STUDY_OUT = ROOT / "out" / "study-v6"  # the study's BC runs and demos
+RUNS = ROOT / "out" / "probe-v37"  # the `bc-more` runs (probe v38's)
+DAGGER_GAIN = 0.03  # fresh held-out that DAgger must add, pooled (set before the run)
+SHIP_GAIN = 0.02  # ... and that the winner must add over the shipped recipe
+SHIPS, MOVED = 0.82, 0.90  # probe v27's bar for a new shipped policy, on its seed 0
+
+
+def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
+    w = ["--workers", str(workers)]
+    demos = collect_demos(STUDY_OUT, "demos", demo_parts(s), s, w)
+    wide = replace(s, eval_episodes=probe_v19.episodes(s))
+    more = {}
+    for seed in seeds:  # every `bc-more` flies first: it is the cheap half
+        bc = pretrain(STUDY_OUT, STUDY_OUT / f"bc-s{seed}", demos, s, seed)
+        more[seed] = train_on(out, RUNS / f"{ARM}-s{seed}", bc, demos, s, seed)
+        evaluate(out, ARM, seed, str(more[seed]), SUITES, wide, workers)
+    for seed in seeds:
+        run = dagger_rounds(out, more[seed], demos, s, seed, w, name=DAGGER)
+        evaluate(out, DAGGER, seed, str(run), SUITES, wide, workers)
+
+
+def fresh_means(parts: dict, arm: str) -> dict[int, float]:
+    """Seed -> `arm`'s fresh held-out mean, from `probe_v28.split`'s parts."""
+    fresh = [k for k in parts if k.startswith(f"{arm}-s") and k.endswith("(fresh)")]
+    return {int(k.split(" ")[0].rsplit("-s", 1)[1]): heldout_mean(parts[k]["rows"]) for k in fresh}
+
+
+def shipped_recipe(docs: Path) -> tuple[dict[int, float], dict]:
+    """Probe v35's seeds of the shipped policy's recipe: seed -> fresh held-out mean, and
+    its fresh rows pooled over the three seeds."""
+    v35 = read_json(docs / "probe_v35.json")
+    by_seed = {int(k): x for k, x in v35.get("fresh_by_seed", {}).items()}
+    return by_seed, v35.get("pooled_fresh", {}).get("round 1, 3 seeds (fresh)", {})
+
+
+def verdict(parts: dict, base: dict, arm: str, other: str, seeds: list[int], gain: float):
+    """`seed_verdict` on the fresh scenes: `arm` against `other` (whose fresh means and
+    pooled rows, when it is not one of `parts`' arms, are `base`)."""
+    mean = {arm: fresh_means(parts, arm), other: base.get("by_seed") or fresh_means(parts, other)}
+    pooled = {f"{a} ({len(seeds)} seeds)": base.get("pooled") if a == other and base
+              else parts[f"{a} (fresh)"] for a in (arm, other)}  # fmt: skip
+    return seed_verdict(mean, pooled, arm, other, seeds, SEEDS, gain)
+
+
+def write_probe(out: Path, docs: Path, s: Scale) -> Path:
+    parts = probe_v28.split(out, s, ARM) | probe_v28.split(out, s, DAGGER)
+    v19 = read_json(docs / "probe_v19.json").get("arms", {})
+    recipe, recipe_rows = shipped_recipe(docs)
+    pooled = {k: p for k, p in parts.items() if not k.startswith((f"{ARM}-s", f"{DAGGER}-s"))}
+    if recipe_rows:
+        pooled[f"{SHIPPED_RECIPE} (fresh)"] = recipe_rows
+    lines = [
+        "# Probe v40: DAgger on top of training on, on fresh scenes",
+        "",
+        "Written by `python -m experiments.probe_v40` from a real run on a 2-core CPU.",
+        "",
+        f"`{ARM}` is probe v38's: study v6's BC run on each seed trained on for 8000 more "
+        f"steps on its own 800 flights. `{DAGGER}` is study v6's DAgger round from it. Both "
+        f"fly the first {probe_v19.episodes(s)} scenes of every suite row: `(seen)` pools the "
+        f"first {probe_v19.seen(s)}, `(fresh)` the others; pooled over the seeds each ran. "
+        f"`{SHIPPED_RECIPE}` is the shipped policy's recipe on seeds 0-2 (probe v35's round "
+        "1), `shipped` the policy shipped before it (probe v11's) and `straight` the "
+        "obstacle-blind line (probe v19's, on the same scenes). Success (Wilson 95% interval). **Bold**: better "
+        "than the obstacle-blind line on the same scenes; *(≤ straight)*: not.",
+        "",
+        *probe_v19.beside(pooled, v19),
+    ]
+    more, dag = fresh_means(parts, ARM), fresh_means(parts, DAGGER)
+    data: dict = {"arms": parts, "fresh_by_seed": {ARM: more, DAGGER: dag, SHIPPED_RECIPE: recipe}}
+    lines += ["Fresh held-out mean of rows, seed by seed:", "",
+              f"| seed | {ARM} | {DAGGER} | {SHIPPED_RECIPE} |", "|---|---|---|---|"]  # fmt: skip
+    cell = lambda m, k: f"{100 * m[k]:.0f}%" if k in m else "–"  # noqa: E731
+    for k in SEEDS:
+        lines.append(f"| {k} | {cell(more, k)} | {cell(dag, k)} | {cell(recipe, k)} |")
+    seeds = sorted(set(more) & set(dag))
+    adds = verdict(parts, {}, DAGGER, ARM, seeds, DAGGER_GAIN) if seeds else None
+    if adds is not None:
+        data["dagger_adds"] = adds
+        lines += ["", rule_line(adds, DAGGER, f"`{ARM}`", seeds, SEEDS, DAGGER_GAIN,
+                                "DAgger on top of training on", yes="adds.",
+                                no="does not add.")]  # fmt: skip
+    if adds is not None and len(seeds) == len(SEEDS):
+        pick = DAGGER if adds["adopt"] else ARM
+        ran = sorted(fresh_means(parts, pick))
+        ships = verdict(parts, {"by_seed": recipe, "pooled": recipe_rows}, pick,
+                        SHIPPED_RECIPE, ran, SHIP_GAIN)  # fmt: skip
+        zero = parts.get(f"{pick}-s0 (fresh)", {}).get("rows", {})
+        bar = bool(zero) and heldout_mean(zero) >= SHIPS and zero.get("moved-start", {}).get(
+            "success_rate", 0.0) >= MOVED  # fmt: skip
+        if ships is not None:
+            ships |= {"pick": pick, "seed0_bar": bar, "ship": ships["adopt"] and bar}
+            data["ships"] = ships
+            rule = rule_line(ships, pick, f"the `{SHIPPED_RECIPE}`", ran, SEEDS, SHIP_GAIN,
+                             f"`{pick}`", yes="beats it,", no="does not beat it,")  # fmt: skip
+            end = "replaces the shipped policy" if ships["ship"] else "is not shipped"
+            lines += ["", f"{rule} and its seed 0 {'flies' if bar else 'misses'} probe v27's "
+                      f"bar ({100 * SHIPS:.0f}% fresh held-out, {100 * MOVED:.0f}% fresh "
+                      f"moved-start): its seed-0 run {end}."]  # fmt: skip
+        straight = v19.get("straight (fresh)")
+        if straight and f"{pick} (fresh)" in parts:
+            lines += ["", f"The issue's targets for `dagger`, on `{pick}`'s fresh scenes "
+                      "pooled over the seeds:", "",
+                      *targets(parts[f"{pick} (fresh)"]["rows"], straight["rows"])]  # fmt: skip
+    with_minutes(out, lines, data)
+    return write_probe_docs(docs, "probe_v40", lines, data)
+
+
+def main() -> None:
+    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v40", SEEDS, scale="v6")
+
+
+if __name__ == "__main__":
+    main()
