@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 probe-v36 probe-v37 probe-v38 probe-v39 probe-v40 results-v5 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 probe-v36 probe-v37 probe-v38 probe-v39 probe-v40 probe-v41 results-v5 lint clean
 
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -221,6 +221,11 @@ probe-v39: $(STAMP)
 # the trained-on BC, and both against the shipped recipe on fresh scenes. docs/probe_v40.md.
 probe-v40: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v40
+
+# Probe v41 (out/probe-v41, about 15 min past probe v40; resumes): probe v40's picked recipe,
+# its three seeds as one `toolkit ensemble`, on fresh scenes. docs/probe_v41.md.
+probe-v41: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v41
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments
