@@ -122,8 +122,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         f"first {probe_v19.seen(s)}, `(fresh)` the others; pooled over the seeds each ran. "
         f"`{SHIPPED_RECIPE}` is the shipped policy's recipe on seeds 0-2 (probe v35's round "
         "1), `shipped` the policy shipped before it (probe v11's) and `straight` the "
-        "obstacle-blind line (probe v19's, on the same scenes). Success (Wilson 95% interval). **Bold**: better "
-        "than the obstacle-blind line on the same scenes; *(≤ straight)*: not.",
+        "obstacle-blind line (probe v19's, on the same scenes). Success (Wilson 95% "
+        "interval). **Bold**: better than the obstacle-blind line on the same scenes; "
+        "*(≤ straight)*: not.",
         "",
         *probe_v19.beside(pooled, v19),
     ]
