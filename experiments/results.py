@@ -39,6 +39,7 @@ LEARNED = ("bc", "dagger", "ours", "fenced", "shipped", "bc-narrow", "scratch", 
 ABLATIONS = {"bc-narrow": "bc", "nogru": "dagger", "depth": "dagger"}
 ROW_ORDER = ["train/columns", "heldout/boxes", "heldout/spheres", "heldout/capsules",
              "heldout/walls", "heldout/mixed", "moved-start"]  # fmt: skip
+IQM_REPS = 2000  # bootstrap resamples behind each pooled IQM's interval (rliable's default)
 
 
 def _arm_evals(out: Path, arm: str) -> dict[int, list[Path]]:
@@ -292,7 +293,7 @@ def pool(seeds: list[list[dict]]) -> dict:
     scores = np.array(
         [[np.mean([e["success"] for e in s if e["row"] == r]) for r in held] for s in seeds]
     )
-    iqm, ci = iqm_with_ci(scores) if scores.size else (float("nan"), (np.nan, np.nan))
+    iqm, ci = iqm_with_ci(scores, IQM_REPS) if scores.size else (float("nan"), (np.nan, np.nan))
     return {"rows": rows, "seeds": len(seeds), "heldout_iqm": iqm, "heldout_iqm_ci": list(ci)}
 
 
