@@ -1,6 +1,6 @@
-"""Seeded scene families: `columns` (the paper's training shape), its widenings `cylinders`
-and `forest`, and the held-out `boxes`, `spheres`, `capsules`, `walls` (slabs with gaps)
-and `mixed`.
+"""Seeded scene families: `columns` (the paper's training shape), its widenings `cylinders`,
+`forest` and `groves` (`toolkit/sim/groves.py`), and the held-out `boxes`, `spheres`,
+`capsules`, `walls` (slabs with gaps) and `mixed`.
 
 Every sampled scene keeps its start and goal clear and has a collision-free corridor of
 radius `FamilyConfig.clearance` (the drone's radius plus a margin) from start to goal. The
@@ -17,17 +17,22 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from toolkit.sim.geometry import clearance, has_corridor, yaw_quat
+from toolkit.sim.groves import groves
 from toolkit.sim.scene import Obstacle, Scene
 from toolkit.utils.errors import ConfigError
 
-FAMILIES = ("columns", "boxes", "spheres", "capsules", "walls", "mixed", "cylinders", "forest")
+FAMILIES = (
+    "columns", "boxes", "spheres", "capsules", "walls", "mixed", "cylinders", "forest", "groves"
+)  # fmt: skip
 # `cylinders` widens `columns` (still only cylinders) for generalisation: radii, lengths,
 # tilt up to lying flat, and cylinders floating clear of the ground. `forest` widens it
-# again: each scene draws its own density and size scale, from sparse to thick.
-TRAIN_FAMILIES = ("columns", "cylinders", "forest")
+# again: each scene draws its own density and size scale, from sparse to thick. `groves`
+# groups upright columns into rows and clumps that ask for long detours.
+TRAIN_FAMILIES = ("columns", "cylinders", "forest", "groves")
 HELDOUT_FAMILIES = ("boxes", "spheres", "capsules", "walls", "mixed")
 
-# Obstacles per 100 m^2 of the obstacle zone at density 1 (walls: walls per 10 m of length).
+# Obstacles per 100 m^2 of the obstacle zone at density 1 (walls, groves: walls or groups
+# per 10 m of length).
 _BASE_DENSITY = {
     "columns": 7.0,
     "boxes": 5.0,
@@ -37,6 +42,7 @@ _BASE_DENSITY = {
     "mixed": 6.0,
     "cylinders": 7.0,
     "forest": 7.0,
+    "groves": 2.0,
 }
 
 # Families whose scenes draw their own (density, size_scale) multipliers, log-uniform in
@@ -78,8 +84,8 @@ class FamilyConfig:
 
 def _count(rng: np.random.Generator, family: str, cfg: FamilyConfig) -> int:
     x0, x1, y0, y1 = cfg.zone
-    if family == "walls":
-        mean = _BASE_DENSITY["walls"] * cfg.density * (x1 - x0) / 10.0
+    if family in ("walls", "groves"):
+        mean = _BASE_DENSITY[family] * cfg.density * (x1 - x0) / 10.0
     else:
         mean = _BASE_DENSITY[family] * cfg.density * (x1 - x0) * (y1 - y0) / 100.0
     return int(rng.poisson(mean)) if mean > 0 else 0
@@ -253,6 +259,8 @@ def sample_scene(family: str, seed: int, config: FamilyConfig | None = None) -> 
         n = _count(rng, family, cfg)
         if family == "walls":
             candidates = _walls(rng, cfg, n)
+        elif family == "groves":
+            candidates = groves(rng, cfg, n)
         else:
             makers = _MAKERS[family]
             candidates = [
