@@ -10,6 +10,7 @@ EXPECTED_TYPES = {
     "columns": {"cylinder"},
     "cylinders": {"cylinder"},
     "forest": {"cylinder"},
+    "groves": {"cylinder"},
     "boxes": {"box"},
     "spheres": {"sphere"},
     "capsules": {"capsule"},

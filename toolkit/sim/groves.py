@@ -5,8 +5,8 @@ more than a column's width, so a policy trained on it never has to look far off 
 a way through. Real clutter is correlated: tree lines, fences of posts, thickets. A groves
 scene holds a few groups among scattered columns:
 - rows: posts too close for the drone to pass between, in a line at any angle within 0.7 rad
-  of across the course, 40-130% of the arena's width long, with one or two gaps or none
-  (then the way is round an end);
+  of across the course, 40-130% of the arena's width long, with one or two gaps of 1.4-2.6 m
+  open space, or none (then the way is round an end);
 - clumps: 4-9 posts around a centre, a thicket to fly round.
 Every obstacle is still an upright grounded cylinder, the paper's training shape.
 """
@@ -34,14 +34,14 @@ def _row(rng: np.random.Generator, cfg, s: float) -> list[Obstacle]:
     angle = float(rng.uniform(-0.7, 0.7))  # from the y axis: mostly across the course
     length = float(rng.uniform(0.4, 1.3) * cfg.width)
     radius = float(rng.uniform(0.15, 0.4) * s)
-    pitch = 2 * radius + float(rng.uniform(0.05, 0.4))  # open space < the drone's 0.5 m
+    pitch = 2 * radius + float(rng.uniform(0.05, 0.35))  # open space < the drone's 0.5 m
     gaps = [float(rng.uniform(1.4, 2.6)) for _ in range(int(rng.integers(0, 3)))]
     centres = [float(rng.uniform(-length / 2, length / 2)) for _ in gaps]
     posts = []
     for u in np.arange(-length / 2, length / 2 + 1e-9, pitch):
-        if any(abs(u - c) < w / 2 for c, w in zip(centres, gaps, strict=True)):
-            continue
         r = radius * float(rng.uniform(0.85, 1.15))
+        if any(abs(u - c) < w / 2 + r for c, w in zip(centres, gaps, strict=True)):
+            continue  # a gap is `w` of open space
         posts.append(_post(cfg, xc - u * math.sin(angle), yc + u * math.cos(angle), r))
     return posts
 
