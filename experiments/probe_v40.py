@@ -95,13 +95,20 @@ def shipped_recipe(docs: Path) -> tuple[dict[int, float], dict]:
     return by_seed, v35.get("pooled_fresh", {}).get("round 1, 3 seeds (fresh)", {})
 
 
-def verdict(parts: dict, base: dict, arm: str, other: str, seeds: list[int], gain: float):
-    """`seed_verdict` on the fresh scenes: `arm` against `other` (whose fresh means and
-    pooled rows, when it is not one of `parts`' arms, are `base`)."""
-    mean = {arm: fresh_means(parts, arm), other: base.get("by_seed") or fresh_means(parts, other)}
-    pooled = {f"{a} ({len(seeds)} seeds)": base.get("pooled") if a == other and base
-              else parts[f"{a} (fresh)"] for a in (arm, other)}  # fmt: skip
+def verdict(parts: dict, arm: str, other: str, against: tuple[dict, dict], seeds: list[int],
+            gain: float):  # fmt: skip
+    """`seed_verdict` on the fresh scenes: `arm` (one of `parts`' arms) against `other`,
+    given as `against`: its fresh held-out means by seed and its fresh rows pooled."""
+    by_seed, rows = against
+    mean = {arm: fresh_means(parts, arm), other: by_seed}
+    n = len(seeds)
+    pooled = {f"{arm} ({n} seeds)": parts[f"{arm} (fresh)"], f"{other} ({n} seeds)": rows}
     return seed_verdict(mean, pooled, arm, other, seeds, SEEDS, gain)
+
+
+def arm_of(parts: dict, arm: str) -> tuple[dict, dict]:
+    """One of `parts`' arms as `verdict`'s `against`."""
+    return fresh_means(parts, arm), parts[f"{arm} (fresh)"]
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
@@ -136,7 +143,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     for k in SEEDS:
         lines.append(f"| {k} | {cell(more, k)} | {cell(dag, k)} | {cell(recipe, k)} |")
     seeds = sorted(set(more) & set(dag))
-    adds = verdict(parts, {}, DAGGER, ARM, seeds, DAGGER_GAIN) if seeds else None
+    adds = verdict(parts, DAGGER, ARM, arm_of(parts, ARM), seeds, DAGGER_GAIN) if seeds else None
     if adds is not None:
         data["dagger_adds"] = adds
         lines += ["", rule_line(adds, DAGGER, f"`{ARM}`", seeds, SEEDS, DAGGER_GAIN,
@@ -145,8 +152,7 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     if adds is not None and len(seeds) == len(SEEDS):
         pick = DAGGER if adds["adopt"] else ARM
         ran = sorted(fresh_means(parts, pick))
-        ships = verdict(parts, {"by_seed": recipe, "pooled": recipe_rows}, pick,
-                        SHIPPED_RECIPE, ran, SHIP_GAIN)  # fmt: skip
+        ships = verdict(parts, pick, SHIPPED_RECIPE, (recipe, recipe_rows), ran, SHIP_GAIN)
         zero = parts.get(f"{pick}-s0 (fresh)", {}).get("rows", {})
         bar = bool(zero) and heldout_mean(zero) >= SHIPS and zero.get("moved-start", {}).get(
             "success_rate", 0.0) >= MOVED  # fmt: skip

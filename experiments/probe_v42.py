@@ -87,9 +87,9 @@ def without_walls(rows: dict) -> float:
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     parts = probe_v28.split(out, s, ARM)
     v40, v19 = read_json(docs / "probe_v40.json"), read_json(docs / "probe_v19.json")
-    base = {f"{BASE} ({p})": v40["arms"][f"{BASE} ({p})"] for p in ("seen", "fresh")}
+    base_rows = {f"{BASE} ({p})": v40["arms"][f"{BASE} ({p})"] for p in ("seen", "fresh")}
     recipe, recipe_rows = probe_v40.shipped_recipe(docs)
-    pooled = base | {k: p for k, p in parts.items() if not k.startswith(f"{ARM}-s")}
+    pooled = base_rows | {k: p for k, p in parts.items() if not k.startswith(f"{ARM}-s")}
     if recipe_rows:
         pooled[f"{probe_v40.SHIPPED_RECIPE} (fresh)"] = recipe_rows
     expert = _expert(out)
@@ -127,10 +127,10 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         lines.append(f"| {k} | {cell(mine, k)}{note} | {cell(theirs, k)}{note_base} | "
                      f"{cell(recipe, k)} |")  # fmt: skip
     seeds = sorted(mine)
-    ref = {"by_seed": theirs, "pooled": v40["arms"][f"{BASE} (fresh)"]}
-    adds = probe_v40.verdict(parts, ref, ARM, BASE, seeds, GAIN) if seeds else None
+    against = (theirs, v40["arms"][f"{BASE} (fresh)"])
+    adds = probe_v40.verdict(parts, ARM, BASE, against, seeds, GAIN) if seeds else None
     if adds is not None:
-        drop = without_walls(ref["pooled"]["rows"]) - without_walls(
+        drop = without_walls(against[1]["rows"]) - without_walls(
             parts[f"{ARM} (fresh)"]["rows"])  # fmt: skip
         adds |= {"drop_without_walls": drop, "adopt": adds["adopt"] and drop <= ELSEWHERE + 1e-9}
         data["groves_adds"] = adds
@@ -141,8 +141,8 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
                   f"mean is {100 * drop:.1f} points below `{BASE}`'s (at most "
                   f"{100 * ELSEWHERE:.0f} allowed)."]  # fmt: skip
     if adds is not None and adds["adopt"]:
-        ships = probe_v40.verdict(parts, {"by_seed": recipe, "pooled": recipe_rows}, ARM,
-                                  probe_v40.SHIPPED_RECIPE, seeds, probe_v40.SHIP_GAIN)  # fmt: skip
+        ships = probe_v40.verdict(parts, ARM, probe_v40.SHIPPED_RECIPE, (recipe, recipe_rows),
+                                  seeds, probe_v40.SHIP_GAIN)  # fmt: skip
         zero = parts.get(f"{ARM}-s0 (fresh)", {}).get("rows", {})
         bar = bool(zero) and heldout_mean(zero) >= probe_v40.SHIPS and zero.get(
             "moved-start", {}).get("success_rate", 0.0) >= probe_v40.MOVED  # fmt: skip
