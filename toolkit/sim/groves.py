@@ -14,21 +14,25 @@ Every obstacle is still an upright grounded cylinder, the paper's training shape
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from toolkit.sim.scene import Obstacle
 
+if TYPE_CHECKING:  # families imports this module
+    from toolkit.sim.families import FamilyConfig
+
 SCATTER = 3.0  # scattered columns per 100 m^2 of the obstacle zone, beside the groups
 _ROW_SHARE = 0.6  # a group is a row with this probability, else a clump
 
 
-def _post(cfg, x: float, y: float, r: float) -> Obstacle:
+def _post(cfg: FamilyConfig, x: float, y: float, r: float) -> Obstacle:
     half = cfg.height / 2 + 0.5  # grounded and past the ceiling, like `columns`
     return Obstacle("cylinder", (x, y, half), (r, half))
 
 
-def _row(rng: np.random.Generator, cfg, s: float) -> list[Obstacle]:
+def _row(rng: np.random.Generator, cfg: FamilyConfig, s: float) -> list[Obstacle]:
     x0, x1, _, _ = cfg.zone
     xc, yc = float(rng.uniform(x0, x1)), float(rng.uniform(-cfg.width / 4, cfg.width / 4))
     angle = float(rng.uniform(-0.7, 0.7))  # from the y axis: mostly across the course
@@ -46,7 +50,7 @@ def _row(rng: np.random.Generator, cfg, s: float) -> list[Obstacle]:
     return posts
 
 
-def _clump(rng: np.random.Generator, cfg, s: float) -> list[Obstacle]:
+def _clump(rng: np.random.Generator, cfg: FamilyConfig, s: float) -> list[Obstacle]:
     x0, x1, y0, y1 = cfg.zone
     xc, yc = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
     spread = float(rng.uniform(0.6, 1.5) * s)
@@ -56,7 +60,7 @@ def _clump(rng: np.random.Generator, cfg, s: float) -> list[Obstacle]:
     ]
 
 
-def groves(rng: np.random.Generator, cfg, n: int) -> list[Obstacle]:
+def groves(rng: np.random.Generator, cfg: FamilyConfig, n: int) -> list[Obstacle]:
     """`n` groups (at least one), then scattered columns; sizes scale with `size_scale`."""
     s = cfg.size_scale
     obstacles: list[Obstacle] = []
