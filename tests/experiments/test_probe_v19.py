@@ -24,7 +24,9 @@ def test_both_arms_fly_the_first_60_scenes_of_every_suite(tmp_path, monkeypatch)
 
 def _eval(out, arm, wins_seen, wins_fresh, seed=0, steps=None):
     """60 episodes per row on `seed`: the first `wins_seen` of the seen 20 and the first
-    `wins_fresh` of the fresh 40 succeed (each `steps` long, where given)."""
+    `wins_fresh` of the fresh 40 succeed (each `steps` long, where given). `wins_fresh` may
+    be a {row: wins} dict instead."""
+    fresh = wins_fresh if isinstance(wins_fresh, dict) else dict.fromkeys(ROW_ORDER, wins_fresh)
     for suite, rows in (("train", ROW_ORDER[:1]), ("heldout", ROW_ORDER[1:6]),
                         ("moved-start", ROW_ORDER[6:])):  # fmt: skip
         where = out / "eval" / f"{arm}-{seed}" / suite
@@ -34,7 +36,7 @@ def _eval(out, arm, wins_seen, wins_fresh, seed=0, steps=None):
             | ({} if steps is None else {"steps": steps + (k >= 20)})
             for row in rows
             for k in range(60)
-            for ok in [k < wins_seen if k < 20 else k - 20 < wins_fresh]
+            for ok in [k < wins_seen if k < 20 else k - 20 < fresh[row]]
         ]
         (where / "results.json").write_text(json.dumps({"episodes": eps}))
 

@@ -42,18 +42,6 @@ def test_groves_flights_join_the_studys_demos_before_each_seed_trains_on(
                      ("bc-groves", 2, str(out / "bc-groves-s2"), 60)]  # fmt: skip
 
 
-def _eval_rows(out, arm, fresh: dict[str, int], seed: int) -> None:
-    """Like `_eval`, but with the fresh wins set row by row (16 of the seen 20 everywhere)."""
-    for suite, rows in (("train", ROW_ORDER[:1]), ("heldout", ROW_ORDER[1:6]),
-                        ("moved-start", ROW_ORDER[6:])):  # fmt: skip
-        where = out / "eval" / f"{arm}-{seed}" / suite
-        where.mkdir(parents=True)
-        eps = [{"row": row, "index": k, "collision": not ok, "success": ok}
-               for row in rows for k in range(60)
-               for ok in [k < 16 if k < 20 else k - 20 < fresh[row]]]  # fmt: skip
-        (where / "results.json").write_text(json.dumps({"episodes": eps}))
-
-
 @pytest.mark.parametrize(
     ("walls", "others", "adopt"),
     [(32, 32, True),  # +2 of 40 on every row: +5 points, nothing lost elsewhere
@@ -65,8 +53,8 @@ def test_the_rule_needs_the_gain_and_nothing_lost_without_walls(tmp_path, walls,
     for seed in range(3):
         _eval(v40, "bc-more", 16, 30, seed=seed)
         _eval(tmp_path / "v35", "recipe", 16, 30, seed=seed)
-        _eval_rows(out, "bc-groves", {r: walls if r == "heldout/walls" else others
-                                      for r in ROW_ORDER}, seed)  # fmt: skip
+        rows = {r: walls if r == "heldout/walls" else others for r in ROW_ORDER}
+        _eval(out, "bc-groves", 16, rows, seed=seed)
     parts = probe_v28.split(v40, SCALE, "bc-more")
     by_seed = {"bc-more": {str(k): 0.75 for k in range(3)}}
     (docs / "probe_v40.json").write_text(json.dumps({"arms": parts, "fresh_by_seed": by_seed}))
