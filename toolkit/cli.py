@@ -60,6 +60,7 @@ COLLECT_FLAGS = (
     "block_size",
     "action_noise",
     "image",
+    "hfov_deg",
     "velocity_gain",
     "expert_margin",
     "expert_slow",
@@ -202,6 +203,8 @@ def build_parser() -> argparse.ArgumentParser:
         choices={"family": FAMILIES, "planner": PLANNERS, "camera": CAMERAS, "image": IMAGES},
         helps={
             "keep_failures": "keep crashed flights, flagged",
+            "hfov_deg": "the camera's horizontal field of view, degrees (the policy trained "
+            "on these frames sees through the same camera)",
             "block_size": "attempts per crash-safe shard",
             "action_noise": "std of Gaussian noise added to the executed command (DART); "
             "labels stay clean",

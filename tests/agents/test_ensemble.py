@@ -79,7 +79,7 @@ def test_bad_members_are_refused_in_one_line(tmp_path, cli_error):
     online = _run(tmp_path / "o", seed=2, kind="finetune")
     with pytest.raises(ConfigError, match="at least 2 runs"):
         make_ensemble([a], tmp_path / "one")
-    with pytest.raises(ConfigError, match="different frames"):
+    with pytest.raises(ConfigError, match="different cameras"):
         make_ensemble([a, depth], tmp_path / "mixed")
     assert "no such run directory" in cli_error(
         ["ensemble", str(a), str(tmp_path / "missing"), "--out", str(tmp_path / "e")]

@@ -31,7 +31,6 @@ from toolkit.agents.losses import (
 from toolkit.agents.networks import Actor, training_layout
 from toolkit.agents.numerics import flush_denormals, resolve_precision
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
-from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.utils.errors import ConfigError, require_choice, require_int
 from toolkit.utils.plotting import line_plot
 
@@ -138,10 +137,10 @@ def pretrain(
     (DAgger's retraining; `net` is then ignored). `depth_aux` adds a depth head's loss."""
     from tqdm import tqdm
 
-    from toolkit.datasets.tools import image_of
+    from toolkit.datasets.tools import hfov_of, image_of
 
     out = Path(out)
-    image = image_of(dataset)
+    image, hfov = image_of(dataset), hfov_of(dataset)
     if init is not None:
         from toolkit.agents.policy import load_actor
 
@@ -160,8 +159,8 @@ def pretrain(
     }
     if init is not None:
         config["init"] = str(Path(init).resolve())
-    if image != DEFAULT_IMAGE:  # absent for gray, so runs from before depth still resume
-        config["image"] = image
+    # A run takes its demos' camera; an init from another field of view is a fine-tune onto it.
+    config |= ck.view_entries(image, hfov)
     if depth_aux is not None:
         if image != "gray" or not (cfg.window > 0 and net.use_gru):
             raise ConfigError("--depth-aux needs gray frames, the GRU and --window > 0")

@@ -21,7 +21,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from toolkit.datasets.normalize import MinMaxNormalizer
-from toolkit.sim.drone import DEFAULT_IMAGE
+from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_IMAGE
 from toolkit.utils.jsonio import read_json
 
 CONFIG = "config.json"
@@ -230,6 +230,22 @@ def read_config(run: Path) -> dict:
 def run_image(config: dict) -> str:
     """The kind of frames a run's policy sees: "gray", or "depth" when its config says so."""
     return config.get("image", DEFAULT_IMAGE)
+
+
+def run_hfov(config: dict) -> float:
+    """The horizontal field of view (degrees) of the camera a run's policy sees through."""
+    return float(config.get("camera_hfov_deg", DEFAULT_HFOV))
+
+
+def view_entries(image: str, hfov_deg: float) -> dict:
+    """A run config's record of the camera its policy sees through: each entry absent at
+    its default, so runs from before it existed still resume."""
+    entries: dict = {}
+    if image != DEFAULT_IMAGE:
+        entries["image"] = image
+    if hfov_deg != DEFAULT_HFOV:
+        entries["camera_hfov_deg"] = float(hfov_deg)
+    return entries
 
 
 # What each stage may start from: run kinds whose actor it takes over.

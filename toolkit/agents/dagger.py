@@ -27,7 +27,6 @@ from toolkit.agents import checkpoint as ck
 from toolkit.agents.bc import BCConfig, bc_dict, pretrain
 from toolkit.collect.expert import ExpertConfig, with_margin
 from toolkit.collect.planner import PlannerConfig
-from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.sim.families import TRAIN_FAMILIES
 from toolkit.utils.backends import DEFAULT_BACKEND
 from toolkit.utils.errors import ConfigError, require_int, require_nonneg
@@ -97,10 +96,15 @@ def dagger(
     ck.require_kind(init, ck.read_config(init), ck.ACTOR_RUNS, "dagger")
     tools.validate(dataset)  # before an iteration's flights, not after
     _, _, init_config = load_actor(init)  # a missing or broken run fails here, in one line
-    image = tools.image_of(dataset)
+    image, hfov = tools.image_of(dataset), tools.hfov_of(dataset)
     if ck.run_image(init_config) != image:
         raise ConfigError(
             f"{dataset} holds {image} frames, {init} sees {ck.run_image(init_config)}"
+        )
+    if ck.run_hfov(init_config) != hfov:  # the learner flies with the demos' camera
+        raise ConfigError(
+            f"{dataset} holds frames {hfov:g} degrees across, {init} sees "
+            f"{ck.run_hfov(init_config):g}"
         )
     settings = {**asdict(cfg), "bc": bc_dict(cfg.bc)}
     # absent at their defaults, so runs started before they existed resume
@@ -115,8 +119,7 @@ def dagger(
         "dagger": settings,
         "network": init_config["network"],
     }
-    if image != DEFAULT_IMAGE:
-        config["image"] = image
+    config |= ck.view_entries(image, hfov)
     ck.check_same_config(out, config)
     done = {r["iteration"] for r in ck.read_metrics(out)}
     policy, aggregate = init, [Path(dataset)]
@@ -137,6 +140,7 @@ def dagger(
                 learner=str(learner.resolve()),
                 fallback_radius=radius,
                 image=image,
+                hfov_deg=hfov,
                 velocity_gain=cfg.velocity_gain,
                 expert_margin=cfg.expert_margin,
                 expert_slow=cfg.expert_slow,

@@ -61,16 +61,16 @@ def write_members(runs: list[str | Path], out: str | Path, config: dict, what: s
     """Copy actor runs under out/members/K and write `config` with their paths, their
     sources and the kind of frames they all see (`what` names the command in errors)."""
     out, runs = Path(out), [Path(r) for r in runs]
-    images = set()
+    views = set()
     for run in runs:
         _, _, run_config = load_actor(run)  # a missing or broken run fails here, in one line
         ck.require_kind(run, run_config, ck.ACTOR_RUNS, what)
-        images.add(ck.run_image(run_config))
-    if len(images) > 1:
-        raise ConfigError(f"{what} members see different frames: {sorted(images)}")
+        views.add((ck.run_image(run_config), ck.run_hfov(run_config)))
+    if len(views) > 1:
+        seen = ", ".join(f"{image} {hfov:g} degrees across" for image, hfov in sorted(views))
+        raise ConfigError(f"{what} members see through different cameras: {seen}")
     config = {**config, "members": [], "sources": [str(r.resolve()) for r in runs]}
-    if images != {ck.run_image({})}:
-        config["image"] = images.pop()
+    config |= ck.view_entries(*views.pop())
     for k, run in enumerate(runs):
         member = Path("members") / str(k)
         (out / member).mkdir(parents=True, exist_ok=True)

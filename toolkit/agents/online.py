@@ -33,9 +33,10 @@ from toolkit.agents.warmstart import build_critic, save_run
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer
 from toolkit.datasets.normalize import arena_normalizer
 from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, DEFAULT_IMAGE, IMAGES
+from toolkit.sim.drone import DEFAULT_HFOV, HFOV_RANGE, DroneConfig
 from toolkit.sim.families import FAMILIES, seeded_scene
 from toolkit.sim.rollout import run_episode
-from toolkit.utils.errors import ConfigError, require_choice, require_int
+from toolkit.utils.errors import ConfigError, require_choice, require_int, require_range
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,7 @@ class OnlineConfig:
     max_episode_steps: int = 300
     camera: str = DEFAULT_CAMERA  # as the demos were rendered: training and its evaluations
     image: str = DEFAULT_IMAGE  # the frames the policy sees (finetune takes its init's)
+    hfov_deg: float = DEFAULT_HFOV  # ... through a camera this wide (finetune: its init's)
     checkpoint_every: int = 1000  # env steps, taken at the next episode end
     end_to_end: bool = False  # train the frame encoders too (frames, not features, in replay)
     seed: int = 0
@@ -76,12 +78,22 @@ class OnlineConfig:
         require_choice(self, "noise", NOISES)
         require_choice(self, "camera", CAMERAS)
         require_choice(self, "image", IMAGES)
+        require_range(self, "hfov_deg", *HFOV_RANGE)
         if not (math.isfinite(self.noise_sigma) and self.noise_sigma >= 0):
             raise ConfigError(f"OnlineConfig.noise_sigma must be >= 0, got {self.noise_sigma!r}")
         if self.actor_warmup < 0 or self.learning_starts < 0:
             raise ConfigError(
                 "OnlineConfig.actor_warmup and OnlineConfig.learning_starts must be >= 0"
             )
+
+
+def settings(cfg: OnlineConfig) -> dict:
+    """`cfg` as a run config records it: the field of view absent at its default, so runs
+    from before it existed still resume."""
+    out = {**asdict(cfg), "ddpg": asdict(cfg.ddpg)}
+    if cfg.hfov_deg == DEFAULT_HFOV:
+        del out["hfov_deg"]
+    return out
 
 
 @flush_denormals()
@@ -129,6 +141,7 @@ def train_online(
             cfg.max_episode_steps,
             cfg.camera,
             cfg.image,
+            cfg.hfov_deg,
         )
         eval_seconds += time.perf_counter() - start
         return row
@@ -140,6 +153,7 @@ def train_online(
         max_episode_steps=cfg.max_episode_steps,
         camera=cfg.camera,
         image=cfg.image,
+        drone=DroneConfig(camera_hfov_deg=cfg.hfov_deg),
     )
     bar = tqdm(
         total=cfg.env_steps, initial=env_steps, desc=out.name, unit="step", disable=not progress
@@ -214,13 +228,13 @@ def finetune(
     actor, normalizer, init_config = load_actor(init)
     net = NetworkConfig.from_dict(init_config["network"])
     ck.require_kind(init, init_config, ("warmstart", *ck.ACTOR_RUNS), "finetune")
-    cfg = replace(cfg, image=ck.run_image(init_config))
+    cfg = replace(cfg, image=ck.run_image(init_config), hfov_deg=ck.run_hfov(init_config))
     kind = init_config["kind"]
     config = {
         "kind": "finetune",
         "init": str(init.resolve()),
         "dataset": str(Path(dataset).resolve()),
-        "online": {**asdict(cfg), "ddpg": asdict(cfg.ddpg)},
+        "online": settings(cfg),
         "network": net.to_dict(),
     }
     ck.check_same_config(out, config)
@@ -263,7 +277,7 @@ def scratch(
     normalizer = normalizer or arena_normalizer()
     config = {
         "kind": "scratch",
-        "online": {**asdict(cfg), "ddpg": asdict(cfg.ddpg)},
+        "online": settings(cfg),
         "network": net.to_dict(),
     }
     ck.check_same_config(out, config)

@@ -9,6 +9,7 @@ from toolkit.agents.networks import Actor
 from toolkit.agents.policy import Policy
 from toolkit.datasets.normalize import MinMaxNormalizer
 from toolkit.sim.camera import DEFAULT_CAMERA, DEFAULT_IMAGE
+from toolkit.sim.drone import DEFAULT_HFOV, DroneConfig
 from toolkit.sim.families import seeded_scene
 from toolkit.sim.rollout import run_episode
 
@@ -26,6 +27,7 @@ def evaluate(
     max_episode_steps: int,
     camera: str = DEFAULT_CAMERA,
     image: str = DEFAULT_IMAGE,
+    hfov_deg: float = DEFAULT_HFOV,
 ) -> dict:
     """Deterministic policy on fixed held-out scenes (the same at every evaluation)."""
     from toolkit.sim.env import UavAvoidEnv
@@ -33,7 +35,11 @@ def evaluate(
     was_training = actor.training
     policy = Policy(actor, normalizer)
     env = UavAvoidEnv(
-        family=family, max_episode_steps=max_episode_steps, camera=camera, image=image
+        family=family,
+        max_episode_steps=max_episode_steps,
+        camera=camera,
+        image=image,
+        drone=DroneConfig(camera_hfov_deg=hfov_deg),
     )
     episodes_ = [
         run_episode(env, policy, seeded_scene(family, episode_seed(seed + 10_007, k)))

@@ -20,7 +20,6 @@ from toolkit.agents.networks import Critic
 from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.policy import load_actor
 from toolkit.datasets.memory import FrameStore
-from toolkit.sim.drone import DEFAULT_IMAGE
 from toolkit.utils.errors import ConfigError, require_int
 from toolkit.utils.plotting import line_plot
 
@@ -83,8 +82,8 @@ def warmstart(
         "warmstart": {**asdict(cfg), "ddpg": asdict(cfg.ddpg)},
         "network": net.to_dict(),
     }
-    if ck.run_image(init_config) != DEFAULT_IMAGE:  # the policy's frames travel to fine-tuning
-        config["image"] = ck.run_image(init_config)
+    # the policy's camera travels to fine-tuning
+    config |= ck.view_entries(ck.run_image(init_config), ck.run_hfov(init_config))
     ck.check_same_config(out, config)
     torch.manual_seed(cfg.seed)
     critic = build_critic(actor, net)

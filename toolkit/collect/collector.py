@@ -28,6 +28,7 @@ from toolkit.collect.seeds import digest_scenes
 from toolkit.collect.worker import run_block
 from toolkit.datasets.writer import drop_last_episodes, replace_dataset, write_card
 from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, DEFAULT_IMAGE, IMAGES
+from toolkit.sim.drone import DEFAULT_HFOV, HFOV_RANGE
 from toolkit.sim.families import FAMILIES
 from toolkit.sim.scene import load_scene_dir
 from toolkit.utils.backends import (
@@ -36,7 +37,13 @@ from toolkit.utils.backends import (
     make_executor,
     rollouts_in_process,
 )
-from toolkit.utils.errors import ConfigError, require_choice, require_int, require_nonneg
+from toolkit.utils.errors import (
+    ConfigError,
+    require_choice,
+    require_int,
+    require_nonneg,
+    require_range,
+)
 
 STATE_FILE = "collect.json"
 SHARDS = ".shards"
@@ -50,6 +57,7 @@ class CollectConfig:
     planner: str = "rrtconnect"
     camera: str = DEFAULT_CAMERA
     image: str = DEFAULT_IMAGE  # or "depth": inverse depth frames
+    hfov_deg: float = DEFAULT_HFOV  # the camera's horizontal field of view, degrees
     # The expert's velocity-error term: 0.5 suits BC, 0 (labels from position alone) DAgger;
     # demos and DAgger flights must use the same (docs/probe_v4.md).
     velocity_gain: float = ExpertConfig.velocity_gain
@@ -76,6 +84,7 @@ class CollectConfig:
         require_choice(self, "planner", PLANNERS)
         require_choice(self, "camera", CAMERAS)
         require_choice(self, "image", IMAGES)
+        require_range(self, "hfov_deg", *HFOV_RANGE)
         for name in ("expert_slow", "fallback_radius"):
             require_nonneg(self, name)
         # the expert checks its own gain and margin
@@ -95,7 +104,8 @@ class CollectConfig:
         keys = ("family", "seed", "planner", "camera", "keep_failures", "block_size", "plan_checks")
         key = {k: getattr(self, k) for k in keys}
         # each absent at its default, so older datasets still resume
-        defaults = {"action_noise": 0.0, "image": DEFAULT_IMAGE, "expert_slow": 0.0,
+        defaults = {"action_noise": 0.0, "image": DEFAULT_IMAGE, "hfov_deg": DEFAULT_HFOV,
+                    "expert_slow": 0.0,
                     "velocity_gain": ExpertConfig.velocity_gain,
                     "expert_margin": PlannerConfig.margin}  # fmt: skip
         key |= {k: getattr(self, k) for k, d in defaults.items() if getattr(self, k) != d}
@@ -291,7 +301,8 @@ def _card_rows(cfg: CollectConfig, result: dict) -> dict[str, str]:
         "expert labels": f"velocity-error gain {cfg.velocity_gain}"
         + (f", slower within {cfg.expert_slow} m of obstacles" if cfg.expert_slow else ""),
         "camera": f"`{cfg.camera}`, 72x128 "
-        + ("inverse depth (127.5 / z)" if cfg.image == "depth" else "grayscale"),
+        + ("inverse depth (127.5 / z)" if cfg.image == "depth" else "grayscale")
+        + f", {cfg.hfov_deg:g} degrees across",
         "episodes": f"{result['episodes']} recorded, {result['frames']} frames",
         "attempts": f"{result['attempts']}: {outcomes}",
         "expert success": f"{100 * result['expert_success']:.1f}% of planned flights",

@@ -15,19 +15,21 @@ from toolkit.collect.planner import PlannerConfig
 from toolkit.collect.rollout import fly_expert
 from toolkit.collect.seeds import episode_seeds, scene_for
 from toolkit.datasets.writer import create_dataset
-from toolkit.sim.drone import DEFAULT_IMAGE
+from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_IMAGE, DroneConfig
 from toolkit.sim.scene import Scene
 from toolkit.utils.quiet import quiet_lerobot
 
 _ENV = None
 
 
-def _worker_env(camera: str, image: str = DEFAULT_IMAGE):
+def _worker_env(camera: str, image: str = DEFAULT_IMAGE, hfov_deg: float = DEFAULT_HFOV):
     global _ENV
-    if _ENV is None or (_ENV.camera_kind, _ENV.image) != (camera, image):
+    view = (camera, image, hfov_deg)
+    if _ENV is None or (_ENV.camera_kind, _ENV.image, _ENV.drone.camera_hfov_deg) != view:
         from toolkit.sim.env import UavAvoidEnv
 
-        _ENV = UavAvoidEnv(camera=camera, image=image)
+        drone = DroneConfig(camera_hfov_deg=hfov_deg)
+        _ENV = UavAvoidEnv(camera=camera, image=image, drone=drone)
     return _ENV
 
 
@@ -55,7 +57,7 @@ def warm_worker(camera: str) -> None:
 def run_block(cfg, block: int, shards: Path, scenes: list[Scene] | None) -> dict:
     """Fly attempts [block * K, (block + 1) * K) of `cfg` (a CollectConfig) into
     `shards/block-XXXXX`."""
-    env = _worker_env(cfg.camera, cfg.image)
+    env = _worker_env(cfg.camera, cfg.image, cfg.hfov_deg)
     final = shards / f"block-{block:05d}"
     tmp = shards / f"block-{block:05d}.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
@@ -70,7 +72,7 @@ def run_block(cfg, block: int, shards: Path, scenes: list[Scene] | None) -> dict
     for index in range(block * cfg.block_size, (block + 1) * cfg.block_size):
         scene = scene_for(cfg, index, scenes)
         if ds is None:
-            ds = create_dataset(tmp / "data", image=cfg.image)
+            ds = create_dataset(tmp / "data", image=cfg.image, hfov_deg=cfg.hfov_deg)
         _, _, noise_seed = episode_seeds(cfg.seed, index)
         result = fly_expert(
             env,

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.datasets.memory import DatasetError, FrameStore
-from toolkit.datasets.schema import FPS, IMAGE_KEY, TASK, features, image_kind
+from toolkit.datasets.schema import FPS, IMAGE_KEY, TASK, features, image_hfov, image_kind
 from toolkit.datasets.writer import aggregate, open_lerobot
 from toolkit.sim.scene import Scene, SceneError
 from toolkit.utils.jsonio import read_json
@@ -25,6 +25,11 @@ def _info_json(root: Path) -> dict:
 def image_of(root: str | Path) -> str:
     """The kind of frames a dataset holds: "gray" or "depth"."""
     return image_kind(_info_json(Path(root)))
+
+
+def hfov_of(root: str | Path) -> float:
+    """The horizontal field of view (degrees) of the camera a dataset's frames come from."""
+    return image_hfov(_info_json(Path(root)))
 
 
 def family_of(scene_json: str) -> str:
@@ -60,6 +65,7 @@ def info(root: str | Path) -> dict:
     return {
         "root": str(root),
         "image": image_kind(meta),
+        "hfov_deg": image_hfov(meta),
         "episodes": store.num_episodes,
         "frames": len(store),
         "fps": meta.get("fps"),
@@ -136,6 +142,10 @@ def merge(out: str | Path, roots: list[str | Path]) -> dict:
     kinds = sorted({image_of(r) for r in roots})
     if len(kinds) > 1:
         raise DatasetError(f"cannot merge {' and '.join(kinds)} frames into one dataset")
+    views = sorted({hfov_of(r) for r in roots})
+    if len(views) > 1:
+        seen = " and ".join(f"{v:g}" for v in views)
+        raise DatasetError(f"cannot merge frames from cameras {seen} degrees across")
     aggregate(roots, out)
     return validate(out)
 

@@ -9,18 +9,24 @@ from pathlib import Path
 
 from toolkit.datasets.memory import DatasetError
 from toolkit.datasets.schema import FPS, REPO_ID, features
-from toolkit.sim.drone import DEFAULT_IMAGE, MAX_SPEED
+from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_IMAGE, MAX_SPEED
 from toolkit.utils.quiet import quiet_lerobot
 
 
-def create_dataset(root: Path, height: int = 72, width: int = 128, image: str = DEFAULT_IMAGE):
+def create_dataset(
+    root: Path,
+    height: int = 72,
+    width: int = 128,
+    image: str = DEFAULT_IMAGE,
+    hfov_deg: float = DEFAULT_HFOV,
+):
     """An empty dataset of our schema at `root` (frames as PNG images, no video)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     return LeRobotDataset.create(
         REPO_ID,
         fps=FPS,
-        features=features(height, width, image),
+        features=features(height, width, image, hfov_deg),
         root=root,
         use_videos=False,
         image_writer_threads=2,

@@ -19,7 +19,7 @@ from toolkit.eval.labels import LabelRecorder
 from toolkit.eval.metrics import summarize
 from toolkit.eval.suites import scene_dir_rows, suite_rows
 from toolkit.sim.camera import DEFAULT_CAMERA, DEFAULT_IMAGE
-from toolkit.sim.drone import PLAN_MARGIN
+from toolkit.sim.drone import DEFAULT_HFOV, PLAN_MARGIN, DroneConfig
 from toolkit.sim.rollout import StraightPolicy, outcome, run_episode
 from toolkit.sim.scene import Scene
 from toolkit.utils import backends
@@ -90,13 +90,15 @@ class ExpertPolicy:
         return np.zeros(3, np.float32) if self.pilot is None else self.pilot.act(obs)
 
 
-def policy_image(name: str) -> str:
-    """The frames a policy sees: its run's kind; the built-in baselines do not look."""
+def policy_view(name: str) -> tuple[str, float]:
+    """The frames a policy sees and its camera's field of view, as its run records them; the
+    built-in baselines do not look."""
     if name in BASELINES:
-        return DEFAULT_IMAGE
-    from toolkit.agents.checkpoint import read_config, run_image
+        return DEFAULT_IMAGE, DEFAULT_HFOV
+    from toolkit.agents.checkpoint import read_config, run_hfov, run_image
 
-    return run_image(read_config(Path(name)))
+    config = read_config(Path(name))
+    return run_image(config), run_hfov(config)
 
 
 def make_policy(
@@ -142,9 +144,11 @@ def _worker(cfg: EvalConfig):
         if "env" in _WORKER:
             _WORKER["env"].close()
         _WORKER["key"] = key
+        image, hfov = policy_view(cfg.policy)
         _WORKER["env"] = UavAvoidEnv(
             camera=cfg.camera,
-            image=policy_image(cfg.policy),
+            image=image,
+            drone=DroneConfig(camera_hfov_deg=hfov),
             max_episode_steps=cfg.max_episode_steps,
             render_mode="rgb_array",
         )

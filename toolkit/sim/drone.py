@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toolkit.utils.errors import ConfigError
+from toolkit.utils.errors import ConfigError, require_range
 
 GRAVITY = 9.81
 MAX_SPEED = 3.0  # m/s: an action of norm 1 commands this speed (env, expert, normaliser)
@@ -22,6 +22,8 @@ MAX_SPEED = 3.0  # m/s: an action of norm 1 commands this speed (env, expert, no
 PLAN_MARGIN = 0.2
 IMAGES = ("gray", "depth")  # what the camera renders: intensity, or inverse depth
 DEFAULT_IMAGE = "gray"  # the paper's
+DEFAULT_HFOV = 90.0  # degrees across the front camera's image
+HFOV_RANGE = (10.0, 170.0)  # [low, high): a pinhole camera's sensible fields of view
 FRAME_STACK = 4  # camera frames per observation, oldest first (env, networks, datasets)
 # `toolkit fence`'s defaults, from the drone's velocity lag rather than tuned (probe v33).
 FENCE_MARGIN = 0.5  # m short of each face of the scene's bounds that it stops
@@ -37,7 +39,7 @@ class DroneConfig:
     max_rotor_thrust: float = 7.5  # N per rotor
     drag_coef: float = 0.016  # m, rotor drag torque per newton of thrust
     motor_tau: float = 0.02  # s, rotor thrust lag
-    camera_hfov_deg: float = 90.0
+    camera_hfov_deg: float = DEFAULT_HFOV
     image_height: int = 72
     image_width: int = 128
 
@@ -53,10 +55,7 @@ class DroneConfig:
                 f"DroneConfig.max_rotor_thrust={self.max_rotor_thrust} cannot lift "
                 f"mass={self.mass} kg"
             )
-        if not 10.0 <= self.camera_hfov_deg < 170.0:
-            raise ConfigError(
-                f"DroneConfig.camera_hfov_deg must be in [10, 170), got {self.camera_hfov_deg}"
-            )
+        require_range(self, "camera_hfov_deg", *HFOV_RANGE)
 
     @property
     def radius(self) -> float:

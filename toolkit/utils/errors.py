@@ -25,6 +25,15 @@ def require_nonneg(config, name: str) -> None:
         raise ConfigError(f"{type(config).__name__}.{name} must be >= 0, got {value!r}")
 
 
+def require_range(config, name: str, low: float, high: float) -> None:
+    """Raise ConfigError unless `config.name` is a number (not a bool) in [low, high)."""
+    value = getattr(config, name)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not low <= value < high:
+        raise ConfigError(
+            f"{type(config).__name__}.{name} must be in [{low:g}, {high:g}), got {value!r}"
+        )
+
+
 def require_choice(config, name: str, choices) -> None:
     """Raise ConfigError unless `config.name` is one of `choices`."""
     value = getattr(config, name)
