@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 probe-v36 probe-v37 probe-v38 probe-v39 probe-v40 probe-v41 probe-v42 walls-view results-v5 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 probe-v36 probe-v37 probe-v38 probe-v39 probe-v40 probe-v41 probe-v42 walls-view probe-v43 results-v5 lint clean
 
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -236,6 +236,11 @@ probe-v42: $(STAMP)
 # evaluations). docs/walls_view.md.
 walls-view: $(STAMP)
 	$(VENV)/bin/python -m experiments.walls_view
+
+# Probe v43 (out/probe-v43, about 25 min of demos, then about 25 min per seed; resumes): the
+# trained-on BC fine-tuned onto a camera 120 degrees across, on fresh scenes. docs/probe_v43.md.
+probe-v43: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v43
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

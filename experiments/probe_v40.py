@@ -70,7 +70,7 @@ SHIPS, MOVED = 0.82, 0.90  # probe v27's bar for a new shipped policy, on its se
 def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
     w = ["--workers", str(workers)]
     demos = collect_demos(STUDY_OUT, "demos", demo_parts(s), s, w)
-    wide = replace(s, eval_episodes=probe_v19.episodes(s))
+    wide = flights(s)
     more = {}
     for seed in seeds:  # every `bc-more` flies first: it is the cheap half
         bc = pretrain(STUDY_OUT, STUDY_OUT / f"bc-s{seed}", demos, s, seed)
@@ -79,6 +79,11 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS)
     for seed in seeds:
         run = dagger_rounds(out, more[seed], demos, s, seed, w, name=DAGGER)
         evaluate(out, DAGGER, seed, str(run), SUITES, wide, workers)
+
+
+def flights(s: Scale) -> Scale:
+    """`s` evaluating probe v19's scenes per row: the seen ones, then fresh ones."""
+    return replace(s, eval_episodes=probe_v19.episodes(s))
 
 
 def fresh_means(parts: dict, arm: str) -> dict[int, float]:
@@ -109,6 +114,33 @@ def verdict(parts: dict, arm: str, other: str, against: tuple[dict, dict], seeds
 def arm_of(parts: dict, arm: str) -> tuple[dict, dict]:
     """One of `parts`' arms as `verdict`'s `against`."""
     return fresh_means(parts, arm), parts[f"{arm} (fresh)"]
+
+
+def ship_check(parts: dict, pick: str, docs: Path, ran: list[int], v19: dict):
+    """Whether `pick` (one of `parts`' arms, flown on seeds `ran`) replaces the shipped
+    policy: it beats the shipped recipe by the rule and its seed 0 flies probe v27's bar.
+    Returns the verdict (None before any seed) and the lines that say so, with the issue's
+    targets on `pick`'s fresh scenes against probe v19's straight line (`v19`: its arms)."""
+    recipe = shipped_recipe(docs)
+    ships = verdict(parts, pick, SHIPPED_RECIPE, recipe, ran, SHIP_GAIN) if ran else None
+    zero = parts.get(f"{pick}-s0 (fresh)", {}).get("rows", {})
+    bar = bool(zero) and heldout_mean(zero) >= SHIPS and zero.get("moved-start", {}).get(
+        "success_rate", 0.0) >= MOVED  # fmt: skip
+    lines = []
+    if ships is not None:
+        ships |= {"pick": pick, "seed0_bar": bar, "ship": ships["adopt"] and bar}
+        rule = rule_line(ships, pick, f"the `{SHIPPED_RECIPE}`", ran, SEEDS, SHIP_GAIN,
+                         f"`{pick}`", yes="beats it,", no="does not beat it,")  # fmt: skip
+        end = "replaces the shipped policy" if ships["ship"] else "is not shipped"
+        lines += ["", f"{rule} and its seed 0 {'flies' if bar else 'misses'} probe v27's "
+                  f"bar ({100 * SHIPS:.0f}% fresh held-out, {100 * MOVED:.0f}% fresh "
+                  f"moved-start): its seed-0 run {end}."]  # fmt: skip
+    straight = v19.get("straight (fresh)")
+    if straight and f"{pick} (fresh)" in parts:
+        lines += ["", f"The issue's targets for `dagger`, on `{pick}`'s fresh scenes "
+                  "pooled over the seeds:", "",
+                  *targets(parts[f"{pick} (fresh)"]["rows"], straight["rows"])]  # fmt: skip
+    return ships, lines
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
@@ -151,25 +183,10 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
                                 no="does not add.")]  # fmt: skip
     if adds is not None and len(seeds) == len(SEEDS):
         pick = DAGGER if adds["adopt"] else ARM
-        ran = sorted(fresh_means(parts, pick))
-        ships = verdict(parts, pick, SHIPPED_RECIPE, (recipe, recipe_rows), ran, SHIP_GAIN)
-        zero = parts.get(f"{pick}-s0 (fresh)", {}).get("rows", {})
-        bar = bool(zero) and heldout_mean(zero) >= SHIPS and zero.get("moved-start", {}).get(
-            "success_rate", 0.0) >= MOVED  # fmt: skip
+        ships, more = ship_check(parts, pick, docs, sorted(fresh_means(parts, pick)), v19)
         if ships is not None:
-            ships |= {"pick": pick, "seed0_bar": bar, "ship": ships["adopt"] and bar}
             data["ships"] = ships
-            rule = rule_line(ships, pick, f"the `{SHIPPED_RECIPE}`", ran, SEEDS, SHIP_GAIN,
-                             f"`{pick}`", yes="beats it,", no="does not beat it,")  # fmt: skip
-            end = "replaces the shipped policy" if ships["ship"] else "is not shipped"
-            lines += ["", f"{rule} and its seed 0 {'flies' if bar else 'misses'} probe v27's "
-                      f"bar ({100 * SHIPS:.0f}% fresh held-out, {100 * MOVED:.0f}% fresh "
-                      f"moved-start): its seed-0 run {end}."]  # fmt: skip
-        straight = v19.get("straight (fresh)")
-        if straight and f"{pick} (fresh)" in parts:
-            lines += ["", f"The issue's targets for `dagger`, on `{pick}`'s fresh scenes "
-                      "pooled over the seeds:", "",
-                      *targets(parts[f"{pick} (fresh)"]["rows"], straight["rows"])]  # fmt: skip
+        lines += more
     with_minutes(out, lines, data)
     return write_probe_docs(docs, "probe_v40", lines, data)
 

@@ -254,10 +254,12 @@ def collect_demos(
     w: list[str],
     image: str = "gray",
     prefix: str | None = None,
+    hfov_deg: float | None = None,
 ) -> Path:
     """DART flights, one `collect` per (family, collect seed) into out/PREFIX-FAMILY,
     merged into out/name. The same collect seed flies the same scenes and flights whatever
-    `image` is. `prefix` defaults to "demos" (with the image kind when it is not gray)."""
+    `image` or the camera's field of view `hfov_deg` (default: the toolkit's) is. `prefix`
+    defaults to "demos" (with the image kind when it is not gray)."""
     merged = out / name
     if not (merged / "meta" / "info.json").exists():
         paths = []
@@ -268,7 +270,7 @@ def collect_demos(
             toolkit(out, "collect", "--family", family, "--episodes", str(s.demos_per_family),
                     "--out", str(part), "--action-noise", str(s.noise), "--seed", str(seed),
                     "--velocity-gain", str(s.velocity_gain), *expert_flags(s), "--image", image,
-                    *w)  # fmt: skip
+                    *([] if hfov_deg is None else ["--hfov-deg", f"{hfov_deg:g}"]), *w)  # fmt: skip
             paths.append(str(part))
         toolkit(out, "dataset", "merge", str(merged), *paths)
     return merged

@@ -72,16 +72,19 @@ def worst_bearing(scene: Scene, before: float) -> float:
     return max((b for b in bearings if b is not None), default=0.0)
 
 
+def failed_by(evals: Path, arm: str, seed: int) -> set[int]:
+    """Indices of the walls scenes that `arm`'s seed `seed` failed (its evaluation under
+    `evals`)."""
+    path = evals / f"{arm}-{seed}" / "heldout" / "results.json"
+    if not path.exists():
+        raise ConfigError(f"{path} is missing: run its probe first")
+    eps = json.loads(path.read_text())["episodes"]
+    return {e["index"] for e in eps if e["row"] == ROW and not e["success"]}
+
+
 def failed_everywhere(evals: Path = V40_EVAL) -> set[int]:
     """Indices of the walls scenes that every `bc-more` seed failed in probe v40."""
-    failed = []
-    for seed in SEEDS:
-        path = evals / f"{ARM}-{seed}" / "heldout" / "results.json"
-        if not path.exists():
-            raise ConfigError(f"{path} is missing: run `make probe-v40` first")
-        eps = json.loads(path.read_text())["episodes"]
-        failed.append({e["index"] for e in eps if e["row"] == ROW and not e["success"]})
-    return set.intersection(*failed)
+    return set.intersection(*(failed_by(evals, ARM, seed) for seed in SEEDS))
 
 
 def measure(scenes: list[Scene], failed: set[int]) -> dict:
