@@ -51,6 +51,7 @@ ARM, BASE = "bc-wide", probe_v40.ARM
 SEEDS = (0, 1, 2)
 HFOV = 120.0  # degrees across: 2 of the 13 hard walls scenes' gaps lie past it 3 m short
 STUDY_OUT = ROOT / "out" / "study-v6"  # the study's BC runs and demos
+V40_EVAL = walls_view.V40_EVAL  # `bc-more`'s evaluations: the walls scenes it always fails
 GAIN = 0.03  # fresh held-out that the wide camera must add, pooled (set before the run)
 
 
@@ -68,8 +69,8 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS)
 def hard_walls(out: Path, seeds: list[int]) -> dict:
     """Of the walls scenes every `bc-more` seed failed (probe v40), how many `bc-wide`
     flies on some seed and on every seed."""
-    hard = walls_view.failed_everywhere()
-    failed = [walls_view.failed_by(out / "eval", ARM, k) for k in seeds]
+    hard = walls_view.failed_everywhere(V40_EVAL)
+    failed = [walls_view.failed_by(out / "eval", ARM, k, "probe-v43") for k in seeds]
     return {"scenes": len(hard), "seeds": len(seeds),
             "flown_by_some": len(hard - set.intersection(*failed)),
             "flown_by_all": len(hard - set.union(*failed))}  # fmt: skip

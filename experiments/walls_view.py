@@ -33,6 +33,7 @@ V40_EVAL = ROOT / "out" / "probe-v40" / "eval"
 ARM, SEEDS, ROW, SCENES = "bc-more", (0, 1, 2), "heldout/walls", 60
 BEFORE = (3.0, 5.0)  # m short of the wall
 CLEAR = 0.45  # m, the corridor radius the scenes guarantee
+FOVS = (DroneConfig().camera_hfov_deg, 120.0)  # degrees across: the env's, and probe v43's
 
 
 def walls_of(scene: Scene) -> list[list[Obstacle]]:
@@ -72,31 +73,31 @@ def worst_bearing(scene: Scene, before: float) -> float:
     return max((b for b in bearings if b is not None), default=0.0)
 
 
-def failed_by(evals: Path, arm: str, seed: int) -> set[int]:
+def failed_by(evals: Path, arm: str, seed: int, probe: str) -> set[int]:
     """Indices of the walls scenes that `arm`'s seed `seed` failed (its evaluation under
-    `evals`)."""
+    `evals`, which `make PROBE` writes)."""
     path = evals / f"{arm}-{seed}" / "heldout" / "results.json"
     if not path.exists():
-        raise ConfigError(f"{path} is missing: run its probe first")
+        raise ConfigError(f"{path} is missing: run `make {probe}` first")
     eps = json.loads(path.read_text())["episodes"]
     return {e["index"] for e in eps if e["row"] == ROW and not e["success"]}
 
 
 def failed_everywhere(evals: Path = V40_EVAL) -> set[int]:
     """Indices of the walls scenes that every `bc-more` seed failed in probe v40."""
-    return set.intersection(*(failed_by(evals, ARM, seed) for seed in SEEDS))
+    return set.intersection(*(failed_by(evals, ARM, seed, "probe-v40") for seed in SEEDS))
 
 
 def measure(scenes: list[Scene], failed: set[int]) -> dict:
-    half = DroneConfig().camera_hfov_deg / 2
-    data: dict = {"half_fov_deg": half, "failed": sorted(failed), "by_distance": {}}
+    data: dict = {"fields_of_view_deg": list(FOVS), "failed": sorted(failed), "by_distance": {}}
     for before in BEFORE:
         worst = [worst_bearing(s, before) for s in scenes]
         groups = {}
         for name, keep in (("failed by every seed", True), ("the rest", False)):
             x = np.array([b for k, b in enumerate(worst) if (k in failed) is keep])
+            beyond = {f"{fov:g}": int((x > fov / 2).sum()) for fov in FOVS}
             groups[name] = {"scenes": len(x), "median_deg": float(np.median(x)),
-                            "beyond_view": int((x > half).sum())}  # fmt: skip
+                            "beyond_view": beyond}  # fmt: skip
         data["by_distance"][str(before)] = groups
     return data
 
@@ -110,17 +111,21 @@ def write(data: dict, docs: Path) -> Path:
         f"For each of the first {SCENES} `heldout/walls` eval scenes: the bearing off the "
         "goal-facing camera axis of each wall's nearest gap, 0.45 m clear at the start's "
         "height, seen from the straight start-goal line short of the wall; the scene's worst "
-        f"wall. The camera's half field of view is {data['half_fov_deg']:.0f} degrees. "
+        f"wall. `beyond N°`: past the edge of a camera N degrees across (the env's is "
+        f"{FOVS[0]:g}). "
         f"`failed by every seed`: the {len(data['failed'])} scenes every `{ARM}` seed failed "
         "in probe v40.",
         "",
-        "| short of the wall | scenes | median bearing | beyond the view |",
-        "|---|---|---|---|",
+        "| short of the wall | scenes | median bearing | "
+        + " | ".join(f"beyond {fov:g}°" for fov in FOVS)
+        + " |",
+        "|---|---|---|" + "---|" * len(FOVS),
     ]
     for before, groups in data["by_distance"].items():
         for name, g in groups.items():
+            beyond = " | ".join(str(n) for n in g["beyond_view"].values())
             lines.append(f"| {float(before):g} m, {name} | {g['scenes']} | "
-                         f"{g['median_deg']:.0f}° | {g['beyond_view']} |")  # fmt: skip
+                         f"{g['median_deg']:.0f}° | {beyond} |")  # fmt: skip
     return write_probe_docs(docs, "walls_view", lines, data)
 
 

@@ -30,14 +30,16 @@ def test_the_bearing_is_to_the_nearest_clear_point_of_the_gap():
 
 
 def test_the_worst_wall_counts_and_the_groups_split_by_the_failed_scenes(tmp_path):
-    two = make_scene(_gapped_wall(-1.0, 1.0, x=-3.0) + _gapped_wall(-4.5, -2.5, x=3.0))
+    two = make_scene(_gapped_wall(-1.0, 1.0, x=-3.0) + _gapped_wall(-4.5, -3.0, x=3.0))
     assert len(walls_view.walls_of(two)) == 2
-    far = math.degrees(math.atan2(2.5 + walls_view.CLEAR, 3.0))
+    far = math.degrees(math.atan2(3.0 + walls_view.CLEAR, 3.0))  # 49 degrees
     assert walls_view.worst_bearing(two, 3.0) == pytest.approx(far, abs=0.3)
     data = walls_view.measure([two, make_scene(_gapped_wall(-1.0, 1.0))], failed={0})
     groups = data["by_distance"]["3.0"]
     assert groups["failed by every seed"]["scenes"] == 1
-    assert groups["failed by every seed"]["beyond_view"] == int(far > data["half_fov_deg"])
+    # Past the 90-degree view's edge, inside the 120-degree one.
+    assert groups["failed by every seed"]["beyond_view"] == {"90": 1, "120": 0}
+    assert groups["the rest"]["beyond_view"] == {"90": 0, "120": 0}
     assert groups["the rest"]["median_deg"] == pytest.approx(0.0, abs=1e-6)
     text = walls_view.write(data, tmp_path).read_text()
     assert "| 3 m, failed by every seed | 1 |" in text
