@@ -116,6 +116,16 @@ def arm_of(parts: dict, arm: str) -> tuple[dict, dict]:
     return fresh_means(parts, arm), parts[f"{arm} (fresh)"]
 
 
+def beside_bc_more(parts: dict, arm: str, v40: dict, recipe_rows: dict) -> dict:
+    """The pooled rows a probe against `bc-more` tables: `bc-more`'s seen and fresh ones
+    (`v40`: probe v40's record), `arm`'s pooled ones and the shipped recipe's fresh ones."""
+    base = {f"{ARM} ({p})": v40["arms"][f"{ARM} ({p})"] for p in ("seen", "fresh")}
+    pooled = base | {k: p for k, p in parts.items() if not k.startswith(f"{arm}-s")}
+    if recipe_rows:
+        pooled[f"{SHIPPED_RECIPE} (fresh)"] = recipe_rows
+    return pooled
+
+
 def ship_check(parts: dict, pick: str, docs: Path, ran: list[int], v19: dict):
     """Whether `pick` (one of `parts`' arms, flown on seeds `ran`) replaces the shipped
     policy: it beats the shipped recipe by the rule and its seed 0 flies probe v27's bar.

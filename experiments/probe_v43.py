@@ -79,11 +79,8 @@ def hard_walls(out: Path, seeds: list[int]) -> dict:
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
     parts = probe_v28.split(out, s, ARM)
     v40, v19 = read_json(docs / "probe_v40.json"), read_json(docs / "probe_v19.json")
-    base_rows = {f"{BASE} ({p})": v40["arms"][f"{BASE} ({p})"] for p in ("seen", "fresh")}
     recipe, recipe_rows = probe_v40.shipped_recipe(docs)
-    pooled = base_rows | {k: p for k, p in parts.items() if not k.startswith(f"{ARM}-s")}
-    if recipe_rows:
-        pooled[f"{probe_v40.SHIPPED_RECIPE} (fresh)"] = recipe_rows
+    pooled = probe_v40.beside_bc_more(parts, ARM, v40, recipe_rows)
     lines = [
         "# Probe v43: a wider camera",
         "",

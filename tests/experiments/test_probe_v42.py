@@ -11,6 +11,24 @@ from tests.experiments.test_probe_v5 import SCALE, _flag
 from tests.experiments.test_probe_v19 import _eval, v19_docs
 
 
+def bc_more_docs(tmp_path):
+    """`v19_docs` with probe v40's `bc-more` and probe v35's shipped recipe beside it, both
+    flying 16 of the 20 seen and 30 of the 40 fresh scenes of every row on seeds 0-2 (their
+    evaluations under tmp_path/v40 and tmp_path/v35)."""
+    docs, v40 = v19_docs(tmp_path), tmp_path / "v40"
+    for seed in range(3):
+        _eval(v40, "bc-more", 16, 30, seed=seed)
+        _eval(tmp_path / "v35", "recipe", 16, 30, seed=seed)
+    parts = probe_v28.split(v40, SCALE, "bc-more")
+    by_seed = {"bc-more": {str(k): 0.75 for k in range(3)}}
+    (docs / "probe_v40.json").write_text(json.dumps({"arms": parts, "fresh_by_seed": by_seed}))
+    recipe = probe_v19.split(tmp_path / "v35", SCALE, ("recipe",))["recipe (fresh)"]
+    (docs / "probe_v35.json").write_text(json.dumps({
+        "fresh_by_seed": {str(k): 0.75 for k in range(3)},
+        "pooled_fresh": {"round 1, 3 seeds (fresh)": recipe}}))  # fmt: skip
+    return docs
+
+
 def test_groves_flights_join_the_studys_demos_before_each_seed_trains_on(
     tmp_path, monkeypatch
 ):  # fmt: skip
@@ -49,19 +67,10 @@ def test_groves_flights_join_the_studys_demos_before_each_seed_trains_on(
      (40, 29, False)],  # +10 on walls, -1 elsewhere: +3 held-out, but 2.5 lost without walls
 )  # fmt: skip
 def test_the_rule_needs_the_gain_and_nothing_lost_without_walls(tmp_path, walls, others, adopt):
-    docs, out, v40 = v19_docs(tmp_path), tmp_path / "out", tmp_path / "v40"
+    docs, out = bc_more_docs(tmp_path), tmp_path / "out"
     for seed in range(3):
-        _eval(v40, "bc-more", 16, 30, seed=seed)
-        _eval(tmp_path / "v35", "recipe", 16, 30, seed=seed)
         rows = {r: walls if r == "heldout/walls" else others for r in ROW_ORDER}
         _eval(out, "bc-groves", 16, rows, seed=seed)
-    parts = probe_v28.split(v40, SCALE, "bc-more")
-    by_seed = {"bc-more": {str(k): 0.75 for k in range(3)}}
-    (docs / "probe_v40.json").write_text(json.dumps({"arms": parts, "fresh_by_seed": by_seed}))
-    recipe = probe_v19.split(tmp_path / "v35", SCALE, ("recipe",))["recipe (fresh)"]
-    (docs / "probe_v35.json").write_text(json.dumps({
-        "fresh_by_seed": {str(k): 0.75 for k in range(3)},
-        "pooled_fresh": {"round 1, 3 seeds (fresh)": recipe}}))  # fmt: skip
     text = probe_v42.write_probe(out, docs, SCALE).read_text()
     data = json.loads((docs / "probe_v42.json").read_text())
     assert data["groves_adds"]["adopt"] is adopt

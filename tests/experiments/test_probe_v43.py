@@ -5,9 +5,10 @@ import json
 
 import pytest
 
-from experiments import probe_v19, probe_v28, probe_v43, study
+from experiments import probe_v43, study
 from tests.experiments.test_probe_v5 import SCALE, _flag
-from tests.experiments.test_probe_v19 import _eval, v19_docs
+from tests.experiments.test_probe_v19 import _eval
+from tests.experiments.test_probe_v42 import bc_more_docs
 
 
 def test_the_studys_flights_are_reflown_through_the_wide_camera_and_each_seed_trains_onto_it(
@@ -45,19 +46,10 @@ def test_the_studys_flights_are_reflown_through_the_wide_camera_and_each_seed_tr
 
 @pytest.mark.parametrize(("wins", "adopt"), [(32, True), (31, False), (30, False)])
 def test_the_rule_and_the_hard_walls_count(tmp_path, monkeypatch, wins, adopt):
-    docs, out, v40 = v19_docs(tmp_path), tmp_path / "out", tmp_path / "v40"
+    docs, out = bc_more_docs(tmp_path), tmp_path / "out"
     for seed in range(3):
-        _eval(v40, "bc-more", 16, 30, seed=seed)
-        _eval(tmp_path / "v35", "recipe", 16, 30, seed=seed)
         _eval(out, "bc-wide", 16, wins, seed=seed)
-    monkeypatch.setattr(probe_v43, "V40_EVAL", v40 / "eval")
-    parts = probe_v28.split(v40, SCALE, "bc-more")
-    by_seed = {"bc-more": {str(k): 0.75 for k in range(3)}}
-    (docs / "probe_v40.json").write_text(json.dumps({"arms": parts, "fresh_by_seed": by_seed}))
-    recipe = probe_v19.split(tmp_path / "v35", SCALE, ("recipe",))["recipe (fresh)"]
-    (docs / "probe_v35.json").write_text(json.dumps({
-        "fresh_by_seed": {str(k): 0.75 for k in range(3)},
-        "pooled_fresh": {"round 1, 3 seeds (fresh)": recipe}}))  # fmt: skip
+    monkeypatch.setattr(probe_v43, "V40_EVAL", tmp_path / "v40" / "eval")
     text = probe_v43.write_probe(out, docs, SCALE).read_text()
     data = json.loads((docs / "probe_v43.json").read_text())
     # +2 of 40 on every row is +5 points; +1 is +2.5, short of the 3 asked for.
