@@ -48,6 +48,8 @@ def test_wide_camera_dataset_run_and_eval(tmp_path, tiny_dataset, cli_error, cap
     assert main(["eval", "--policy", str(run), "--suite", "moved-start", "--episodes", "1",
                  "--out", str(ev), "--no-videos"]) == 0  # fmt: skip
     assert built == [120.0]
+    view = json.loads((ev / "results.json").read_text())["view"]
+    assert view == {"image": "gray", "hfov_deg": 120.0}
     runner._WORKER.clear()
 
     # Training on from a 90-degree run adopts the demos' camera (a fine-tune onto it) ...

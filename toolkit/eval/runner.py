@@ -246,6 +246,7 @@ def evaluate(cfg: EvalConfig, out: str | Path, progress: bool = True) -> dict:
     suites = {row: summarize([r for r in results if r["row"] == row]) for row in rows}
     report = {
         "policy": cfg.policy,
+        "view": dict(zip(("image", "hfov_deg"), policy_view(cfg.policy), strict=True)),
         # What decides the numbers; where they ran (workers, backend) does not.
         "config": {
             k: v for k, v in asdict(cfg).items() if k not in ("workers", "backend", "ray_address")
