@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from toolkit.collect.card import card_rows
 from toolkit.collect.expert import ExpertConfig, with_margin
 from toolkit.collect.planner import PLANNERS, PlannerConfig
 from toolkit.collect.seeds import digest_scenes
@@ -94,10 +95,7 @@ class CollectConfig:
             self.expert_margin,
         )
         check_backend(self.backend, self.ray_address)
-        if not (isinstance(self.action_noise, int | float) and 0 <= self.action_noise <= 1):
-            raise ConfigError(
-                f"CollectConfig.action_noise must be in [0, 1], got {self.action_noise!r}"
-            )
+        require_range(self, "action_noise", 0, 1, closed=True)
 
     def content_key(self) -> dict:
         """What decides the recorded content; a rerun must match it to reuse OUT."""
@@ -248,7 +246,7 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> dict:
     last = _prefix(done, cfg.episodes)
     blocks = [done[b] for b in range(last + 1)]
     result = _merge(out, shards, blocks, cfg)
-    write_card(out, _card_rows(cfg, result))
+    write_card(out, card_rows(cfg, result))
     (out / STATE_FILE).write_text(
         json.dumps({"config": cfg.content_key(), "complete": result}, indent=1)
     )
@@ -279,32 +277,4 @@ def _merge(out: Path, shards: Path, blocks: list[dict], cfg: CollectConfig) -> d
         "attempts": len(rows),
         "outcomes": counts,
         "expert_success": counts["success"] / max(len(flown), 1),
-    }
-
-
-def _card_rows(cfg: CollectConfig, result: dict) -> dict[str, str]:
-    source = (
-        f"scene directory `{cfg.scenes}` (digest {cfg.scene_digest})"
-        if cfg.scenes
-        else f"family `{cfg.family}`"
-    )
-    outcomes = ", ".join(f"{n} {k}" for k, n in result["outcomes"].items())
-    pilot = "the expert" if cfg.learner is None else f"the learner `{cfg.learner}` (DAgger)"
-    return {
-        "scenes": source,
-        "seed": f"{cfg.seed} (episode i uses `SeedSequence({cfg.seed}, spawn_key=(i,))`)",
-        "planner": f"OMPL `{cfg.planner}`, probe radius = drone radius + "
-        f"{cfg.expert_margin} m"
-        + ("" if cfg.expert_margin == PlannerConfig.margin else " (default where no path)"),
-        "flown by": pilot
-        + (f", executed-command noise {cfg.action_noise}" if cfg.action_noise else ""),
-        "expert labels": f"velocity-error gain {cfg.velocity_gain}"
-        + (f", slower within {cfg.expert_slow} m of obstacles" if cfg.expert_slow else ""),
-        "camera": f"`{cfg.camera}`, 72x128 "
-        + ("inverse depth (127.5 / z)" if cfg.image == "depth" else "grayscale")
-        + f", {cfg.hfov_deg:g} degrees across",
-        "episodes": f"{result['episodes']} recorded, {result['frames']} frames",
-        "attempts": f"{result['attempts']}: {outcomes}",
-        "expert success": f"{100 * result['expert_success']:.1f}% of planned flights",
-        "failures": "kept and flagged by next.success = false" if cfg.keep_failures else "dropped",
     }

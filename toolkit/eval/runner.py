@@ -24,7 +24,7 @@ from toolkit.sim.rollout import StraightPolicy, outcome, run_episode
 from toolkit.sim.scene import Scene
 from toolkit.utils import backends
 from toolkit.utils.backends import DEFAULT_BACKEND, check_backend
-from toolkit.utils.errors import ConfigError
+from toolkit.utils.errors import ConfigError, require_int
 from toolkit.utils.plotting import write_gif
 
 BASELINES = ("expert", "straight")  # built-in policies `--policy` accepts besides a run
@@ -52,14 +52,8 @@ class EvalConfig:
         check_backend(self.backend, self.ray_address)
         if (self.suite is None) == (self.scenes is None):
             raise ConfigError("give exactly one of --suite or --scenes")
-        if not isinstance(self.episodes, int) or self.episodes <= 0:
-            raise ConfigError(
-                f"EvalConfig.episodes must be a positive integer, got {self.episodes!r}"
-            )
-        for name in ("workers", "max_episode_steps"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or value <= 0:
-                raise ConfigError(f"EvalConfig.{name} must be a positive integer, got {value!r}")
+        for name in ("episodes", "workers", "max_episode_steps"):
+            require_int(self, name, 1)
         if self.policy == "expert" or self.expert_labels:
             ExpertPolicy(1.0, self.expert_margin, self.velocity_gain)  # it checks them
         if self.policy not in BASELINES:

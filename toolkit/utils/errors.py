@@ -25,12 +25,15 @@ def require_nonneg(config, name: str) -> None:
         raise ConfigError(f"{type(config).__name__}.{name} must be >= 0, got {value!r}")
 
 
-def require_range(config, name: str, low: float, high: float) -> None:
-    """Raise ConfigError unless `config.name` is a number (not a bool) in [low, high)."""
+def require_range(config, name: str, low: float, high: float, closed: bool = False) -> None:
+    """Raise ConfigError unless `config.name` is a number (not a bool) in [low, high), or in
+    [low, high] if `closed`."""
     value = getattr(config, name)
-    if isinstance(value, bool) or not isinstance(value, int | float) or not low <= value < high:
+    number = not isinstance(value, bool) and isinstance(value, int | float)
+    if not (number and low <= value and (value <= high if closed else value < high)):
+        end = "]" if closed else ")"
         raise ConfigError(
-            f"{type(config).__name__}.{name} must be in [{low:g}, {high:g}), got {value!r}"
+            f"{type(config).__name__}.{name} must be in [{low:g}, {high:g}{end}, got {value!r}"
         )
 
 
