@@ -24,6 +24,7 @@ STUDY_EVAL = ROOT / "docs" / "study-v6" / "eval"
 OUT = ROOT / "out" / "machine-check"
 FEATURES = ("avx2", "avx512f", "avx512_bf16", "amx_bf16")
 NAME = "machine_check"
+OUTCOMES = ("success", "collision", "out_of_bounds", "timeout")
 
 
 def cpu() -> dict:
@@ -44,16 +45,20 @@ def episodes(path: Path) -> dict[tuple[str, int], dict]:
 
 
 def compare(ours: dict, theirs: dict) -> dict:
-    """Episodes equal field for field, and the largest difference in any number."""
-    same, worst = 0, 0.0
+    """Episodes equal field for field, with the same outcome, with the same number of steps,
+    and the largest difference in any number."""
+    same = outcome = steps = 0
+    worst = 0.0
     for key, mine in ours.items():
         other = theirs[key]
-        if mine == other:
-            same += 1
+        same += mine == other
+        outcome += all(mine[f] == other[f] for f in OUTCOMES)
+        steps += mine["steps"] == other["steps"]
         for field, x in mine.items():
             if isinstance(x, float) and isinstance(other[field], float):
                 worst = max(worst, abs(x - other[field]))
-    return {"episodes": len(ours), "identical": same, "max_abs_diff": worst}
+    return {"episodes": len(ours), "identical": same, "same_outcome": outcome,
+            "same_steps": steps, "max_abs_diff": worst}  # fmt: skip
 
 
 def run(out: Path, workers: int = 2) -> None:
@@ -77,17 +82,20 @@ def report(out: Path, docs: Path) -> Path:
         "episode's record with the one study v6 logged (`docs/study-v6/eval`), field for "
         "field: steps, outcome, path length, the expert's path length, clearance, return.",
         "",
-        "| arm | suite | episodes | identical | largest difference |",
-        "|---|---|---|---|---|",
+        "| arm | suite | episodes | identical | same outcome | same steps | largest difference |",
+        "|---|---|---|---|---|---|---|",
     ]
     for arm, suites in table.items():
         for suite, c in suites.items():
             diff = "0" if c["max_abs_diff"] == 0 else f"{c['max_abs_diff']:.3g}"
-            lines.append(f"| {arm} | {suite} | {c['episodes']} | {c['identical']} | {diff} |")
-    total = sum(c["episodes"] for s in table.values() for c in s.values())
-    same = sum(c["identical"] for s in table.values() for c in s.values())
-    lines += ["", f"{same} of {total} episodes identical."]
-    data = {"cpu": here, "table": table, "identical": same, "episodes": total}
+            lines.append(f"| {arm} | {suite} | {c['episodes']} | {c['identical']} | "
+                         f"{c['same_outcome']} | {c['same_steps']} | {diff} |")  # fmt: skip
+    total = {k: sum(c[k] for s in table.values() for c in s.values())
+             for k in ("episodes", "identical", "same_outcome", "same_steps")}  # fmt: skip
+    lines += ["", f"{total['identical']} of {total['episodes']} episodes identical, "
+              f"{total['same_outcome']} with the same outcome, {total['same_steps']} with the "
+              "same number of steps."]  # fmt: skip
+    data = {"cpu": here, "table": table, **total}
     return write_probe_docs(docs, NAME, lines, data)
 
 
