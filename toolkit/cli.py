@@ -196,6 +196,11 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument(
         "--scenes", type=Path, help="a directory of scene specs instead of --family"
     )
+    collect.add_argument(
+        "--endpoint-height", type=float, nargs=2, metavar=("LOW", "HIGH"),
+        help="m: draw start and goal heights from [LOW, HIGH] (the top held 1 m under the "
+        "ceiling) instead of the family's 1-2.5 m",
+    )  # fmt: skip
     add_flags(
         collect,
         CollectConfig(episodes=1),
@@ -456,6 +461,7 @@ def _collect(args) -> None:
         COLLECT_FLAGS,
         episodes=args.episodes,
         scenes=str(args.scenes) if args.scenes else None,
+        endpoint_height=tuple(args.endpoint_height) if args.endpoint_height else None,
         backend=args.backend,
         ray_address=args.ray_address,
     )
@@ -637,6 +643,7 @@ def _eval(args) -> None:
         episodes=args.episodes,
         suite=args.suite,
         scenes=str(args.scenes) if args.scenes else None,
+        endpoint_height=tuple(args.endpoint_height) if args.endpoint_height else None,
         backend=args.backend,
         ray_address=args.ray_address,
     )

@@ -13,6 +13,8 @@ def card_rows(cfg, result: dict) -> dict[str, str]:
         if cfg.scenes
         else f"family `{cfg.family}`"
     )
+    if cfg.endpoint_height is not None:
+        source += ", start and goal heights {:g}-{:g} m".format(*cfg.endpoint_height)
     outcomes = ", ".join(f"{n} {k}" for k, n in result["outcomes"].items())
     pilot = "the expert" if cfg.learner is None else f"the learner `{cfg.learner}` (DAgger)"
     return {

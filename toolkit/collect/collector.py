@@ -30,7 +30,7 @@ from toolkit.collect.worker import run_block
 from toolkit.datasets.writer import drop_last_episodes, replace_dataset, write_card
 from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, DEFAULT_IMAGE, IMAGES
 from toolkit.sim.drone import DEFAULT_HFOV, HFOV_RANGE
-from toolkit.sim.families import FAMILIES
+from toolkit.sim.families import FAMILIES, FamilyConfig
 from toolkit.sim.scene import load_scene_dir
 from toolkit.utils.backends import (
     DEFAULT_BACKEND,
@@ -65,6 +65,7 @@ class CollectConfig:
     expert_margin: float = PlannerConfig.margin  # m beyond the drone's radius (with_margin)
     expert_slow: float = ExpertConfig.slow_radius  # m: the expert slows nearer obstacles
     scenes: str | None = None  # a directory of scene specs instead of a family
+    endpoint_height: tuple[float, float] | None = None  # m; None: FamilyConfig's start/goal
     keep_failures: bool = False
     block_size: int = 10
     workers: int = 1
@@ -95,6 +96,10 @@ class CollectConfig:
             self.expert_margin,
         )
         check_backend(self.backend, self.ray_address)
+        if self.endpoint_height is not None:
+            if self.scenes is not None:
+                raise ConfigError("endpoint heights apply to a family's scenes, not --scenes")
+            FamilyConfig(endpoint_height=self.endpoint_height)  # checks the range
         require_range(self, "action_noise", 0, 1, closed=True)
 
     def content_key(self) -> dict:
@@ -107,6 +112,8 @@ class CollectConfig:
                     "velocity_gain": ExpertConfig.velocity_gain,
                     "expert_margin": PlannerConfig.margin}  # fmt: skip
         key |= {k: getattr(self, k) for k, d in defaults.items() if getattr(self, k) != d}
+        if self.endpoint_height is not None:
+            key["endpoint_height"] = list(self.endpoint_height)  # as the state file holds it
         if self.learner is not None:
             key["learner"] = self.learner
             key["fallback_radius"] = self.fallback_radius

@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 
-from toolkit.sim.families import sample_scene
+from toolkit.sim.families import FamilyConfig, sample_scene
 from toolkit.sim.scene import Scene
 
 
@@ -22,7 +22,9 @@ def scene_for(cfg, index: int, scenes: list[Scene] | None) -> Scene:
     """Attempt `index`'s scene: from `scenes` in turn, else drawn from `cfg.family`."""
     if scenes:
         return scenes[index % len(scenes)]
-    return sample_scene(cfg.family, episode_seeds(cfg.seed, index)[0])
+    heights = cfg.endpoint_height
+    family = None if heights is None else FamilyConfig(endpoint_height=tuple(heights))
+    return sample_scene(cfg.family, episode_seeds(cfg.seed, index)[0], family)
 
 
 def digest_scenes(scenes: list[Scene]) -> str:

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from toolkit.sim.geometry import clearance, has_corridor, yaw_quat
+from toolkit.sim.geometry import axis_quat, clearance, has_corridor, random_quat, yaw_quat
 from toolkit.sim.groves import groves
 from toolkit.sim.scene import Obstacle, Scene
 from toolkit.utils.errors import ConfigError
@@ -60,6 +60,8 @@ class FamilyConfig:
     clearance: float = 0.45  # m, corridor radius: drone radius 0.25 + margin 0.2
     goal_radius: float = 1.0
     max_attempts: int = 200
+    # m: the heights that start and goal are drawn from; the top is held 1 m under the ceiling
+    endpoint_height: tuple[float, float] = (1.0, 2.5)
 
     def __post_init__(self) -> None:
         for name in ("length", "width", "height", "size_scale", "clearance", "goal_radius"):
@@ -75,6 +77,10 @@ class FamilyConfig:
             )
         if self.max_attempts < 1:
             raise ConfigError(f"FamilyConfig.max_attempts must be >= 1, got {self.max_attempts}")
+        lo, hi = self.endpoint_height
+        if not 0.5 <= lo <= min(hi, self.height - 1.0):
+            raise ConfigError("FamilyConfig.endpoint_height must be (low, high), 0.5 <= low <= "
+                              f"high, low <= height - 1; got {self.endpoint_height!r}")  # fmt: skip
 
     @property
     def zone(self) -> tuple[float, float, float, float]:
@@ -89,24 +95,6 @@ def _count(rng: np.random.Generator, family: str, cfg: FamilyConfig) -> int:
     else:
         mean = _BASE_DENSITY[family] * cfg.density * (x1 - x0) * (y1 - y0) / 100.0
     return int(rng.poisson(mean)) if mean > 0 else 0
-
-
-def _random_quat(rng: np.random.Generator) -> tuple[float, float, float, float]:
-    q = rng.normal(size=4)
-    q /= np.linalg.norm(q)
-    return tuple(float(v) for v in q)
-
-
-def _axis_quat(axis: np.ndarray) -> tuple[float, float, float, float]:
-    """Quaternion turning +z onto a unit axis."""
-    z = np.array([0.0, 0.0, 1.0])
-    c = float(axis @ z)
-    if c < -0.999999:
-        return (0.0, 1.0, 0.0, 0.0)
-    v = np.cross(z, axis)
-    q = np.array([1.0 + c, *v])
-    q /= np.linalg.norm(q)
-    return tuple(float(x) for x in q)
 
 
 def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
@@ -139,7 +127,7 @@ def _cylinder(rng, cfg, s) -> Obstacle:
     else:  # floating clear of the ground
         half = float(rng.uniform(0.4, 2.0) * s)
         z = float(rng.uniform(0.8, cfg.height - 0.8))
-    return Obstacle("cylinder", (x, y, z), (r, half), _axis_quat(axis))
+    return Obstacle("cylinder", (x, y, z), (r, half), axis_quat(axis))
 
 
 def _box(rng, cfg, s) -> Obstacle:
@@ -161,14 +149,14 @@ def _capsule(rng, cfg, s) -> Obstacle:
     axis /= np.linalg.norm(axis)
     size = (float(rng.uniform(0.15, 0.4) * s), float(rng.uniform(0.8, 2.2) * s))
     z = float(rng.uniform(0.8, cfg.height - 0.8))
-    return Obstacle("capsule", (x, y, z), size, _axis_quat(axis))
+    return Obstacle("capsule", (x, y, z), size, axis_quat(axis))
 
 
 def _ellipsoid(rng, cfg, s) -> Obstacle:
     x, y = _xy(rng, cfg)
     radii = tuple(float(v) for v in rng.uniform(0.3, 1.2, size=3) * s)
     z = float(rng.uniform(0.6, cfg.height - 0.6))
-    return Obstacle("ellipsoid", (x, y, z), radii, _random_quat(rng))
+    return Obstacle("ellipsoid", (x, y, z), radii, random_quat(rng))
 
 
 def _walls(rng: np.random.Generator, cfg: FamilyConfig, n: int) -> list[Obstacle]:
@@ -224,9 +212,9 @@ _MAKERS = {
 
 def _endpoints(rng: np.random.Generator, cfg: FamilyConfig):
     ymax = cfg.width / 2 - 2.0
-    zmax = min(2.5, cfg.height - 1.0)
-    start = (-cfg.length / 2 + 1.0, float(rng.uniform(-ymax, ymax)), float(rng.uniform(1.0, zmax)))
-    goal = (cfg.length / 2 - 1.0, float(rng.uniform(-ymax, ymax)), float(rng.uniform(1.0, zmax)))
+    zmin, zmax = cfg.endpoint_height[0], min(cfg.endpoint_height[1], cfg.height - 1.0)
+    start = (-cfg.length / 2 + 1.0, float(rng.uniform(-ymax, ymax)), float(rng.uniform(zmin, zmax)))
+    goal = (cfg.length / 2 - 1.0, float(rng.uniform(-ymax, ymax)), float(rng.uniform(zmin, zmax)))
     return start, goal
 
 

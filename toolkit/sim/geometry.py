@@ -35,6 +35,24 @@ def yaw_quat(yaw: float) -> tuple[float, float, float, float]:
     return (float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2)))
 
 
+def random_quat(rng: np.random.Generator) -> tuple[float, float, float, float]:
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    return tuple(float(v) for v in q)
+
+
+def axis_quat(axis: np.ndarray) -> tuple[float, float, float, float]:
+    """Quaternion turning +z onto a unit axis."""
+    z = np.array([0.0, 0.0, 1.0])
+    c = float(axis @ z)
+    if c < -0.999999:
+        return (0.0, 1.0, 0.0, 0.0)
+    v = np.cross(z, axis)
+    q = np.array([1.0 + c, *v])
+    q /= np.linalg.norm(q)
+    return tuple(float(x) for x in q)
+
+
 def _box_sdf(p: np.ndarray, half: np.ndarray) -> np.ndarray:
     q = np.abs(p) - half
     outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
