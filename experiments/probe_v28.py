@@ -65,9 +65,10 @@ def run_probe(
         evaluate(out, f"{prefix}{ARM}", seed, str(ft), SUITES, wide, workers)
 
 
-def split(out: Path, s: Scale, arm: str = ARM) -> dict[str, dict]:
-    """'ARM-sSEED (seen|fresh)' for each seed and 'ARM (seen|fresh)' pooled over them."""
-    by_seed = episodes_by_seed(out, arm)
+def split(out: Path, s: Scale, arm: str = ARM, seeds: set[int] | None = None) -> dict[str, dict]:
+    """'ARM-sSEED (seen|fresh)' for each seed (of `seeds`, where given) and 'ARM (seen|fresh)'
+    pooled over them."""
+    by_seed = {k: e for k, e in episodes_by_seed(out, arm).items() if seeds is None or k in seeds}
     parts = {}
     for part, keep in (("seen", lambda i: i < probe_v19.seen(s)),
                        ("fresh", lambda i: i >= probe_v19.seen(s))):  # fmt: skip

@@ -12,7 +12,8 @@ machine has AVX512-BF16, so a user here gets bf16 by default. On seeds 0-2:
 against probe v40's `bc-more`, the same recipe in fp32 (probe v37's runs). Both fly the
 first 60 scenes of every suite row: `(seen)` pools the first 20, `(fresh)` the other 40.
 Beside it, in one run on this machine: `toolkit pretrain`'s samples per second in fp32
-and in bf16, 400 steps each, alternated twice, medians of the logged windows.
+and in bf16, 400 steps each, alternated twice, medians of the logged windows (each with
+pretrain's fp32 validation pass).
 
 Decided before the run, on the fresh scenes: bf16 is as good as fp32 for `auto` to keep
 picking it if `bc-bf16`'s fresh held-out mean, averaged over the seeds that ran, is at most
@@ -58,12 +59,17 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS)
             run = out / f"speed-{precision}-{rep}"
             pretrain(out, run, demos, replace(s, bc_steps=SPEED_STEPS), 0, "--precision",
                      precision)  # fmt: skip
-    flights = probe_v40.flights(s)
     for seed in seeds:  # seed by seed, so a stopped probe has whole seeds
-        bc = pretrain(out, out / f"bc-bf16-sK-s{seed}", demos, s, seed, *BF16)
-        run = pretrain(out, out / f"{ARM}-s{seed}", demos, replace(s, bc_steps=STEPS, bc_lr=LR),
-                       seed, "--init", str(bc), "--keep", "last", *BF16)  # fmt: skip
-        evaluate(out, ARM, seed, str(run), SUITES, flights, workers)
+        run_seed(out, s, workers, demos, seed)
+
+
+def run_seed(out: Path, s: Scale, workers: int, demos: Path, seed: int) -> Path:
+    """One seed's bf16 BC (returned) and `bc-bf16` trained on from it, evaluated."""
+    bc = pretrain(out, out / f"bc-bf16-sK-s{seed}", demos, s, seed, *BF16)
+    run = pretrain(out, out / f"{ARM}-s{seed}", demos, replace(s, bc_steps=STEPS, bc_lr=LR),
+                   seed, "--init", str(bc), "--keep", "last", *BF16)  # fmt: skip
+    evaluate(out, ARM, seed, str(run), SUITES, probe_v40.flights(s), workers)
+    return bc
 
 
 def speeds(out: Path) -> dict[str, float]:
@@ -137,7 +143,8 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         lines += [
             "",
             f"`toolkit pretrain` on this machine, side by side ({SPEED_REPEATS} "
-            f"alternated runs of {SPEED_STEPS} steps per precision): fp32 "
+            f"alternated runs of {SPEED_STEPS} steps per precision, each window with the "
+            "fp32 validation pass that pretrain makes every 100 steps): fp32 "
             f"{rates['fp32']:.0f} samples/s, bf16 {rates['bf16']:.0f}: {ratio:.2f}x.",
         ]
     v = verdict(mine, theirs)

@@ -255,11 +255,13 @@ def collect_demos(
     image: str = "gray",
     prefix: str | None = None,
     hfov_deg: float | None = None,
+    extra: tuple[str, ...] = (),
 ) -> Path:
     """DART flights, one `collect` per (family, collect seed) into out/PREFIX-FAMILY,
     merged into out/name. The same collect seed flies the same scenes and flights whatever
     `image` or the camera's field of view `hfov_deg` (default: the toolkit's) is. `prefix`
-    defaults to "demos" (with the image kind when it is not gray)."""
+    defaults to "demos" (with the image kind when it is not gray); `extra`: more collect
+    flags."""
     merged = out / name
     if not (merged / "meta" / "info.json").exists():
         paths = []
@@ -270,7 +272,8 @@ def collect_demos(
             toolkit(out, "collect", "--family", family, "--episodes", str(s.demos_per_family),
                     "--out", str(part), "--action-noise", str(s.noise), "--seed", str(seed),
                     "--velocity-gain", str(s.velocity_gain), *expert_flags(s), "--image", image,
-                    *([] if hfov_deg is None else ["--hfov-deg", f"{hfov_deg:g}"]), *w)  # fmt: skip
+                    *([] if hfov_deg is None else ["--hfov-deg", f"{hfov_deg:g}"]), *extra,
+                    *w)  # fmt: skip
             paths.append(str(part))
         toolkit(out, "dataset", "merge", str(merged), *paths)
     return merged

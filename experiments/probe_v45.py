@@ -1,0 +1,138 @@
+"""Probe v45 (issue 13): training flights near the ceiling. `experiments.failures` found that
+most of the shipped policy's walls failures leave the flight volume, mostly through its
+5 m ceiling: the policy climbs at a wall as if to fly over it, and walls reach past the
+ceiling. Every training flight starts and ends 1-2.5 m up, so the policy has never seen
+the expert near the ceiling, where it cannot climb and goes around instead. Here 400
+training flights start and end anywhere from 1 to 4 m up (`toolkit collect
+--endpoint-height 1 4`, the top 1 m under the ceiling): 200 `columns` and 200 `cylinders`,
+collect seeds 4-5, the study's expert and noise. On each seed:
+
+  bc-high  probe v44's bf16 BC (study v6's recipe), then `bc-more`'s 8000 steps (cosine
+           from 2e-4, the last step's weights) on study v6's 800 flights plus those 400
+
+against probe v44's `bc-bf16`, the same 8000 steps from the same BC on the 800 alone, both
+in bf16 on this machine. Both fly the first 60 scenes of every suite row: `(seen)` pools
+the first 20, `(fresh)` the other 40. No held-out shape is trained on; the suites keep
+their 1-2.5 m starts and goals.
+
+Decided before the run, on the fresh scenes: the high flights are worth adopting if
+`bc-high` beats `bc-bf16` on the held-out mean of rows on at least two of the three seeds
+and by at least 3 points pooled. Reported beside the rule, not part of it: the walls row,
+and how many walls flights of each arm leave through the ceiling.
+
+    python -m experiments.probe_v45   # about 10 min of demos, then about 50 min per seed
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from experiments import failures, probe_v19, probe_v28, probe_v40, probe_v44
+from experiments.probe_v37 import LR, STEPS
+from experiments.probes import probe_main
+from experiments.results import read_json, rule_line, seed_verdict, with_minutes, write_probe_docs
+from experiments.study import (
+    ROOT,
+    SUITES,
+    Scale,
+    collect_demos,
+    demo_parts,
+    evaluate,
+    pretrain,
+    toolkit,
+)
+
+ARM, BASE = "bc-high", probe_v44.ARM
+SEEDS = (0, 1, 2)
+HEIGHTS = (1.0, 4.0)  # m: start and goal heights of the new flights
+NEW_PARTS = tuple((f, k) for f in ("columns", "cylinders") for k in (4, 5))
+V44_OUT = ROOT / "out" / "probe-v44"
+GAIN = 0.03  # fresh held-out that the high flights must add, pooled (set before the run)
+
+
+def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
+    w = ["--workers", str(workers)]
+    demos = collect_demos(probe_v44.STUDY_OUT, "demos", demo_parts(s), s, w)
+    heights = ("--endpoint-height", *(f"{h:g}" for h in HEIGHTS))
+    new = collect_demos(out, "demos-high", NEW_PARTS, s, w, prefix="high", extra=heights)
+    both = out / "demos-both"
+    if not (both / "meta" / "info.json").exists():
+        toolkit(out, "dataset", "merge", str(both), str(demos), str(new))
+    for seed in seeds:  # seed by seed, each beside its control, so a stopped probe has pairs
+        bc = probe_v44.run_seed(V44_OUT, s, workers, demos, seed)
+        run = pretrain(out, out / f"{ARM}-s{seed}", both, replace(s, bc_steps=STEPS, bc_lr=LR),
+                       seed, "--init", str(bc), "--keep", "last", *probe_v44.BF16)  # fmt: skip
+        evaluate(out, ARM, seed, str(run), SUITES, probe_v40.flights(s), workers)
+
+
+def ceiling_exits(out: Path, arm: str, seeds: list[int]) -> dict:
+    """Walls flights, failures and exits through the ceiling of `arm`, over `seeds`."""
+    rows = [failures.sorted_failures(out, arm, k)["heldout/walls"] for k in seeds]
+    return {k: sum(r[k] for r in rows) for k in ("episodes", "failed", "ceiling")}
+
+
+def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Path:
+    means = {a: probe_v40.fresh_means(probe_v28.split(o, s, a), a)
+             for a, o in ((ARM, out), (BASE, base_out))}  # fmt: skip
+    mine, theirs = means[ARM], means[BASE]  # seed -> fresh held-out mean, every seed flown
+    seeds = sorted(set(mine) & set(theirs))  # pooled over the seeds both arms flew
+    both = set(seeds)
+    parts = probe_v28.split(out, s, ARM, both) | probe_v28.split(base_out, s, BASE, both)
+    v19 = read_json(docs / "probe_v19.json")
+    lines = [
+        "# Probe v45: training flights near the ceiling",
+        "",
+        "Written by `python -m experiments.probe_v45` from a real run on a 2-core CPU.",
+        "",
+        f"`{ARM}` is probe v44's bf16 BC (study v6's recipe) on each seed, trained on for "
+        f"{STEPS} more steps of 64 (cosine from {LR:g}, the last step's weights) on study "
+        "v6's 800 flights plus 400 whose start and goal heights are drawn from "
+        f"{HEIGHTS[0]:g}-{HEIGHTS[1]:g} m (`--endpoint-height`; the suites' are 1-2.5 m). "
+        f"`{BASE}` is the same steps from the same BC on the 800 alone (probe v44's). Both "
+        f"fly the first {probe_v19.episodes(s)} scenes of every suite row: `(seen)` pools "
+        f"the first {probe_v19.seen(s)}, `(fresh)` the others; pooled over the seeds each "
+        "ran. `straight` is the obstacle-blind line (probe v19's, on the same scenes). "
+        "Success (Wilson 95% interval). **Bold**: better than the obstacle-blind line on "
+        "the same scenes; *(≤ straight)*: not.",
+        "",
+        *probe_v19.beside(
+            {
+                k: parts[k]
+                for a in (BASE, ARM)
+                for p in ("seen", "fresh")
+                if (k := f"{a} ({p})") in parts
+            },
+            v19.get("arms", {}),
+        ),  # fmt: skip
+        "Fresh held-out mean of rows, seed by seed:",
+        "",
+        f"| seed | {ARM} | {BASE} |",
+        "|---|---|---|",
+    ]
+    cell = lambda m, k: f"{100 * m[k]:.0f}%" if k in m else "–"  # noqa: E731
+    lines += [f"| {k} | {cell(mine, k)} | {cell(theirs, k)} |" for k in SEEDS]
+    data: dict = {"heights_m": HEIGHTS, "arms": parts, "fresh_by_seed": {ARM: mine, BASE: theirs}}
+    if seeds:
+        exits = {ARM: ceiling_exits(out, ARM, seeds), BASE: ceiling_exits(base_out, BASE, seeds)}
+        data["walls_ceiling_exits"] = exits
+        lines += ["", f"Walls flights on seeds {', '.join(map(str, seeds))} (all 60 scenes "
+                  "per seed): failed, and of those, out through the ceiling: "
+                  + "; ".join(f"`{a}` {e['failed']} of {e['episodes']}, {e['ceiling']}"
+                              for a, e in exits.items()) + "."]  # fmt: skip
+        n = len(seeds)
+        pooled = {f"{a} ({n} seeds)": parts[f"{a} (fresh)"] for a in (ARM, BASE)}
+        v = seed_verdict({ARM: mine, BASE: theirs}, pooled, ARM, BASE, seeds, SEEDS, GAIN)
+        data["high_adds"] = v
+        lines += ["", rule_line(v, ARM, f"`{BASE}`", seeds, SEEDS, GAIN,
+                                "the high flights")]  # fmt: skip
+    with_minutes(out, lines, data)
+    return write_probe_docs(docs, "probe_v45", lines, data)
+
+
+def main() -> None:
+    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v45", SEEDS, scale="v6")
+
+
+if __name__ == "__main__":
+    main()
