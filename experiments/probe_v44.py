@@ -158,8 +158,8 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
                   f"`{BASE}`'s on the same seeds, and no seed more than "
                   f"{100 * MAX_SEED_DROP:.0f} below its fp32 twin. On seeds "
                   f"{', '.join(map(str, v['seeds']))}, bf16 minus fp32: "
-                  f"{-100 * v['drop']:+.1f} points on average, "
-                  f"{-100 * v['worst_seed_drop']:+.1f} on its worst seed: bf16 "
+                  f"{round(-100 * v['drop'], 1) + 0.0:+.1f} points on average, "
+                  f"{round(-100 * v['worst_seed_drop'], 1) + 0.0:+.1f} on its worst seed: bf16 "
                   f"{'passes' if v['bf16_ok'] else 'fails'}"
                   f"{', ' + outcome if done else ' (not all seeds have run).'}"]  # fmt: skip
     with_minutes(out, lines, data)

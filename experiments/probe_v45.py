@@ -125,7 +125,7 @@ def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Pa
         v = seed_verdict({ARM: mine, BASE: theirs}, pooled, ARM, BASE, seeds, SEEDS, GAIN)
         data["high_adds"] = v
         lines += ["", rule_line(v, ARM, f"`{BASE}`", seeds, SEEDS, GAIN,
-                                "the high flights")]  # fmt: skip
+                                "adding the high flights")]  # fmt: skip
     with_minutes(out, lines, data)
     return write_probe_docs(docs, "probe_v45", lines, data)
 

@@ -61,7 +61,7 @@ def test_the_rule_on_the_seeds_both_arms_flew_and_the_ceiling_exits(
     data = json.loads((docs / "probe_v45.json").read_text())
     # +2 of 40 on every row is +5 points; +1 is +2.5, short of the 3 asked for.
     assert data["high_adds"]["adopt"] is adopt
-    assert ("the high flights is worth adopting." in text) is adopt
+    assert ("adding the high flights is worth adopting." in text) is adopt
     assert f"| 1 | {wins / 40:.0%} | 75% |" in text
     assert data["walls_ceiling_exits"]["bc-high"] == {"episodes": 180, "failed": 60, "ceiling": 21}
     assert "`bc-high` 60 of 180, 21" in text
