@@ -643,7 +643,6 @@ def _eval(args) -> None:
         episodes=args.episodes,
         suite=args.suite,
         scenes=str(args.scenes) if args.scenes else None,
-        endpoint_height=tuple(args.endpoint_height) if args.endpoint_height else None,
         backend=args.backend,
         ray_address=args.ray_address,
     )
