@@ -1,11 +1,11 @@
 """How the shipped policy fails (issue 13, after probe v43). Probes v40-v43 left the same
 walls scenes failed by every seed, and `walls_view` guessed at the camera's edge; probe
 v43's wider camera did not fly them. This flies the shipped policy on the first 60 scenes
-of every suite row (probe v40's scenes) and sorts each failure by where it ended: through
-the ceiling, a side, the floor or the far or near end of the flight volume, against an
-obstacle inside it, or out of time. It also records how far each failed flight climbed
-above its start. Figures: the shipped policy's flight beside the expert's on the first
-failed walls scenes.
+of every suite row (probe v40's scenes) and sorts each failure as `toolkit eval` now
+does (`toolkit.eval.metrics.failure`): against an obstacle, out through the ceiling, the
+floor, a side or an end of the flight volume, or out of time. It also records how far
+each failed flight climbed above its start. Figures: the shipped policy's flight beside
+the expert's on the first failed walls scenes.
 
     python -m experiments.failures   # about 6 minutes
 """
@@ -21,30 +21,12 @@ import numpy as np
 from experiments import probe_v19, probe_v40
 from experiments.results import ROW_ORDER, write_probe_docs
 from experiments.study import ROOT, SCALES, SHIPPED, SUITES, evaluate
+from toolkit.eval.metrics import FAILURES, failure
 from toolkit.eval.suites import suite_rows
-from toolkit.sim.scene import Scene
 
 OUT = ROOT / "out" / "failures"
 NAME = "failures"
-KINDS = ("ceiling", "side", "floor", "ends", "obstacle", "timeout")
-EDGE = 0.05  # m: a flight that stopped this close to a bound left through it
 FIGURES = 3  # failed walls scenes drawn beside the expert
-
-
-def kind(episode: dict, end: np.ndarray, scene: Scene) -> str | None:
-    """Where a failed flight ended (None for a success)."""
-    if episode["success"]:
-        return None
-    if episode["timeout"]:
-        return "timeout"
-    if not episode["out_of_bounds"]:
-        return "obstacle"
-    lo, hi = np.array(scene.bounds_min), np.array(scene.bounds_max)
-    if end[2] >= hi[2] - EDGE:
-        return "ceiling"
-    if end[2] <= lo[2] + EDGE:
-        return "floor"
-    return "side" if min(end[1] - lo[1], hi[1] - end[1]) <= EDGE else "ends"
 
 
 def run(out: Path, workers: int = 2) -> None:
@@ -66,12 +48,13 @@ def sorted_failures(out: Path, arm: str = "shipped", seed: int = 0) -> dict[str,
             climbs = []
             for e in mine:
                 path = np.array(paths[f"{row}#{e['index']}"])
-                k = kind(e, path[-1], scenes[row][e["index"]])
+                scene = scenes[row][e["index"]]
+                k = failure(e, path[-1], scene.bounds_min, scene.bounds_max)
                 if k is not None:
                     counts[k] += 1
                     climbs.append(float(path[:, 2].max() - path[0, 2]))
             rows[row] = {"episodes": len(mine), "failed": sum(counts.values()),
-                         **{k: counts[k] for k in KINDS},
+                         **{k: counts[k] for k in FAILURES},
                          "climb_m": float(np.median(climbs)) if climbs else 0.0}  # fmt: skip
     return {r: rows[r] for r in ROW_ORDER if r in rows}
 
@@ -110,16 +93,22 @@ def report(out: Path, docs: Path) -> Path:
         "Written by `python -m experiments.failures` from a real run.",
         "",
         f"The shipped policy (`{SHIPPED.name}`) on the first {probe_v19.episodes(SCALES['v6'])} "
-        "scenes of every suite row, each failure sorted by where the flight ended: out "
-        "through the ceiling, a side, the floor or an end of the flight volume, against an "
-        "obstacle inside it, or out of time. `climb`: the median height the failed flights "
-        "rose above their start.",
+        "scenes of every suite row, each failure sorted by where the flight ended: against "
+        "an obstacle (the ground included), out through a bound of the flight volume "
+        "(ceiling, floor, sides, start end, far end), or out of time. `climb`: the median "
+        "height the failed flights rose above their start.",
         "",
-        "| row | flights | failed | " + " | ".join(KINDS) + " | climb |",
-        "|---|---|---|" + "---|" * len(KINDS) + "---|",
+        "| row | flights | failed | " + " | ".join(FAILURES) + " | climb |",
+        "|---|---|---|" + "---|" * len(FAILURES) + "---|",
     ]
     for row, r in rows.items():
-        cells = [row, r["episodes"], r["failed"], *(r[k] for k in KINDS), f"{r['climb_m']:.1f} m"]
+        cells = [
+            row,
+            r["episodes"],
+            r["failed"],
+            *(r[k] for k in FAILURES),
+            f"{r['climb_m']:.1f} m",
+        ]
         lines.append("| " + " | ".join(map(str, cells)) + " |")
     names = figures(out, docs)
     if names:

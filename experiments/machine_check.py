@@ -51,10 +51,13 @@ def compare(ours: dict, theirs: dict) -> dict:
     worst = 0.0
     for key, mine in ours.items():
         other = theirs[key]
-        same += mine == other
+        # Records written before eval sorted failures lack "failure": compare what both hold.
+        shared = mine.keys() & other.keys()
+        same += all(mine[f] == other[f] for f in shared)
         outcome += all(mine[f] == other[f] for f in OUTCOMES)
         steps += mine["steps"] == other["steps"]
-        for field, x in mine.items():
+        for field in shared:
+            x = mine[field]
             if isinstance(x, float) and isinstance(other[field], float):
                 worst = max(worst, abs(x - other[field]))
     return {"episodes": len(ours), "identical": same, "same_outcome": outcome,

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.agents.checkpoint import read_metrics
-from toolkit.eval.metrics import iqm_with_ci, left_bounds, wilson_interval
+from toolkit.eval.metrics import exit_face, iqm_with_ci, left_bounds, wilson_interval
 from toolkit.eval.report import bar_chart, rate_cell
 from toolkit.utils.plotting import line_plot
 
@@ -62,16 +62,6 @@ def episodes_by_seed(out: Path, arm: str) -> dict[int, list[dict]]:
     return seeds
 
 
-FACES = {
-    (0, 0): "start end",
-    (0, 1): "far end",
-    (1, 0): "sides",
-    (1, 1): "sides",
-    (2, 0): "floor",
-    (2, 1): "ceiling",
-}  # (axis, low 0 / high 1) -> a bound's name
-
-
 def _flights(out: Path, arm: str, keep):
     """(episode, scene, path, eval directory) for each of the arm's flights (all seeds)
     with keep(episode)."""
@@ -90,12 +80,9 @@ def _flights(out: Path, arm: str, keep):
 
 def _left_flights(out: Path, arm: str):
     """(episode, scene, path, face) for each of the arm's flights (all seeds) that left the
-    flight volume; the face is the bound nearest its last recorded position."""
+    flight volume, through the face that `toolkit eval` names from its last position."""
     for e, scene, path, _ in _flights(out, arm, left_bounds):
-        last = path[-1]
-        gaps = np.abs(np.stack([last - scene.bounds_min, scene.bounds_max - last], axis=1))
-        axis, side = np.unravel_index(np.argmin(gaps), gaps.shape)
-        yield e, scene, path, FACES[int(axis), int(side)]
+        yield e, scene, path, exit_face(path[-1], scene.bounds_min, scene.bounds_max)
 
 
 def crash_approaches(out: Path, arm: str, row: str, fps: int = 10) -> np.ndarray:

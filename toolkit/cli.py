@@ -656,6 +656,8 @@ def _eval(args) -> None:
             f"timeout {100 * s['timeout_rate']:5.1f}%  "
             f"SPL {s['spl']:.2f}"
         )
+        if s.get("failures"):
+            print(f"{'':18s} failed: " + ", ".join(f"{k} {n}" for k, n in s["failures"].items()))
     print(f"results in {args.out}/results.json")
 
 

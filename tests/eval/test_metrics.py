@@ -1,7 +1,16 @@
 import numpy as np
 import pytest
 
-from toolkit.eval.metrics import iqm_with_ci, spl, summarize, wilson_interval
+from toolkit.eval.metrics import (
+    FAILURES,
+    exit_face,
+    failure,
+    failure_counts,
+    iqm_with_ci,
+    spl,
+    summarize,
+    wilson_interval,
+)
 
 
 @pytest.mark.parametrize(
@@ -54,6 +63,48 @@ def test_summary_fields():
     assert s["success_ci"] == list(wilson_interval(1, 2))
     assert s["mean_min_clearance"] == pytest.approx(0.2)
     assert s["out_of_bounds_rate"] == 0.5  # a row written before the key counts as False
+    assert "failures" not in s  # nor do rows written before eval sorted failures get counts
+    rows[0]["failure"], rows[1]["failure"] = None, "ceiling"
+    assert summarize(rows)["failures"] == {"ceiling": 1}
+
+
+LO, HI = (-10.0, -6.0, 0.2), (10.0, 6.0, 5.0)
+
+
+def _record(success=False, collision=True, oob=True):
+    return {"success": success, "collision": collision, "out_of_bounds": oob}
+
+
+@pytest.mark.parametrize(
+    ("record", "end", "kind"),
+    [
+        (_record(success=True, collision=False, oob=False), (9.5, 0, 2), None),
+        (_record(collision=False, oob=False), (0, 0, 2), "timeout"),
+        (_record(oob=False), (0, 0, 4.99), "obstacle"),  # hit something just under the ceiling
+        (_record(), (-3, 1, 5.02), "ceiling"),
+        (_record(), (-3, 1, 0.18), "floor"),
+        (_record(), (-3, 6.03, 2), "sides"),
+        (_record(), (-3, -6.01, 2), "sides"),
+        (_record(), (10.02, 1, 2), "far end"),
+        (_record(), (-10.01, 1, 2), "start end"),
+        # out through the ceiling 0.02 m from a side: the bound it is beyond, not the nearest
+        (_record(), (0, 5.99, 5.03), "ceiling"),
+    ],
+)
+def test_failure_names_how_a_flight_ended(record, end, kind):
+    assert failure(record, end, LO, HI) == kind
+
+
+def test_exit_face_of_a_record_that_stopped_inside_is_the_nearest_bound():
+    assert exit_face((0, 0, 4.9), LO, HI) == "ceiling"
+    assert exit_face((9.8, 0, 2), LO, HI) == "far end"
+
+
+def test_failure_counts_keep_the_order_of_failures_and_leave_out_kinds_with_none():
+    kinds = ["timeout", None, "obstacle", "sides", "obstacle"]
+    got = failure_counts([{"failure": k} for k in kinds])
+    assert list(got.items()) == [("obstacle", 2), ("sides", 1), ("timeout", 1)]
+    assert set(got) <= set(FAILURES)
 
 
 def test_iqm_with_bootstrap_ci():

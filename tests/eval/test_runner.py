@@ -107,8 +107,10 @@ def test_results_json_and_figures(tmp_path):
         "time_to_goal",
         "min_clearance",
         "return",
+        "failure",
     ):
         assert key in row
+    assert all(e["failure"] is None for e in results["episodes"] if e["success"])
     png = iio.imread(out / "trajectories_moved-start.png")
     assert png.std() > 5
     gif = iio.imread(out / "video_moved-start.gif")
@@ -203,3 +205,17 @@ def test_report_pools_seeds_of_one_method(tiny_dataset, tmp_path):
     assert "| expert |" in text
     line = next(x for x in text.splitlines() if x.startswith("| bc_s0"))
     assert "[0, 49]" in line  # 0 of 4 pooled episodes: Wilson upper bound 49%
+    # Every failed flight is sorted, consistently with its record, and the table pools them.
+    failed = []
+    for d in evals:
+        for e in json.loads((d / "results.json").read_text())["episodes"]:
+            assert (e["failure"] == "timeout") == e["timeout"]
+            assert (e["failure"] == "obstacle") == (e["collision"] and not e["out_of_bounds"])
+            failed.append(e["failure"])
+    assert len(failed) == 4 and None not in failed
+    table = text[text.index("## How flights failed") :]
+    line = next(x for x in table.splitlines() if x.startswith("| bc_s0"))
+    pooled = {k: failed.count(k) for k in dict.fromkeys(failed)}
+    for kind, n in pooled.items():
+        assert f"{kind} {n}" in line
+    assert "| expert | none |" in table  # the expert failed none of its flights

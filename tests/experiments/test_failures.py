@@ -1,9 +1,8 @@
-"""failures: each failed flight sorted by where it ended, from an evaluation's records and
-trajectories. Nothing is flown."""
+"""failures: each failed flight sorted by where it ended (toolkit.eval.metrics.failure, tested
+in tests/eval), from an evaluation's records and trajectories. Nothing is flown."""
 
 import json
 
-import numpy as np
 import pytest
 
 from experiments import failures
@@ -15,22 +14,6 @@ SCENE = sample_scene("walls", 0)  # bounds (-10, -6, 0.2) to (10, 6, 5)
 def _ep(success=False, timeout=False, oob=False, index=0, row="heldout/walls"):
     return {"row": row, "index": index, "success": success, "timeout": timeout,
             "out_of_bounds": oob, "collision": not success and not timeout}  # fmt: skip
-
-
-@pytest.mark.parametrize(
-    ("episode", "end", "kind"),
-    [
-        (_ep(success=True), (9, 0, 2), None),
-        (_ep(timeout=True), (0, 0, 2), "timeout"),
-        (_ep(), (0, 0, 2), "obstacle"),
-        (_ep(oob=True), (-3, 1, 5.0), "ceiling"),
-        (_ep(oob=True), (-3, 1, 0.19), "floor"),
-        (_ep(oob=True), (-3, 6.0, 2), "side"),
-        (_ep(oob=True), (10.0, 1, 2), "ends"),
-    ],
-)
-def test_kind(episode, end, kind):
-    assert failures.kind(episode, np.array(end, float), SCENE) == kind
 
 
 def test_sorted_failures_counts_each_row_and_the_climb(tmp_path, monkeypatch):
@@ -46,5 +29,5 @@ def test_sorted_failures_counts_each_row_and_the_climb(tmp_path, monkeypatch):
     (where / "trajectories.json").write_text(json.dumps(paths))
     row = failures.sorted_failures(tmp_path, "arm", 1)["heldout/walls"]
     assert row["episodes"] == 3 and row["failed"] == 2
-    assert (row["ceiling"], row["obstacle"], row["side"], row["timeout"]) == (1, 1, 0, 0)
+    assert (row["ceiling"], row["obstacle"], row["sides"], row["timeout"]) == (1, 1, 0, 0)
     assert row["climb_m"] == pytest.approx(2.0)  # the median of 3 m and 1 m

@@ -18,6 +18,7 @@ def test_compare_counts_identical_records_outcomes_steps_and_the_largest_differe
     ours[("train/columns", 1)] = _episode(1, length=17.5 + 0.25)  # same flight, moved a little
     ours[("train/columns", 2)] = _episode(2, steps=81)
     ours[("train/columns", 3)] = _episode(3, success=False)
+    ours[("train/columns", 0)] = {**theirs[("train/columns", 0)], "failure": None}  # a new field
     got = machine_check.compare(ours, theirs)
     assert got == {"episodes": 4, "identical": 1, "same_outcome": 3, "same_steps": 3,
                    "max_abs_diff": 0.25}  # fmt: skip

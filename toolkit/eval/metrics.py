@@ -31,6 +31,51 @@ def spl(
     return float(np.mean(terms)) if terms else 0.0
 
 
+# (axis, low 0 / high 1) -> the name of a bound of the flight volume; flights run along x.
+FACES = {
+    (0, 0): "start end",
+    (0, 1): "far end",
+    (1, 0): "sides",
+    (1, 1): "sides",
+    (2, 0): "floor",
+    (2, 1): "ceiling",
+}
+# How a flight can fail, in the order tables list them: into an obstacle (the ground
+# included), out through one of the bounds, or out of time.
+FAILURES = ("obstacle", "ceiling", "floor", "sides", "start end", "far end", "timeout")
+
+
+def exit_face(
+    position: Sequence[float], bounds_min: Sequence[float], bounds_max: Sequence[float]
+) -> str:
+    """The bound a flight that ended at `position` left through: the one it is furthest
+    beyond, or the nearest one when it is still inside (records that stopped short)."""
+    p = np.asarray(position, float)
+    gaps = np.stack([p - np.asarray(bounds_min, float), np.asarray(bounds_max, float) - p], 1)
+    axis, side = np.unravel_index(np.argmin(gaps), gaps.shape)
+    return FACES[int(axis), int(side)]
+
+
+def failure(
+    episode: dict, end: Sequence[float], bounds_min: Sequence[float], bounds_max: Sequence[float]
+) -> str | None:
+    """How an episode record failed, one of FAILURES (None for a success). `end` is its last
+    position; the bounds are its scene's."""
+    if episode["success"]:
+        return None
+    if not episode["collision"]:
+        return "timeout"
+    if not left_bounds(episode):
+        return "obstacle"
+    return exit_face(end, bounds_min, bounds_max)
+
+
+def failure_counts(rows: Sequence[dict]) -> dict[str, int]:
+    """FAILURES -> how many of the records failed that way (kinds with none left out)."""
+    kinds = [r["failure"] for r in rows]
+    return {k: kinds.count(k) for k in FAILURES if k in kinds}
+
+
 def left_bounds(episode: dict) -> bool:
     """A crash out of the flight volume, not into an obstacle. Results written before eval
     recorded it tell it by the clearance: any obstacle contact ends a flight at a clearance
@@ -58,6 +103,7 @@ def summarize(rows: Sequence[dict]) -> dict:
         ),
         "mean_min_clearance": float(np.mean([r["min_clearance"] for r in rows])) if n else 0.0,
         "mean_return": float(np.mean([r["return"] for r in rows])) if n else 0.0,
+        **({"failures": failure_counts(rows)} if n and "failure" in rows[0] else {}),
         **(
             {"label_mse": float(np.mean([r["label_mse"] for r in rows]))}
             if n and "label_mse" in rows[0]

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.agents.checkpoint import read_metrics
-from toolkit.eval.metrics import iqm_with_ci, wilson_interval
+from toolkit.eval.metrics import FAILURES, iqm_with_ci, wilson_interval
 from toolkit.utils.errors import ConfigError
 from toolkit.utils.jsonio import read_json
 from toolkit.utils.plotting import line_plot, pyplot
@@ -109,7 +109,37 @@ def pool_rows(runs: list[dict[str, dict]]) -> dict[str, dict]:
             "collision_rate": sum(s["collision_rate"] * s["episodes"] for s in have) / n,
             "spl": sum(s["spl"] * s["episodes"] for s in have) / n,
         }
+        if all("failures" in s for s in have):  # results written before eval sorted them lack it
+            kinds = [k for k in FAILURES if any(k in s["failures"] for s in have)]
+            pooled[row]["failures"] = {k: sum(s["failures"].get(k, 0) for s in have) for k in kinds}
     return pooled
+
+
+def failure_table(groups: list[dict], rows: list[str]) -> list[str]:
+    """Markdown lines: per method and row, how its failed flights ended (FAILURES); empty
+    when no method's results sorted them."""
+    sorted_groups = [g for g in groups if any("failures" in s for s in g["pooled"].values())]
+    if not sorted_groups:
+        return []
+    lines = [
+        "## How flights failed",
+        "",
+        "Each failed flight by where it ended: against an obstacle (the ground included), out "
+        "through a bound of the flight volume (ceiling, floor, sides, start end, far end), or "
+        "out of time.",
+        "",
+        "| policy | " + " | ".join(rows) + " |",
+        "|---|" + "---|" * len(rows),
+    ]
+    for g in sorted_groups:
+        cells = []
+        for row in rows:
+            kinds = g["pooled"].get(row, {}).get("failures")
+            cells.append(
+                "" if kinds is None else ", ".join(f"{k} {n}" for k, n in kinds.items()) or "none"
+            )
+        lines.append(f"| {g['label']} | " + " | ".join(cells) + " |")
+    return [*lines, ""]
 
 
 def group_methods(evals: list[tuple[Path, dict]]) -> list[dict]:
@@ -187,6 +217,7 @@ def report(dirs: list[str | Path], out: str | Path) -> Path:
             "",
             f"![success by suite]({bar_chart(labelled, out / 'success_bars.png').name})",
             "",
+            *failure_table(groups, rows),
         ]
         for d, r in evals:
             label = _label(r, d)

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.eval.labels import LabelRecorder
-from toolkit.eval.metrics import summarize
+from toolkit.eval.metrics import failure, summarize
 from toolkit.eval.suites import scene_dir_rows, suite_rows
 from toolkit.sim.camera import DEFAULT_CAMERA, DEFAULT_IMAGE
 from toolkit.sim.drone import DEFAULT_HFOV, PLAN_MARGIN, DroneConfig
@@ -165,7 +165,7 @@ def eval_episode(cfg: EvalConfig, row: str, index: int, scene: Scene, video: boo
         on_step=None if recorder is None else recorder.on_step,
         video=(lambda obs, e: _video_frame(obs["image"][-1], e.render())) if video else None,
     )
-    return {
+    record = {
         "row": row,
         "index": index,
         "scene": scene.name,
@@ -183,6 +183,8 @@ def eval_episode(cfg: EvalConfig, row: str, index: int, scene: Scene, video: boo
         "frames": np.array(ep.frames) if video else None,
         **({} if recorder is None else recorder.record()),
     }
+    record["failure"] = failure(record, ep.positions[-1], scene.bounds_min, scene.bounds_max)
+    return record
 
 
 def _video_frame(camera: np.ndarray, view: np.ndarray) -> np.ndarray:
