@@ -73,14 +73,7 @@ def ceiling_exits(out: Path, arm: str, seeds: list[int]) -> dict:
 
 
 def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Path:
-    means = {a: probe_v40.fresh_means(probe_v28.split(o, s, a), a)
-             for a, o in ((ARM, out), (BASE, base_out))}  # fmt: skip
-    mine, theirs = means[ARM], means[BASE]  # seed -> fresh held-out mean, every seed flown
-    seeds = sorted(set(mine) & set(theirs))  # pooled over the seeds both arms flew
-    both = set(seeds)
-    parts = probe_v28.split(out, s, ARM, both) | probe_v28.split(base_out, s, BASE, both)
-    v19 = read_json(docs / "probe_v19.json")
-    lines = [
+    head = [
         "# Probe v45: training flights near the ceiling",
         "",
         "Written by `python -m experiments.probe_v45` from a real run on a 2-core CPU.",
@@ -89,17 +82,38 @@ def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Pa
         f"{STEPS} more steps of 64 (cosine from {LR:g}, the last step's weights) on study "
         "v6's 800 flights plus 400 whose start and goal heights are drawn from "
         f"{HEIGHTS[0]:g}-{HEIGHTS[1]:g} m (`--endpoint-height`; the suites' are 1-2.5 m). "
-        f"`{BASE}` is the same steps from the same BC on the 800 alone (probe v44's). Both "
-        f"fly the first {probe_v19.episodes(s)} scenes of every suite row: `(seen)` pools "
-        f"the first {probe_v19.seen(s)}, `(fresh)` the others; pooled over the seeds each "
-        "ran. `straight` is the obstacle-blind line (probe v19's, on the same scenes). "
-        "Success (Wilson 95% interval). **Bold**: better than the obstacle-blind line on "
-        "the same scenes; *(≤ straight)*: not.",
+        f"`{BASE}` is the same steps from the same BC on the 800 alone (probe v44's).",
+    ]
+    return write_beside(out, docs, s, ARM, "probe_v45", head, "adding the high flights",
+                        "high_adds", base_out, {"heights_m": HEIGHTS})  # fmt: skip
+
+
+def write_beside(
+    out: Path, docs: Path, s: Scale, arm: str, name: str, head: list[str], what: str,
+    verdict_key: str, base_out: Path = V44_OUT, data: dict | None = None, gain: float = GAIN,
+) -> Path:  # fmt: skip
+    """A probe's docs that set `arm` (under `out`) beside probe v44's `bc-bf16` seed by
+    seed on the fresh scenes, with the walls flights' ceiling exits and the probes' rule
+    (`what` is worth adopting or not). `head`: the title and what the arm is."""
+    means = {a: probe_v40.fresh_means(probe_v28.split(o, s, a), a)
+             for a, o in ((arm, out), (BASE, base_out))}  # fmt: skip
+    mine, theirs = means[arm], means[BASE]  # seed -> fresh held-out mean, every seed flown
+    seeds = sorted(set(mine) & set(theirs))  # pooled over the seeds both arms flew
+    both = set(seeds)
+    parts = probe_v28.split(out, s, arm, both) | probe_v28.split(base_out, s, BASE, both)
+    v19 = read_json(docs / "probe_v19.json")
+    lines = [
+        *head[:-1],
+        head[-1] + f" Both fly the first {probe_v19.episodes(s)} scenes of every suite row: "
+        f"`(seen)` pools the first {probe_v19.seen(s)}, `(fresh)` the others; pooled over "
+        "the seeds each ran. `straight` is the obstacle-blind line (probe v19's, on the same "
+        "scenes). Success (Wilson 95% interval). **Bold**: better than the obstacle-blind "
+        "line on the same scenes; *(≤ straight)*: not.",
         "",
         *probe_v19.beside(
             {
                 k: parts[k]
-                for a in (BASE, ARM)
+                for a in (BASE, arm)
                 for p in ("seen", "fresh")
                 if (k := f"{a} ({p})") in parts
             },
@@ -107,27 +121,26 @@ def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Pa
         ),  # fmt: skip
         "Fresh held-out mean of rows, seed by seed:",
         "",
-        f"| seed | {ARM} | {BASE} |",
+        f"| seed | {arm} | {BASE} |",
         "|---|---|---|",
     ]
     cell = lambda m, k: f"{100 * m[k]:.0f}%" if k in m else "–"  # noqa: E731
     lines += [f"| {k} | {cell(mine, k)} | {cell(theirs, k)} |" for k in SEEDS]
-    data: dict = {"heights_m": HEIGHTS, "arms": parts, "fresh_by_seed": {ARM: mine, BASE: theirs}}
+    data = {**(data or {}), "arms": parts, "fresh_by_seed": {arm: mine, BASE: theirs}}
     if seeds:
-        exits = {ARM: ceiling_exits(out, ARM, seeds), BASE: ceiling_exits(base_out, BASE, seeds)}
+        exits = {arm: ceiling_exits(out, arm, seeds), BASE: ceiling_exits(base_out, BASE, seeds)}
         data["walls_ceiling_exits"] = exits
         lines += ["", f"Walls flights on seeds {', '.join(map(str, seeds))} (all 60 scenes "
                   "per seed): failed, and of those, out through the ceiling: "
                   + "; ".join(f"`{a}` {e['failed']} of {e['episodes']}, {e['ceiling']}"
                               for a, e in exits.items()) + "."]  # fmt: skip
         n = len(seeds)
-        pooled = {f"{a} ({n} seeds)": parts[f"{a} (fresh)"] for a in (ARM, BASE)}
-        v = seed_verdict({ARM: mine, BASE: theirs}, pooled, ARM, BASE, seeds, SEEDS, GAIN)
-        data["high_adds"] = v
-        lines += ["", rule_line(v, ARM, f"`{BASE}`", seeds, SEEDS, GAIN,
-                                "adding the high flights")]  # fmt: skip
+        pooled = {f"{a} ({n} seeds)": parts[f"{a} (fresh)"] for a in (arm, BASE)}
+        v = seed_verdict({arm: mine, BASE: theirs}, pooled, arm, BASE, seeds, SEEDS, gain)
+        data[verdict_key] = v
+        lines += ["", rule_line(v, arm, f"`{BASE}`", seeds, SEEDS, gain, what)]
     with_minutes(out, lines, data)
-    return write_probe_docs(docs, "probe_v45", lines, data)
+    return write_probe_docs(docs, name, lines, data)
 
 
 def main() -> None:
