@@ -91,10 +91,12 @@ def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Pa
 def write_beside(
     out: Path, docs: Path, s: Scale, arm: str, name: str, head: list[str], what: str,
     verdict_key: str, base_out: Path = V44_OUT, data: dict | None = None, gain: float = GAIN,
+    **outcome: str,
 ) -> Path:  # fmt: skip
     """A probe's docs that set `arm` (under `out`) beside probe v44's `bc-bf16` seed by
     seed on the fresh scenes, with the walls flights' ceiling exits and the probes' rule
-    (`what` is worth adopting or not). `head`: the title and what the arm is."""
+    (`what` is worth adopting or not, or `rule_line`'s `yes`/`no` in `outcome`). `head`:
+    the title and what the arm is."""
     means = {a: probe_v40.fresh_means(probe_v28.split(o, s, a), a)
              for a, o in ((arm, out), (BASE, base_out))}  # fmt: skip
     mine, theirs = means[arm], means[BASE]  # seed -> fresh held-out mean, every seed flown
@@ -106,8 +108,9 @@ def write_beside(
         *head[:-1],
         head[-1] + f" Both fly the first {probe_v19.episodes(s)} scenes of every suite row: "
         f"`(seen)` pools the first {probe_v19.seen(s)}, `(fresh)` the others; pooled over "
-        "the seeds each ran. `straight` is the obstacle-blind line (probe v19's, on the same "
-        "scenes). Success (Wilson 95% interval). **Bold**: better than the obstacle-blind "
+        "the seeds each ran. `straight` is the obstacle-blind line and `shipped` the policy "
+        "shipped before today's (probe v11's `dagger-wide-it2`), both probe v19's flights on "
+        "the same scenes. Success (Wilson 95% interval). **Bold**: better than the obstacle-blind "
         "line on the same scenes; *(≤ straight)*: not.",
         "",
         *probe_v19.beside(
@@ -138,7 +141,7 @@ def write_beside(
         pooled = {f"{a} ({n} seeds)": parts[f"{a} (fresh)"] for a in (arm, BASE)}
         v = seed_verdict({arm: mine, BASE: theirs}, pooled, arm, BASE, seeds, SEEDS, gain)
         data[verdict_key] = v
-        lines += ["", rule_line(v, arm, f"`{BASE}`", seeds, SEEDS, gain, what)]
+        lines += ["", rule_line(v, arm, f"`{BASE}`", seeds, SEEDS, gain, what, **outcome)]
     with_minutes(out, lines, data)
     return write_probe_docs(docs, name, lines, data)
 
