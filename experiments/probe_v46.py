@@ -55,8 +55,10 @@ def last_losses(run: Path) -> dict[str, float]:
 
 
 def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Path:
+    # Each run that flew its evaluation (a stopped run's log is not its last word).
     losses = {f"{a}-s{k}": last_losses(o / f"{a}-s{k}") for a, o in ((ARM, out), (BASE, base_out))
-              for k in SEEDS if (o / f"{a}-s{k}" / "metrics.jsonl").exists()}  # fmt: skip
+              for k in SEEDS if (o / "eval" / f"{a}-{k}").exists()
+              and (o / f"{a}-s{k}" / "metrics.jsonl").exists()}  # fmt: skip
     head = [
         "# Probe v46: a third training cycle",
         "",

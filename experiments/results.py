@@ -245,8 +245,18 @@ def rule_line(
     no: str = "is not adopted.", undecided: str = "is not decided yet: not all seeds have run.",
 ) -> str:  # fmt: skip
     """`seed_verdict`'s rule and outcome as a sentence: "The rule set before WHEN: ...: WHAT
-    YES|NO|UNDECIDED" (`base` as the text names it, such as "study v6's `bc`")."""
-    outcome = yes if verdict["adopt"] else no if len(seeds) == len(planned) else undecided
+    YES|NO|UNDECIDED" (`base` as the text names it, such as "study v6's `bc`"). A part run
+    is decided when the seeds left cannot bring two wins."""
+    left = len(planned) - len(seeds)
+    if verdict["adopt"]:
+        outcome = yes
+    elif left == 0:
+        outcome = no
+    elif verdict["wins"] + left < 2:
+        seeds_left = "1 seed" if left == 1 else f"{left} seeds"
+        outcome = f"{no.removesuffix('.')}: with {seeds_left} left, two wins are out of reach."
+    else:
+        outcome = undecided
     return (
         f"The rule set before {when}: `{arm}` beats {base} on the held-out mean on at least "
         f"two of the {len(planned)} seeds and by at least {100 * gain_at:.0f} points pooled. "

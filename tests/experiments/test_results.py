@@ -15,6 +15,7 @@ from experiments.results import (
     left_bounds,
     ours_targets,
     pool,
+    rule_line,
     seed_verdict,
     write_results,
 )
@@ -328,3 +329,18 @@ def test_a_seed_verdict_needs_two_seeds_the_pooled_gain_and_every_planned_seed()
     v = seed_verdict(mean, pooled(0.8, 0.875, 2), "new", "bc", [0, 1], (0, 1, 2), 0.03)
     assert v["wins"] == 2 and not v["adopt"]  # a seed still to run
     assert seed_verdict({"bc": {0: 0.8}, "new": {1: 0.9}}, {}, "new", "bc", [1], (1,), 0) is None
+
+
+@pytest.mark.parametrize(
+    ("wins", "seeds", "outcome"),
+    [
+        (1, [0, 1, 2], "x is not adopted."),
+        (0, [0, 1], "x is not adopted: with 1 seed left, two wins are out of reach."),
+        (1, [0, 1], "x is not decided yet: not all seeds have run."),  # seed 2 could be a win
+        (0, [0], "x is not decided yet: not all seeds have run."),
+    ],
+)
+def test_rule_line_decides_a_part_run_once_two_wins_are_out_of_reach(wins, seeds, outcome):
+    verdict = {"wins": wins, "gain": -0.01, "adopt": False}
+    line = rule_line(verdict, "arm", "`base`", seeds, (0, 1, 2), 0.03, "x")
+    assert line.endswith(f"-1.0 points pooled: {outcome}")
