@@ -80,3 +80,17 @@ def test_a_part_run_is_not_decided(tmp_path, monkeypatch):
     assert "is not decided yet: not all seeds have run." in text
     assert "| 1 | – | 75% |" in text  # seed 1's control is shown, not pooled
     assert "on seeds 0 (all 60" in text
+
+
+def beside_v44(tmp_path, monkeypatch, probe, arm, wins):
+    """`probe.write_probe` on `arm` (fresh wins of 40 per row, seeds 0-2) beside probe v44's
+    `bc-bf16` (30 of 40), 20 of 60 walls failures with 7 through the ceiling: (text, json)."""
+    docs, out, v44 = v19_docs(tmp_path), tmp_path / "out", tmp_path / "v44"
+    for seed in range(3):
+        _eval(out, arm, 16, wins, seed=seed)
+        _eval(v44, "bc-bf16", 16, 30, seed=seed)
+    walls = {"heldout/walls": {"episodes": 60, "failed": 20, "ceiling": 7}}
+    monkeypatch.setattr(failures, "sorted_failures", lambda o, a, k: walls)
+    name = probe.__name__.split(".")[-1]
+    text = probe.write_probe(out, docs, SCALE, v44).read_text()
+    return text, json.loads((docs / f"{name}.json").read_text())

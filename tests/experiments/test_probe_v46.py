@@ -5,9 +5,9 @@ import json
 
 import pytest
 
-from experiments import failures, probe_v44, probe_v46, study
+from experiments import probe_v44, probe_v46, study
 from tests.experiments.test_probe_v5 import SCALE, _flag
-from tests.experiments.test_probe_v19 import _eval, v19_docs
+from tests.experiments.test_probe_v45 import beside_v44
 
 
 def test_each_seed_trains_on_from_its_control_on_the_studys_flights(tmp_path, monkeypatch):
@@ -44,16 +44,10 @@ def _losses(run, train, val):
 
 @pytest.mark.parametrize(("wins", "adopt"), [(32, True), (31, False)])
 def test_the_rule_beside_the_control_with_each_runs_last_loss(tmp_path, monkeypatch, wins, adopt):
-    docs, out, v44 = v19_docs(tmp_path), tmp_path / "out", tmp_path / "v44"
-    for seed in range(3):
-        _eval(out, "bc-more2", 16, wins, seed=seed)
-        _eval(v44, "bc-bf16", 16, 30, seed=seed)
+    out, v44 = tmp_path / "out", tmp_path / "v44"
     _losses(out / "bc-more2-s1", 0.0011, 0.0036)
     _losses(v44 / "bc-bf16-s1", 0.0013, 0.0035)
-    walls = {"heldout/walls": {"episodes": 60, "failed": 20, "ceiling": 7}}
-    monkeypatch.setattr(failures, "sorted_failures", lambda o, arm, k: walls)
-    text = probe_v46.write_probe(out, docs, SCALE, v44).read_text()
-    data = json.loads((docs / "probe_v46.json").read_text())
+    text, data = beside_v44(tmp_path, monkeypatch, probe_v46, "bc-more2", wins)
     # +2 of 40 on every row is +5 points; +1 is +2.5, short of the 3 asked for.
     assert data["third_cycle"]["adopt"] is adopt
     assert ("the third cycle is worth adopting." in text) is adopt

@@ -1,13 +1,11 @@
 """Probe v47: today's BC recipe on depth frames, seed by seed beside probe v44's gray run. The
 `toolkit` calls and evaluations are recorded, not run."""
 
-import json
-
 import pytest
 
-from experiments import failures, probe_v44, probe_v47, study
+from experiments import probe_v44, probe_v47, study
 from tests.experiments.test_probe_v5 import SCALE, _flag
-from tests.experiments.test_probe_v19 import _eval, v19_docs
+from tests.experiments.test_probe_v45 import beside_v44
 
 
 def test_the_studys_flights_are_flown_again_in_depth_and_each_seed_trains_beside_gray(
@@ -48,14 +46,7 @@ def test_the_studys_flights_are_flown_again_in_depth_and_each_seed_trains_beside
 
 @pytest.mark.parametrize(("wins", "closes"), [(32, True), (31, False)])
 def test_the_rule_says_whether_depth_closes_more_of_the_gap(tmp_path, monkeypatch, wins, closes):
-    docs, out, v44 = v19_docs(tmp_path), tmp_path / "out", tmp_path / "v44"
-    for seed in range(3):
-        _eval(out, "bc-depth", 16, wins, seed=seed)
-        _eval(v44, "bc-bf16", 16, 30, seed=seed)
-    walls = {"heldout/walls": {"episodes": 60, "failed": 20, "ceiling": 7}}
-    monkeypatch.setattr(failures, "sorted_failures", lambda o, arm, k: walls)
-    text = probe_v47.write_probe(out, docs, SCALE, v44).read_text()
-    data = json.loads((docs / "probe_v47.json").read_text())
+    text, data = beside_v44(tmp_path, monkeypatch, probe_v47, "bc-depth", wins)
     assert data["depth_closes"]["adopt"] is closes
     assert ("depth closes more of the gap than gray." in text) is closes
     assert ("depth does not close more of the gap than gray." in text) is not closes
