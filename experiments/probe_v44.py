@@ -63,9 +63,13 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS)
         run_seed(out, s, workers, demos, seed)
 
 
-def run_seed(out: Path, s: Scale, workers: int, demos: Path, seed: int, arm: str = ARM) -> Path:
-    """One seed's bf16 BC (returned, ARM-sK-sSEED) and `arm` trained on from it, evaluated."""
-    bc = pretrain(out, out / f"{arm}-sK-s{seed}", demos, s, seed, *BF16)
+def run_seed(
+    out: Path, s: Scale, workers: int, demos: Path, seed: int, arm: str = ARM,
+    net: tuple[str, ...] = (),
+) -> Path:  # fmt: skip
+    """One seed's bf16 BC (returned, ARM-sK-sSEED; `net`: its network's flags) and `arm`
+    trained on from it, evaluated."""
+    bc = pretrain(out, out / f"{arm}-sK-s{seed}", demos, s, seed, *net, *BF16)
     run = pretrain(out, out / f"{arm}-s{seed}", demos, replace(s, bc_steps=STEPS, bc_lr=LR),
                    seed, "--init", str(bc), "--keep", "last", *BF16)  # fmt: skip
     evaluate(out, arm, seed, str(run), SUITES, probe_v40.flights(s), workers)

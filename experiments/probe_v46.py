@@ -54,11 +54,20 @@ def last_losses(run: Path) -> dict[str, float]:
     return {"train": row["train_loss"], "val": row["val_loss"]}
 
 
+def flown_losses(runs: tuple[tuple[str, Path], ...]) -> dict[str, dict[str, float]]:
+    """`ARM-sK` -> its last losses, for each (arm, out) run that flew its evaluation (a
+    stopped run's log is not its last word)."""
+    return {f"{a}-s{k}": last_losses(o / f"{a}-s{k}") for a, o in runs
+            for k in SEEDS if (o / "eval" / f"{a}-{k}").exists()
+            and (o / f"{a}-s{k}" / "metrics.jsonl").exists()}  # fmt: skip
+
+
+def loss_text(losses: dict[str, dict[str, float]]) -> str:
+    return "; ".join(f"`{r}` {v['train']:.4f}, {v['val']:.4f}" for r, v in losses.items())
+
+
 def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Path:
-    # Each run that flew its evaluation (a stopped run's log is not its last word).
-    losses = {f"{a}-s{k}": last_losses(o / f"{a}-s{k}") for a, o in ((ARM, out), (BASE, base_out))
-              for k in SEEDS if (o / "eval" / f"{a}-{k}").exists()
-              and (o / f"{a}-s{k}" / "metrics.jsonl").exists()}  # fmt: skip
+    losses = flown_losses(((ARM, out), (BASE, base_out)))
     head = [
         "# Probe v46: a third training cycle",
         "",
@@ -67,9 +76,7 @@ def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Pa
         f"`{ARM}` is probe v44's `{BASE}` (study v6's bf16 BC, then {STEPS} steps) on each "
         f"seed, trained on for another {STEPS} steps of 64 on the same 800 flights (cosine "
         f"from {LR:g} again, the last step's weights, bf16). `{BASE}` is itself. The last "
-        "logged loss of each run (training, validation): "
-        + "; ".join(f"`{r}` {v['train']:.4f}, {v['val']:.4f}" for r, v in losses.items())
-        + ".",
+        f"logged loss of each run (training, validation): {loss_text(losses)}.",
     ]
     return probe_v45.write_beside(out, docs, s, ARM, "probe_v46", head, "the third cycle",
                                   "third_cycle", base_out, {"last_loss": losses})  # fmt: skip

@@ -156,6 +156,15 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _channels(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(_positive_int(part) for part in text.split(","))
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated positive widths such as 16,32,32,64, got {text!r}"
+        ) from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     from toolkit.bench import WORKLOADS
     from toolkit.collect.planner import PLANNERS
@@ -270,6 +279,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=1,
         help="action hypotheses with a score each (relaxed winner-takes-all); 1: one MSE output",
+    )
+    pre.add_argument(
+        "--channels",
+        type=_channels,
+        default=None,
+        metavar="C1,C2,...",
+        help="the frame CNN's conv widths, each with stride 2 (default 16,32,32,64)",
     )
     pre.add_argument(
         "--init", type=Path, default=None, help="continue from this run's weights and normaliser"
@@ -525,7 +541,10 @@ def _pretrain(args) -> None:
         from toolkit.agents import checkpoint as ck
 
         ck.require_kind(args.init, ck.read_config(args.init), ck.ACTOR_RUNS, "pretrain --init")
-    net = NetworkConfig(use_gru=not args.no_gru, modes=args.modes)
+        if args.channels is not None:
+            raise UsageError("pretrain --channels: --init keeps its run's network; drop one")
+    widths = {} if args.channels is None else {"channels": args.channels}
+    net = NetworkConfig(use_gru=not args.no_gru, modes=args.modes, **widths)
     depth_aux = None
     if args.depth_aux is not None:
         from toolkit.agents.depth_aux import DepthAuxConfig
