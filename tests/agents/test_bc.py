@@ -254,3 +254,29 @@ def test_pretrain_modes_from_the_cli_flies_the_top_hypothesis(tiny_dataset, tmp_
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert exc.value.code == 2
     assert err == "toolkit: error: --modes must be a positive integer, got 0"
+
+
+def test_pretrain_channels_from_the_cli_sets_the_frame_cnn(tiny_dataset, tmp_path, capsys):
+    run = tmp_path / "run"
+    args = ["pretrain", "--dataset", str(tiny_dataset), "--steps", "2", "--batch-size", "8"]
+    assert main([*args, "--out", str(run), "--channels", "8,16"]) == 0
+    actor, _, config = load_actor(run)
+    assert actor.cfg.channels == (8, 16) and config["network"]["channels"] == [8, 16]
+    convs = [m for m in actor.trunk.encoder.conv if isinstance(m, torch.nn.Conv2d)]
+    assert [c.out_channels for c in convs] == [8, 16]
+    obs, _ = UavAvoidEnv(family="columns").reset(seed=0)
+    assert load_policy(run).act(obs).shape == (3,)
+    bad = {
+        "8,x": "argument --channels: expected comma-separated positive widths such as "
+        "16,32,32,64, got '8,x'",
+        "8,8,8,8,8,8,8,8": "--channels: 8 stride-2 layers are too many for 72x128 frames",
+    }
+    for text, message in bad.items():
+        with pytest.raises(SystemExit) as exc:
+            raise SystemExit(main([*args, "--out", str(tmp_path / "x"), "--channels", text]))
+        assert exc.value.code == 2
+        assert capsys.readouterr().err.strip().splitlines()[-1].endswith(message)
+    # A continued run keeps its network, so a width would be silently ignored.
+    init = ["--out", str(tmp_path / "y"), "--init", str(run), "--channels", "8,16"]
+    assert main([*args, *init]) == 2
+    assert "--init keeps its run's network" in capsys.readouterr().err
