@@ -280,12 +280,15 @@ def build_parser() -> argparse.ArgumentParser:
         default=1,
         help="action hypotheses with a score each (relaxed winner-takes-all); 1: one MSE output",
     )
+    from toolkit.agents.configuration import NetworkConfig
+
+    widths = ",".join(map(str, NetworkConfig().channels))
     pre.add_argument(
         "--channels",
         type=_channels,
         default=None,
         metavar="C1,C2,...",
-        help="the frame CNN's conv widths, each with stride 2 (default 16,32,32,64)",
+        help=f"the frame CNN's conv widths, each with stride 2 (default {widths})",
     )
     pre.add_argument(
         "--init", type=Path, default=None, help="continue from this run's weights and normaliser"
