@@ -1,0 +1,72 @@
+"""Probe v49 (issue 13): camera augmentation on today's recipe. The recipe trains without
+`--augment` since probe v14 found it lost on 200 flights and the old schedule. On today's
+800 flights the training loss ends near a third of the validation loss, and a wider
+encoder (probe v48) did not fly better, so a regulariser is the lever next to it. On each
+seed:
+
+  bc-aug  probe v44's `bc-bf16-sK` BC (the same weights as the control's), trained on for
+          `bc-more`'s 8000 steps of 64 (cosine from 2e-4, the last step's weights, bf16)
+          with `--augment`: brightness and contrast (+-15%), noise (std 0.02) and shifts
+          of up to 4 pixels, on study v6's 800 flights
+
+against probe v44's `bc-bf16`: the same 8000 steps from the same BC without it. Both fly the
+first 60 scenes of every suite row: `(seen)` pools the first 20, `(fresh)` the other 40.
+
+Decided before the run, on the fresh scenes: augmentation in the second cycle is worth
+adopting if `bc-aug` beats `bc-bf16` on the held-out mean of rows on at least two of the
+three seeds and by at least 3 points pooled. No held-out shape is trained on.
+
+    python -m experiments.probe_v49   # about 20 min per seed once probe v44 has run
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from experiments import probe_v40, probe_v44, probe_v45, probe_v46
+from experiments.probe_v37 import LR, STEPS
+from experiments.probes import probe_main
+from experiments.study import ROOT, SUITES, Scale, collect_demos, demo_parts, evaluate, pretrain
+
+ARM, BASE = "bc-aug", probe_v44.ARM
+SEEDS = probe_v45.SEEDS
+V44_OUT = probe_v45.V44_OUT
+
+
+def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
+    demos = collect_demos(
+        probe_v44.STUDY_OUT, "demos", demo_parts(s), s, ["--workers", str(workers)]
+    )
+    for seed in seeds:  # seed by seed, each beside its control, so a stopped probe has pairs
+        bc = probe_v44.run_seed(V44_OUT, s, workers, demos, seed)  # the control; done if it ran
+        run = pretrain(out, out / f"{ARM}-s{seed}", demos, replace(s, bc_steps=STEPS, bc_lr=LR),
+                       seed, "--init", str(bc), "--keep", "last", "--augment",
+                       *probe_v44.BF16)  # fmt: skip
+        evaluate(out, ARM, seed, str(run), SUITES, probe_v40.flights(s), workers)
+
+
+def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Path:
+    losses = probe_v46.flown_losses(((ARM, out), (BASE, base_out)))
+    head = [
+        "# Probe v49: camera augmentation on today's recipe",
+        "",
+        "Written by `python -m experiments.probe_v49` from a real run on a 2-core CPU.",
+        "",
+        f"`{ARM}` is probe v44's `{BASE}-sK` BC on each seed (the control's own weights), "
+        f"trained on for {STEPS} steps of 64 (cosine from {LR:g}, the last step's weights, "
+        "bf16) with `--augment` (brightness and contrast +-15%, noise std 0.02, shifts of "
+        f"up to 4 pixels) on study v6's 800 flights; `{BASE}` is the same steps without it. "
+        "The last logged loss of each run (training, on augmented frames for "
+        f"`{ARM}`; validation): {probe_v46.loss_text(losses)}.",
+    ]
+    return probe_v45.write_beside(out, docs, s, ARM, "probe_v49", head, "augmentation",
+                                  "augment", base_out, {"last_loss": losses})  # fmt: skip
+
+
+def main() -> None:
+    probe_main(__doc__, run_probe, write_probe, ROOT / "out" / "probe-v49", SEEDS, scale="v6")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,42 @@
+"""Probe v49: the control's own BC trained on with --augment, seed by seed beside probe v44's
+run. The `toolkit` calls and evaluations are recorded, not run."""
+
+import pytest
+
+from experiments import probe_v44, probe_v49, study
+from tests.experiments.test_probe_v5 import SCALE, _flag
+from tests.experiments.test_probe_v45 import beside_v44
+
+
+def test_the_arm_trains_on_from_the_controls_bc_with_augmentation(tmp_path, monkeypatch):
+    calls, evals = [], []
+    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append((out, args)))
+    record = lambda out, arm, seed, policy, suites, s, w: evals.append((arm, seed, policy))  # noqa: E731
+    monkeypatch.setattr(probe_v44, "evaluate", record)
+    monkeypatch.setattr(probe_v49, "evaluate", record)
+    base, v44, out = tmp_path / "study", tmp_path / "v44", tmp_path / "out"
+    monkeypatch.setattr(probe_v44, "STUDY_OUT", base)
+    monkeypatch.setattr(probe_v49, "V44_OUT", v44)
+    probe_v49.run_probe(out, SCALE, workers=1, seeds=(0, 2))
+    bcs = [a for _, a in calls if a[0] == "pretrain"]
+    assert [_flag(a, "--out") for a in bcs] == [
+        str(v44 / "bc-bf16-sK-s0"), str(v44 / "bc-bf16-s0"), str(out / "bc-aug-s0"),
+        str(v44 / "bc-bf16-sK-s2"), str(v44 / "bc-bf16-s2"), str(out / "bc-aug-s2")]  # fmt: skip
+    assert {_flag(a, "--dataset") for a in bcs} == {str(base / "demos")}
+    # The one change: --augment on the same steps from the same weights.
+    for k, (control, mine) in zip((0, 2), (bcs[1:3], bcs[4:6]), strict=True):
+        assert _flag(mine, "--init") == _flag(control, "--init") == str(v44 / f"bc-bf16-sK-s{k}")
+        assert "--augment" in mine and "--augment" not in control
+        assert [x for x in mine if x != "--augment"] == [
+            str(out / f"bc-aug-s{k}") if x == str(v44 / f"bc-bf16-s{k}") else x
+            for x in control]  # fmt: skip
+    assert evals == [("bc-bf16", 0, str(v44 / "bc-bf16-s0")), ("bc-aug", 0, str(out / "bc-aug-s0")),
+                     ("bc-bf16", 2, str(v44 / "bc-bf16-s2")), ("bc-aug", 2, str(out / "bc-aug-s2"))]  # fmt: skip
+
+
+@pytest.mark.parametrize(("wins", "adopt"), [(32, True), (31, False)])
+def test_the_rule_says_whether_augmentation_is_worth_adopting(tmp_path, monkeypatch, wins, adopt):
+    text, data = beside_v44(tmp_path, monkeypatch, probe_v49, "bc-aug", wins)
+    assert data["augment"]["adopt"] is adopt
+    assert ("augmentation is worth adopting" in text) is adopt
+    assert f"| 2 | {wins / 40:.0%} | 75% |" in text
