@@ -30,8 +30,9 @@ def test_the_arm_trains_on_from_the_controls_bc_with_augmentation(tmp_path, monk
         assert [x for x in mine if x != "--augment"] == [
             str(out / f"bc-aug-s{k}") if x == str(v44 / f"bc-bf16-s{k}") else x
             for x in control]  # fmt: skip
-    assert evals == [("bc-bf16", 0, str(v44 / "bc-bf16-s0")), ("bc-aug", 0, str(out / "bc-aug-s0")),
-                     ("bc-bf16", 2, str(v44 / "bc-bf16-s2")), ("bc-aug", 2, str(out / "bc-aug-s2"))]  # fmt: skip
+    pair = lambda k: [("bc-bf16", k, str(v44 / f"bc-bf16-s{k}")),  # noqa: E731
+                      ("bc-aug", k, str(out / f"bc-aug-s{k}"))]  # fmt: skip
+    assert evals == pair(0) + pair(2)
 
 
 @pytest.mark.parametrize(("wins", "adopt"), [(32, True), (31, False)])
