@@ -22,6 +22,7 @@ training and validation loss.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -37,15 +38,27 @@ V44_OUT = probe_v45.V44_OUT
 
 
 def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
+    train_on_beside_v44(out, s, workers, seeds, ARM, lambda seed: V44_OUT / f"{BASE}-s{seed}",
+                        base_out=V44_OUT)  # fmt: skip
+
+
+def train_on_beside_v44(
+    out: Path, s: Scale, workers: int, seeds: tuple[int, ...], arm: str,
+    init: Callable[[int], Path], *extra: str, base_out: Path,
+) -> None:  # fmt: skip
+    """Seed by seed, probe v44's control under `base_out` (done if it ran), then `arm`:
+    `init(seed)` trained on for another cycle (probe v37's steps and rate, the last step's
+    weights, bf16, and `extra` flags) on study v6's flights, evaluated. A stopped probe has
+    whole pairs."""
     demos = collect_demos(
         probe_v44.STUDY_OUT, "demos", demo_parts(s), s, ["--workers", str(workers)]
     )
-    for seed in seeds:  # seed by seed, each beside its control, so a stopped probe has pairs
-        probe_v44.run_seed(V44_OUT, s, workers, demos, seed)  # the control; done if it ran
-        base = V44_OUT / f"{BASE}-s{seed}"
-        run = pretrain(out, out / f"{ARM}-s{seed}", demos, replace(s, bc_steps=STEPS, bc_lr=LR),
-                       seed, "--init", str(base), "--keep", "last", *probe_v44.BF16)  # fmt: skip
-        evaluate(out, ARM, seed, str(run), SUITES, probe_v40.flights(s), workers)
+    for seed in seeds:
+        probe_v44.run_seed(base_out, s, workers, demos, seed)
+        run = pretrain(out, out / f"{arm}-s{seed}", demos, replace(s, bc_steps=STEPS, bc_lr=LR),
+                       seed, "--init", str(init(seed)), "--keep", "last", *extra,
+                       *probe_v44.BF16)  # fmt: skip
+        evaluate(out, arm, seed, str(run), SUITES, probe_v40.flights(s), workers)
 
 
 def last_losses(run: Path) -> dict[str, float]:

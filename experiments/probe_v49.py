@@ -21,13 +21,12 @@ three seeds and by at least 3 points pooled. No held-out shape is trained on.
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
-from experiments import probe_v40, probe_v44, probe_v45, probe_v46
+from experiments import probe_v44, probe_v45, probe_v46
 from experiments.probe_v37 import LR, STEPS
 from experiments.probes import probe_main
-from experiments.study import ROOT, SUITES, Scale, collect_demos, demo_parts, evaluate, pretrain
+from experiments.study import ROOT, Scale
 
 ARM, BASE = "bc-aug", probe_v44.ARM
 SEEDS = probe_v45.SEEDS
@@ -35,15 +34,8 @@ V44_OUT = probe_v45.V44_OUT
 
 
 def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
-    demos = collect_demos(
-        probe_v44.STUDY_OUT, "demos", demo_parts(s), s, ["--workers", str(workers)]
-    )
-    for seed in seeds:  # seed by seed, each beside its control, so a stopped probe has pairs
-        bc = probe_v44.run_seed(V44_OUT, s, workers, demos, seed)  # the control; done if it ran
-        run = pretrain(out, out / f"{ARM}-s{seed}", demos, replace(s, bc_steps=STEPS, bc_lr=LR),
-                       seed, "--init", str(bc), "--keep", "last", "--augment",
-                       *probe_v44.BF16)  # fmt: skip
-        evaluate(out, ARM, seed, str(run), SUITES, probe_v40.flights(s), workers)
+    sk = lambda seed: V44_OUT / f"{BASE}-sK-s{seed}"  # noqa: E731 (the control's own BC)
+    probe_v46.train_on_beside_v44(out, s, workers, seeds, ARM, sk, "--augment", base_out=V44_OUT)
 
 
 def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Path:

@@ -3,7 +3,7 @@ run. The `toolkit` calls and evaluations are recorded, not run."""
 
 import pytest
 
-from experiments import probe_v44, probe_v49, study
+from experiments import probe_v44, probe_v46, probe_v49, study
 from tests.experiments.test_probe_v5 import SCALE, _flag
 from tests.experiments.test_probe_v45 import beside_v44
 
@@ -13,7 +13,7 @@ def test_the_arm_trains_on_from_the_controls_bc_with_augmentation(tmp_path, monk
     monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append((out, args)))
     record = lambda out, arm, seed, policy, suites, s, w: evals.append((arm, seed, policy))  # noqa: E731
     monkeypatch.setattr(probe_v44, "evaluate", record)
-    monkeypatch.setattr(probe_v49, "evaluate", record)
+    monkeypatch.setattr(probe_v46, "evaluate", record)
     base, v44, out = tmp_path / "study", tmp_path / "v44", tmp_path / "out"
     monkeypatch.setattr(probe_v44, "STUDY_OUT", base)
     monkeypatch.setattr(probe_v49, "V44_OUT", v44)
