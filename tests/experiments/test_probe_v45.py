@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from experiments import failures, probe_v44, probe_v45, study
+from experiments import failures, probe_v44, probe_v45, probe_v46, study
 from tests.experiments.test_probe_v5 import SCALE, _flag
 from tests.experiments.test_probe_v19 import _eval, v19_docs
 
@@ -94,3 +94,18 @@ def beside_v44(tmp_path, monkeypatch, probe, arm, wins):
     name = probe.__name__.split(".")[-1]
     text = probe.write_probe(out, docs, SCALE, v44).read_text()
     return text, json.loads((docs / f"{name}.json").read_text())
+
+
+def run_beside_v44(tmp_path, monkeypatch, probe):
+    """`probe.run_probe` on seeds 0 and 2 with its `toolkit` calls and evaluations recorded,
+    not run: (calls, evals, study out, probe v44's out, the probe's out)."""
+    calls, evals = [], []
+    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append((out, args)))
+    record = lambda out, arm, seed, policy, suites, s, w: evals.append((arm, seed, policy))  # noqa: E731
+    for module in (probe_v44, probe_v46):
+        monkeypatch.setattr(module, "evaluate", record)
+    base, v44, out = tmp_path / "study", tmp_path / "v44", tmp_path / "out"
+    monkeypatch.setattr(probe_v44, "STUDY_OUT", base)
+    monkeypatch.setattr(probe, "V44_OUT", v44)
+    probe.run_probe(out, SCALE, workers=1, seeds=(0, 2))
+    return calls, evals, base, v44, out

@@ -5,21 +5,13 @@ import json
 
 import pytest
 
-from experiments import probe_v44, probe_v46, study
-from tests.experiments.test_probe_v5 import SCALE, _flag
-from tests.experiments.test_probe_v45 import beside_v44
+from experiments import probe_v46
+from tests.experiments.test_probe_v5 import _flag
+from tests.experiments.test_probe_v45 import beside_v44, run_beside_v44
 
 
 def test_each_seed_trains_on_from_its_control_on_the_studys_flights(tmp_path, monkeypatch):
-    calls, evals = [], []
-    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append((out, args)))
-    record = lambda out, arm, seed, policy, suites, s, w: evals.append((arm, seed, policy))  # noqa: E731
-    monkeypatch.setattr(probe_v44, "evaluate", record)
-    monkeypatch.setattr(probe_v46, "evaluate", record)
-    base, v44, out = tmp_path / "study", tmp_path / "v44", tmp_path / "out"
-    monkeypatch.setattr(probe_v44, "STUDY_OUT", base)
-    monkeypatch.setattr(probe_v46, "V44_OUT", v44)
-    probe_v46.run_probe(out, SCALE, workers=1, seeds=(0, 2))
+    calls, evals, base, v44, out = run_beside_v44(tmp_path, monkeypatch, probe_v46)
     bcs = [a for _, a in calls if a[0] == "pretrain"]
     assert [_flag(a, "--out") for a in bcs] == [
         str(v44 / "bc-bf16-sK-s0"), str(v44 / "bc-bf16-s0"), str(out / "bc-more2-s0"),

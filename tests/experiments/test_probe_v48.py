@@ -3,22 +3,15 @@ The `toolkit` calls and evaluations are recorded, not run."""
 
 import pytest
 
-from experiments import probe_v44, probe_v48, study
-from tests.experiments.test_probe_v5 import SCALE, _flag
-from tests.experiments.test_probe_v45 import beside_v44
+from experiments import probe_v48
+from tests.experiments.test_probe_v5 import _flag
+from tests.experiments.test_probe_v45 import beside_v44, run_beside_v44
 
 
 def test_only_the_from_scratch_bc_is_wider_and_each_seed_trains_beside_its_control(
     tmp_path, monkeypatch
 ):  # fmt: skip
-    calls, evals = [], []
-    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append((out, args)))
-    record = lambda out, arm, seed, policy, suites, s, w: evals.append((arm, seed, policy))  # noqa: E731
-    monkeypatch.setattr(probe_v44, "evaluate", record)
-    base, v44, out = tmp_path / "study", tmp_path / "v44", tmp_path / "out"
-    monkeypatch.setattr(probe_v44, "STUDY_OUT", base)
-    monkeypatch.setattr(probe_v48, "V44_OUT", v44)
-    probe_v48.run_probe(out, SCALE, workers=1, seeds=(0, 2))
+    calls, evals, base, v44, out = run_beside_v44(tmp_path, monkeypatch, probe_v48)
     # One set of demos, the study's, for both arms.
     collects = {_flag(a, "--out") for _, a in calls if a[0] == "collect"}
     assert collects and all(c.startswith(str(base)) for c in collects)

@@ -3,21 +3,13 @@ run. The `toolkit` calls and evaluations are recorded, not run."""
 
 import pytest
 
-from experiments import probe_v44, probe_v46, probe_v49, study
-from tests.experiments.test_probe_v5 import SCALE, _flag
-from tests.experiments.test_probe_v45 import beside_v44
+from experiments import probe_v49
+from tests.experiments.test_probe_v5 import _flag
+from tests.experiments.test_probe_v45 import beside_v44, run_beside_v44
 
 
 def test_the_arm_trains_on_from_the_controls_bc_with_augmentation(tmp_path, monkeypatch):
-    calls, evals = [], []
-    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append((out, args)))
-    record = lambda out, arm, seed, policy, suites, s, w: evals.append((arm, seed, policy))  # noqa: E731
-    monkeypatch.setattr(probe_v44, "evaluate", record)
-    monkeypatch.setattr(probe_v46, "evaluate", record)
-    base, v44, out = tmp_path / "study", tmp_path / "v44", tmp_path / "out"
-    monkeypatch.setattr(probe_v44, "STUDY_OUT", base)
-    monkeypatch.setattr(probe_v49, "V44_OUT", v44)
-    probe_v49.run_probe(out, SCALE, workers=1, seeds=(0, 2))
+    calls, evals, base, v44, out = run_beside_v44(tmp_path, monkeypatch, probe_v49)
     bcs = [a for _, a in calls if a[0] == "pretrain"]
     assert [_flag(a, "--out") for a in bcs] == [
         str(v44 / "bc-bf16-sK-s0"), str(v44 / "bc-bf16-s0"), str(out / "bc-aug-s0"),
