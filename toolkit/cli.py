@@ -49,6 +49,7 @@ BC_FLAGS = (
     "keep",
     "dodge_weight",
     "mirror",
+    "loss",
 )
 COLLECT_FLAGS = (
     "family",
@@ -253,12 +254,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     def bc_args(p, d) -> None:
         from toolkit.agents.bc import KEEPS, PRECISIONS, SCHEDULES
+        from toolkit.agents.losses import LOSSES
 
         add_flags(
             p,
             d,
             BC_FLAGS,
-            choices={"precision": PRECISIONS, "schedule": SCHEDULES, "keep": KEEPS},
+            choices={"precision": PRECISIONS, "schedule": SCHEDULES, "keep": KEEPS, "loss": LOSSES},
             helps={
                 "steps": "updates",
                 "window": "frames per window; 0: per sample",
@@ -267,6 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
                 "keep": "weights: best validation loss or the last step",
                 "dodge_weight": "k: samples weigh 1 + k x their label's part across the goal",
                 "mirror": "reflect half the samples left-right (frames, y of state and label)",
+                "loss": "per action axis: mse fits the labels' mean, l1 their median",
             },
         )
 

@@ -119,11 +119,15 @@ def test_bad_runs_and_checkpoints(tiny_dataset, tmp_path, capsys):
     assert exc.value.code == 2 and "not a LeRobot v3 dataset" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize(("modes", "dodge"), [(1, 0.0), (3, 0.0), (1, 4.0), (3, 4.0)])
-def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset, modes, dodge):
+@pytest.mark.parametrize(
+    ("modes", "dodge", "loss"),
+    [(1, 0.0, "mse"), (3, 0.0, "mse"), (1, 4.0, "mse"), (3, 4.0, "mse"), (1, 0.0, "l1"),
+     (3, 4.0, "l1")],
+)  # fmt: skip
+def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset, modes, dodge, loss):
     """Encoding each distinct frame once is only a speed-up: in fp32 with BatchNorm in eval
     mode the loss is the per-sample one, windows crossing episode starts included, with
-    one action or several hypotheses, weighted or not."""
+    one action or several hypotheses, weighted or not, MSE or L1."""
     from toolkit.agents.losses import bc_loss, window_targets, windowed_bc_loss, windowed_losses
     from toolkit.agents.networks import Actor
     from toolkit.datasets.memory import FrameStore, MinMaxNormalizer, TransitionSampler
@@ -139,9 +143,9 @@ def test_windowed_loss_equals_the_per_sample_loss(tiny_dataset, modes, dodge):
     assert len(targets) == 8 + 5 + 8
     assert np.all(store.episode_index[targets[8:13]] == 0)
     with torch.no_grad():
-        fast = windowed_losses(actor, sampler, targets, normalizer, dodge=dodge).bc
-        slow = bc_loss(actor, sampler.batch(targets), normalizer, dodge)
-        if not dodge:
+        fast = windowed_losses(actor, sampler, targets, normalizer, dodge=dodge, loss=loss).bc
+        slow = bc_loss(actor, sampler.batch(targets), normalizer, dodge, loss)
+        if not dodge and loss == "mse":
             assert torch.equal(fast, windowed_bc_loss(actor, sampler, targets, normalizer))
     torch.testing.assert_close(fast, slow, rtol=1e-6, atol=1e-7)
 
@@ -225,6 +229,30 @@ def test_pretrain_dodge_weight_from_the_cli(tiny_dataset, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert exc.value.code == 2
     assert err == "toolkit: error: --dodge-weight must be non-negative, got -1.0"
+
+
+def test_pretrain_loss_from_the_cli(tiny_dataset, tmp_path, capsys):
+    """`--loss l1` trains other weights than MSE from the same seed and is recorded (unset,
+    the config leaves it out, so older runs resume); a loss it does not know exits 2 with
+    one line."""
+    args = ["pretrain", "--dataset", str(tiny_dataset), "--steps", "4", "--batch-size", "8"]
+    assert main([*args, "--out", str(tmp_path / "mse")]) == 0
+    assert main([*args, "--out", str(tmp_path / "l1"), "--loss", "l1"]) == 0
+    mse, l1 = (load_actor(tmp_path / r)[2]["bc"] for r in ("mse", "l1"))
+    assert "loss" not in mse and l1["loss"] == "l1"
+    wm, wl = _weights(tmp_path / "mse"), _weights(tmp_path / "l1")
+    assert not all(torch.equal(wm[k], wl[k]) for k in wm)
+    from toolkit.agents.checkpoint import read_metrics
+
+    row = read_metrics(tmp_path / "l1")[0]
+    assert row["train_loss"] > 0 and row["val_loss"] > 0
+    with pytest.raises(SystemExit) as exc:
+        raise SystemExit(main([*args, "--out", str(tmp_path / "x"), "--loss", "huber"]))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "--loss: invalid choice: 'huber'" in err
+    with pytest.raises(ValueError, match="BCConfig.loss must be one of mse, l1, got 'l2'"):
+        BCConfig(loss="l2")
 
 
 def test_pretrain_modes_from_the_cli_flies_the_top_hypothesis(tiny_dataset, tmp_path, capsys):

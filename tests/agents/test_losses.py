@@ -1,4 +1,4 @@
-"""The imitation loss: one action's MSE, or relaxed winner-takes-all over hypotheses."""
+"""The imitation loss: one action's MSE or L1, or relaxed winner-takes-all over hypotheses."""
 
 from dataclasses import replace
 
@@ -76,7 +76,7 @@ def test_weighted_loss_is_the_weighted_mean_of_the_per_sample_losses(modes):
     torch.testing.assert_close(imitation_loss(actor, visual, state, target), per.mean())
 
 
-def _fit(modes: int, steps: int = 400) -> torch.Tensor:
+def _fit(modes: int, steps: int = 400, loss: str = "mse") -> torch.Tensor:
     """Train on one view whose label is to the left 70% of the time and to the right 30%."""
     torch.manual_seed(0)
     actor = Actor(replace(SMALL, modes=modes))
@@ -87,7 +87,7 @@ def _fit(modes: int, steps: int = 400) -> torch.Tensor:
     opt = torch.optim.Adam(actor.head.parameters(), lr=3e-3)
     for _ in range(steps):
         opt.zero_grad()
-        imitation_loss(actor, visual, state, target).backward()
+        imitation_loss(actor, visual, state, target, loss=loss).backward()
         opt.step()
     with torch.no_grad():
         return actor.from_trunk(visual[:1], state[:1])[0]
@@ -101,6 +101,37 @@ def test_hypotheses_commit_to_a_side_where_one_mse_action_averages_them():
     hyp = _fit(3)
     assert float(hyp[1]) == pytest.approx(0.8, abs=0.05)
     assert float(hyp[0]) == pytest.approx(0.5, abs=0.05)
+
+
+def test_l1_keeps_to_the_side_most_labels_take():
+    """One output under L1 flies the labels' median, the 70% side, where MSE flies their mean;
+    with hypotheses the winner's error is L1 too, and they still split the sides."""
+    l1 = _fit(1, steps=600, loss="l1")
+    assert float(l1[1]) == pytest.approx(0.8, abs=0.05)
+    assert float(l1[0]) == pytest.approx(0.5, abs=0.05)
+    hyp = _fit(3, steps=600, loss="l1")
+    assert float(hyp[1]) == pytest.approx(0.8, abs=0.05)
+
+
+@pytest.mark.parametrize("modes", [1, 3])
+def test_l1_by_hand(modes):
+    torch.manual_seed(0)
+    actor = Actor(replace(SMALL, modes=modes))
+    visual, state = _features(actor, 6)
+    target = torch.rand(6, 3) * 2 - 1
+    loss = imitation_loss(actor, visual, state, target, loss="l1")
+    if modes == 1:
+        expected = torch.mean((actor.from_trunk(visual, state) - target).abs())
+    else:
+        actions, scores = actor.hypotheses(visual, state)
+        err = (actions - target[:, None]).abs().mean(dim=-1)
+        win = err.argmin(dim=1)
+        w = torch.full_like(err, RWTA_EPS / 2).scatter_(1, win[:, None], 1 - RWTA_EPS)
+        ce = torch.nn.functional.cross_entropy(scores, win, reduction="none")
+        expected = ((w * err).sum(dim=1) + SCORE_WEIGHT * ce).mean()
+    torch.testing.assert_close(loss, expected)
+    mse = imitation_loss(actor, visual, state, target)
+    assert not torch.allclose(loss, mse)
 
 
 def test_dodge_weight_pulls_one_output_toward_the_steering_label():

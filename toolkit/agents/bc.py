@@ -20,6 +20,7 @@ from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.depth_aux import DepthAuxConfig, DepthHead, depth_targets
 from toolkit.agents.losses import (
+    LOSSES,
     action_mse,
     bc_loss,
     mirror_flags,
@@ -53,6 +54,7 @@ class BCConfig:
     keep: str = "best"  # weights to keep: "best" validation loss, or the "last" step
     dodge_weight: float = 0.0  # k: samples weigh 1 + k x their label's part across the goal
     mirror: bool = False  # reflect half the samples left-right (losses.mirrored)
+    loss: str = "mse"  # or "l1" (losses.LOSSES); validation is the MSE either way
 
     def __post_init__(self) -> None:
         for name in (
@@ -74,6 +76,7 @@ class BCConfig:
         require_choice(self, "precision", PRECISIONS)
         require_choice(self, "schedule", SCHEDULES)
         require_choice(self, "keep", KEEPS)
+        require_choice(self, "loss", LOSSES)
         if not (math.isfinite(self.dodge_weight) and self.dodge_weight >= 0):
             raise ConfigError(
                 f"BCConfig.dodge_weight must be non-negative, got {self.dodge_weight!r}"
@@ -83,11 +86,11 @@ class BCConfig:
 
 
 def bc_dict(cfg: BCConfig) -> dict:
-    """The config as a run records it; `dodge_weight` and `mirror` only where they are set,
-    so runs made before they existed resume."""
+    """The config as a run records it; `dodge_weight`, `mirror` and `loss` only where they
+    are set, so runs made before they existed resume."""
     d = asdict(cfg)
-    for name in ("dodge_weight", "mirror"):
-        if not d[name]:
+    for name, unset in (("dodge_weight", 0.0), ("mirror", False), ("loss", "mse")):
+        if d[name] == unset:
             del d[name]
     return d
 
@@ -215,13 +218,15 @@ def pretrain(
                 if cfg.mirror:  # one flag per window, so its shared frames are encoded once
                     flags = per_target(store, starts, cfg.window, mirror_flags(sampler.rng, n))
                 loss, depth = windowed_losses(
-                    actor, sampler, targets, normalizer, cfg.augment, head, cfg.dodge_weight, flags
-                )
+                    actor, sampler, targets, normalizer, cfg.augment, head, cfg.dodge_weight, flags,
+                    cfg.loss,
+                )  # fmt: skip
             else:
                 batch = sampler.sample(cfg.batch_size)
                 if cfg.mirror:
                     batch = mirrored(batch, mirror_flags(sampler.rng, cfg.batch_size))
-                loss, depth = bc_loss(actor, batch, normalizer, cfg.dodge_weight), None
+                loss = bc_loss(actor, batch, normalizer, cfg.dodge_weight, cfg.loss)
+                depth = None
         for o in optimizers.values():
             o.zero_grad(set_to_none=True)
         (loss if depth is None else loss + depth_aux.weight * depth).backward()
@@ -273,24 +278,18 @@ def pretrain(
     bar.close()
     if not (out / "actor.safetensors").exists():
         ck.save_module(actor, out / "actor.safetensors")
-    plot_losses(out)
+    plot_losses(out, cfg.loss)
     return {"step": step, "best_val_loss": best, "stopped_early": stopped_early}
 
 
-def plot_losses(run: Path) -> Path | None:
-    """The loss curve (the paper's Fig. 5) as loss_curve.png."""
+def plot_losses(run: Path, loss: str = "mse") -> Path | None:
+    """The loss curve (the paper's Fig. 5) as loss_curve.png; `loss`: the training loss's."""
     rows = ck.read_metrics(run)
     if not rows:
         return None
     steps = [r["step"] for r in rows]
-    series = [(steps, [r["train_loss"] for r in rows], "train")]
+    series = [(steps, [r["train_loss"] for r in rows], f"train ({loss.upper()})")]
     if "val_loss" in rows[0]:
-        series.append((steps, [r["val_loss"] for r in rows], "validation"))
-    return line_plot(
-        Path(run) / "loss_curve.png",
-        series,
-        "update",
-        "MSE to expert action",
-        "behaviour cloning",
-        logy=True,
-    )
+        series.append((steps, [r["val_loss"] for r in rows], "validation (MSE)"))
+    path, label = Path(run) / "loss_curve.png", "loss to expert action"
+    return line_plot(path, series, "update", label, "behaviour cloning", logy=True)

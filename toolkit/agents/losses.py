@@ -19,6 +19,15 @@ RWTA_EPS = 0.05
 # The scores learn which hypothesis wins (cross-entropy); 0.1 keeps their gradient on the
 # shared trunk near the size of the action error's.
 SCORE_WEIGHT = 0.1
+# The error per action axis: "mse" fits the labels' mean, "l1" their median, which keeps to
+# the side most labels take where the mean of "left" and "right" flies into the obstacle.
+LOSSES = ("mse", "l1")
+
+
+def action_error(action: torch.Tensor, target: torch.Tensor, loss: str = "mse") -> torch.Tensor:
+    """The elementwise error of `action` to `target` (float32) under `loss`."""
+    diff = action.float() - target
+    return diff.abs() if loss == "l1" else diff.square()
 
 
 def imitation_loss(
@@ -27,15 +36,16 @@ def imitation_loss(
     state: torch.Tensor,
     target: torch.Tensor,
     weight: torch.Tensor | None = None,
+    loss: str = "mse",
 ) -> torch.Tensor:
-    """MSE of the action to the expert's label; with several hypotheses, relaxed
-    winner-takes-all on them plus the scores' cross-entropy on the winner. `weight` (B,)
-    weighs each sample (None: all alike)."""
+    """The mean `action_error` of the action to the expert's label; with several hypotheses,
+    relaxed winner-takes-all on them plus the scores' cross-entropy on the winner. `weight`
+    (B,) weighs each sample (None: all alike)."""
     if actor.cfg.modes == 1:
-        sq = (actor.from_trunk(visual, state).float() - target) ** 2
-        return torch.mean(sq) if weight is None else torch.mean(sq.mean(dim=1) * weight)
+        err = action_error(actor.from_trunk(visual, state), target, loss)
+        return torch.mean(err) if weight is None else torch.mean(err.mean(dim=1) * weight)
     actions, scores = actor.hypotheses(visual, state)
-    err = ((actions.float() - target[:, None]) ** 2).mean(dim=-1)  # (B, M)
+    err = action_error(actions, target[:, None], loss).mean(dim=-1)  # (B, M)
     winner = err.detach().argmin(dim=1)
     m = actor.cfg.modes
     weights = torch.full_like(err, RWTA_EPS / (m - 1))
@@ -90,7 +100,9 @@ def mirrored(batch, flags: torch.Tensor):
     )
 
 
-def bc_loss(actor: Actor, batch, normalizer: MinMaxNormalizer, dodge: float = 0.0) -> torch.Tensor:
+def bc_loss(
+    actor: Actor, batch, normalizer: MinMaxNormalizer, dodge: float = 0.0, loss: str = "mse"
+) -> torch.Tensor:
     """The training loss on a batch of samples; `dodge` > 0 weighs them by `dodge_weights`."""
     target = batch.expert_action
     return imitation_loss(
@@ -99,6 +111,7 @@ def bc_loss(actor: Actor, batch, normalizer: MinMaxNormalizer, dodge: float = 0.
         normalizer(batch.state),
         target,
         _weight(batch.state, target, dodge),
+        loss,
     )
 
 
@@ -140,7 +153,7 @@ def per_target(store: FrameStore, starts: np.ndarray, length: int, values: np.nd
 
 
 class WindowedLoss(NamedTuple):
-    bc: torch.Tensor  # the imitation loss (MSE to the expert's label)
+    bc: torch.Tensor  # the imitation loss (to the expert's label)
     depth: torch.Tensor | None  # the depth head's MSE, when there is one
 
 
@@ -153,11 +166,13 @@ def windowed_losses(
     depth: DepthHead | None = None,
     dodge: float = 0.0,
     mirror: np.ndarray | None = None,
+    loss: str = "mse",
 ) -> WindowedLoss:
     """The BC loss over `targets`, encoding each distinct frame of their 4-stacks once (a
     batch of windows shares 3 of every 4 frames), then running the GRU over index windows.
     With BatchNorm in eval mode it equals `bc_loss` on the same targets exactly. `depth`
-    scores the same encodings against each frame's pooled depth; `dodge` as in `bc_loss`.
+    scores the same encodings against each frame's pooled depth; `dodge` and `loss` as in
+    `bc_loss`.
     `mirror` (bools, one per target) reflects those targets as `mirrored` does; a flipped
     frame is encoded apart from the plain one, so flags shared by a window cost nothing."""
     trunk = actor.trunk
@@ -180,7 +195,7 @@ def windowed_losses(
         raw = torch.where(m, raw * STATE_MIRROR, raw)
         target = torch.where(m, target * AXIS_MIRROR, target)
     weight = _weight(raw, target, dodge)
-    bc = imitation_loss(actor, trunk.from_features(feats), normalizer(raw), target, weight)
+    bc = imitation_loss(actor, trunk.from_features(feats), normalizer(raw), target, weight, loss)
     return WindowedLoss(bc, None if depth is None else depth.loss(encoded, unique))
 
 
