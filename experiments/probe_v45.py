@@ -56,14 +56,23 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS)
     demos = collect_demos(probe_v44.STUDY_OUT, "demos", demo_parts(s), s, w)
     heights = ("--endpoint-height", *(f"{h:g}" for h in HEIGHTS))
     new = collect_demos(out, "demos-high", NEW_PARTS, s, w, prefix="high", extra=heights)
+    train_on_more_flights(out, s, workers, seeds, ARM, demos, new)
+
+
+def train_on_more_flights(
+    out: Path, s: Scale, workers: int, seeds: tuple[int, ...], arm: str, demos: Path, new: Path
+) -> None:
+    """`demos` and `new` merged into out/demos-both; then seed by seed, probe v44's control
+    (done if it ran) and `arm`: its bf16 BC trained on for another cycle (probe v37's steps
+    and rate, the last step's weights) on both, evaluated. A stopped probe has whole pairs."""
     both = out / "demos-both"
     if not (both / "meta" / "info.json").exists():
         toolkit(out, "dataset", "merge", str(both), str(demos), str(new))
-    for seed in seeds:  # seed by seed, each beside its control, so a stopped probe has pairs
+    for seed in seeds:
         bc = probe_v44.run_seed(V44_OUT, s, workers, demos, seed)
-        run = pretrain(out, out / f"{ARM}-s{seed}", both, replace(s, bc_steps=STEPS, bc_lr=LR),
+        run = pretrain(out, out / f"{arm}-s{seed}", both, replace(s, bc_steps=STEPS, bc_lr=LR),
                        seed, "--init", str(bc), "--keep", "last", *probe_v44.BF16)  # fmt: skip
-        evaluate(out, ARM, seed, str(run), SUITES, probe_v40.flights(s), workers)
+        evaluate(out, arm, seed, str(run), SUITES, probe_v40.flights(s), workers)
 
 
 def ceiling_exits(out: Path, arm: str, seeds: list[int]) -> dict:

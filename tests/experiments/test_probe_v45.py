@@ -13,16 +13,7 @@ from tests.experiments.test_probe_v19 import _eval, v19_docs
 def test_high_flights_join_the_studys_and_each_seed_trains_beside_its_control(
     tmp_path, monkeypatch
 ):  # fmt: skip
-    calls, evals = [], []
-    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append((out, args)))
-    monkeypatch.setattr(probe_v45, "toolkit", lambda out, *args: calls.append((out, args)))
-    record = lambda out, arm, seed, policy, suites, s, w: evals.append((arm, seed, policy))  # noqa: E731
-    monkeypatch.setattr(probe_v44, "evaluate", record)
-    monkeypatch.setattr(probe_v45, "evaluate", record)
-    base, v44, out = tmp_path / "study", tmp_path / "v44", tmp_path / "out"
-    monkeypatch.setattr(probe_v44, "STUDY_OUT", base)
-    monkeypatch.setattr(probe_v45, "V44_OUT", v44)
-    probe_v45.run_probe(out, SCALE, workers=1, seeds=(0, 2))
+    calls, evals, base, v44, out = run_beside_v44(tmp_path, monkeypatch, probe_v45)
     new = [a for _, a in calls if a[0] == "collect" and str(out) in _flag(a, "--out")]
     assert [(_flag(a, "--family"), _flag(a, "--seed")) for a in new] == [
         ("columns", "4"), ("columns", "5"), ("cylinders", "4"), ("cylinders", "5")]  # fmt: skip
@@ -100,12 +91,14 @@ def run_beside_v44(tmp_path, monkeypatch, probe):
     """`probe.run_probe` on seeds 0 and 2 with its `toolkit` calls and evaluations recorded,
     not run: (calls, evals, study out, probe v44's out, the probe's out)."""
     calls, evals = [], []
-    monkeypatch.setattr(study, "toolkit", lambda out, *args: calls.append((out, args)))
+    for module in (study, probe_v45):
+        monkeypatch.setattr(module, "toolkit", lambda out, *args: calls.append((out, args)))
     record = lambda out, arm, seed, policy, suites, s, w: evals.append((arm, seed, policy))  # noqa: E731
-    for module in (probe_v44, probe_v46):
+    for module in (probe_v44, probe_v45, probe_v46):
         monkeypatch.setattr(module, "evaluate", record)
     base, v44, out = tmp_path / "study", tmp_path / "v44", tmp_path / "out"
     monkeypatch.setattr(probe_v44, "STUDY_OUT", base)
-    monkeypatch.setattr(probe, "V44_OUT", v44)
+    for module in {probe, probe_v45}:
+        monkeypatch.setattr(module, "V44_OUT", v44)
     probe.run_probe(out, SCALE, workers=1, seeds=(0, 2))
     return calls, evals, base, v44, out
