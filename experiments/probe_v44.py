@@ -65,13 +65,13 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS)
 
 def run_seed(
     out: Path, s: Scale, workers: int, demos: Path, seed: int, arm: str = ARM,
-    net: tuple[str, ...] = (),
+    net: tuple[str, ...] = (), train: tuple[str, ...] = (),
 ) -> Path:  # fmt: skip
     """One seed's bf16 BC (returned, ARM-sK-sSEED; `net`: its network's flags) and `arm`
-    trained on from it, evaluated."""
-    bc = pretrain(out, out / f"{arm}-sK-s{seed}", demos, s, seed, *net, *BF16)
+    trained on from it, evaluated; `train`: training flags for both cycles."""
+    bc = pretrain(out, out / f"{arm}-sK-s{seed}", demos, s, seed, *net, *train, *BF16)
     run = pretrain(out, out / f"{arm}-s{seed}", demos, replace(s, bc_steps=STEPS, bc_lr=LR),
-                   seed, "--init", str(bc), "--keep", "last", *BF16)  # fmt: skip
+                   seed, "--init", str(bc), "--keep", "last", *train, *BF16)  # fmt: skip
     evaluate(out, arm, seed, str(run), SUITES, probe_v40.flights(s), workers)
     return bc
 
