@@ -48,17 +48,16 @@ docs and trains only the units not yet there. Evaluations run in this process (w
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
-import time
 from dataclasses import dataclass, replace
 from functools import cache
 from itertools import accumulate
 from pathlib import Path
 
 from experiments import records
+from experiments.compute_log import finished, timed
 from experiments.records import Evals
 from toolkit.sim.drone import FENCE_MARGIN, FENCE_RATE, PLAN_MARGIN
 
@@ -150,23 +149,6 @@ SCALES = {
 }
 
 
-def log_compute(out: Path, command: str, where: Path | str | None, start: float, **extra) -> None:
-    """One row of out/compute.jsonl: a command's wall time since `start`."""
-    row = {"command": command, "out": where and str(where), **extra}
-    row["seconds"] = round(time.perf_counter() - start, 1)
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / "compute.jsonl", "a") as f:
-        f.write(json.dumps(row) + "\n")
-
-
-def finished(out: Path) -> set[tuple[str, ...]]:
-    """The `toolkit` argument lists that this study has run to completion here (rows that
-    `records.restore` brought back ran on another machine, whose outputs are gone)."""
-    path = out / "compute.jsonl"
-    rows = map(json.loads, path.read_text().splitlines()) if path.exists() else ()
-    return {tuple(r["args"]) for r in rows if "args" in r and not r.get("restored")}
-
-
 def toolkit(out: Path, *args: str) -> None:
     """Run one `toolkit` command, logging its wall time; one that finished with the same
     arguments, its output still there, is not started again (each command resumes by
@@ -177,9 +159,8 @@ def toolkit(out: Path, *args: str) -> None:
         print(f"= done: toolkit {args[0]} {where or ''}", flush=True)
         return
     print("+", " ".join(cmd), flush=True)
-    start = time.perf_counter()
-    subprocess.run(cmd, check=True, cwd=ROOT)
-    log_compute(out, args[0], where, start, args=list(args))
+    with timed(out, args[0], where, args=list(args)):
+        subprocess.run(cmd, check=True, cwd=ROOT)
 
 
 def dagger_rounds(
@@ -409,7 +390,6 @@ def evaluate(
                               *(labels if expert_labels else [])])  # fmt: skip
             print(f"+ eval {arm}-{seed} on {suite} (toolkit eval --policy {policy} {flags})",
                   flush=True)  # fmt: skip
-            start = time.perf_counter()
             cfg = EvalConfig(
                 policy=policy,
                 episodes=s.eval_episodes,
@@ -421,8 +401,8 @@ def evaluate(
             )
             if expert_labels:
                 cfg = replace(cfg, expert_labels=True, velocity_gain=s.velocity_gain)
-            run_eval(cfg, where)
-            log_compute(out, "eval", where, start)
+            with timed(out, "eval", where):
+                run_eval(cfg, where)
 
 
 V3_NOTE = "the gray arms' early BC and DAgger calls predate the log, so it undercounts them"
