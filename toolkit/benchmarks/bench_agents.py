@@ -1,7 +1,8 @@
 """Agent throughput: BC and DDPG updates against a bare forward/backward of the same
 networks on a fixed batch (the ratio is what sampling, targets and bookkeeping cost),
 env steps/s while fine-tuning (evaluation excluded), replay memory per transition in
-frames, and what end-to-end training costs against cached features.
+frames, what end-to-end training costs against cached features, and whether bf16
+autocast pays on this CPU.
 
 Each ours/bare pair runs interleaved, repeat by repeat, so machine noise hits both alike,
 and everything runs under the same denormal flushing as training."""
@@ -111,18 +112,24 @@ def run(quick: bool = False) -> list[dict]:
         # The per-sample step on a channels-last copy separates what the layout buys from
         # what the windows buy.
         precision = resolve_precision("auto")
-        fast = training_layout(copy.deepcopy(actor))
-        fast_opt = torch.optim.Adam(fast.parameters(), lr=1e-4)
 
-        def fast_bc():
-            starts = sampler.indices[sampler.rng.integers(0, len(sampler.indices), 16)]
-            targets = window_targets(store, starts, 4)
-            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
-                loss = windowed_bc_loss(fast, sampler, targets, norm)
-            fast_opt.zero_grad(set_to_none=True)
-            loss.backward()
-            fast_opt.step()
-            return len(targets)
+        def windowed_step(bf16: bool):
+            model = training_layout(copy.deepcopy(actor))
+            model_opt = torch.optim.Adam(model.parameters(), lr=1e-4)
+
+            def step():
+                starts = sampler.indices[sampler.rng.integers(0, len(sampler.indices), 16)]
+                targets = window_targets(store, starts, 4)
+                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                    loss = windowed_bc_loss(model, sampler, targets, norm)
+                model_opt.zero_grad(set_to_none=True)
+                loss.backward()
+                model_opt.step()
+                return len(targets)
+
+            return step
+
+        fast_bc = windowed_step(precision == "bf16")
 
         lean = training_layout(copy.deepcopy(actor))
         lean_opt = torch.optim.Adam(lean.parameters(), lr=1e-4)
@@ -144,6 +151,15 @@ def run(quick: bool = False) -> list[dict]:
             return statistics.median(x / y for x, y in zip(a, b, strict=True))
 
         fast_over_slow = ratio(fast_rates, slow_rates)
+
+        # -- The windowed step in bf16 autocast against fp32, interleaved: > 1 where the CPU
+        # runs bf16 natively (what `auto` bets on), < 1 where it is emulated.
+        bf16_bc, fp32_bc = windowed_step(True), windowed_step(False)
+        bf16_rates, fp32_rates = [], []
+        for _ in range(repeats):
+            bf16_rates.append(_counted_rate(bf16_bc, seconds))
+            fp32_rates.append(_counted_rate(fp32_bc, seconds))
+        bf16_gain = ratio(bf16_rates, fp32_rates)
         layout_gain = ratio(lean_rates, slow_rates)
         windows_gain = ratio(fast_rates, lean_rates)
 
@@ -215,6 +231,7 @@ def run(quick: bool = False) -> list[dict]:
             "target": 4.0,
         },
         {"name": "agents/bc_channels_last", "value": layout_gain, "unit": "ratio"},
+        {"name": "agents/bc_bf16_vs_fp32", "value": bf16_gain, "unit": "ratio"},
         {"name": "agents/bc_windows_same_layout", "value": windows_gain, "unit": "ratio"},
         {"name": "agents/ddpg_bare_b256", "value": ddpg_bare, "unit": "samples/s"},
         {"name": "agents/ddpg_b256", "value": ddpg_ours, "unit": "samples/s"},
