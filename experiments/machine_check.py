@@ -5,7 +5,8 @@ dispatch to the vector units each CPU has. This flies study v6's obstacle-blind 
 expert and shipped policy again, on the same 140 scenes with the same settings, and
 compares every episode's record (steps, outcome, path length, the expert's path length,
 clearance, return) float for float with the ones study v6 logged on its machines
-(`docs/study-v6/eval`). It names the vector units of the machine it ran on.
+(`docs/study-v6/eval`). It names the vector units of the machine it ran on, and keeps the
+totals of earlier runs on other CPUs.
 
     python -m experiments.machine_check   # about 5 minutes
 """
@@ -25,6 +26,7 @@ OUT = ROOT / "out" / "machine-check"
 FEATURES = ("avx2", "avx512f", "avx512_bf16", "amx_bf16")
 NAME = "machine_check"
 OUTCOMES = ("success", "collision", "out_of_bounds", "timeout")
+TOTALS = ("episodes", "identical", "same_outcome", "same_steps")
 
 
 def cpu() -> dict:
@@ -94,12 +96,31 @@ def report(out: Path, docs: Path) -> Path:
             lines.append(f"| {arm} | {suite} | {c['episodes']} | {c['identical']} | "
                          f"{c['same_outcome']} | {c['same_steps']} | {diff} |")  # fmt: skip
     total = {k: sum(c[k] for s in table.values() for c in s.values())
-             for k in ("episodes", "identical", "same_outcome", "same_steps")}  # fmt: skip
+             for k in TOTALS}  # fmt: skip
     lines += ["", f"{total['identical']} of {total['episodes']} episodes identical, "
               f"{total['same_outcome']} with the same outcome, {total['same_steps']} with the "
               "same number of steps."]  # fmt: skip
-    data = {"cpu": here, "table": table, **total}
+    others = [m for m in earlier(docs) if m["cpu"] != here]
+    if others:
+        lines += ["", "Earlier runs on other CPUs (their totals over the suites):", "",
+                  "| CPU | vector units | arm | episodes | identical | same outcome |",
+                  "|---|---|---|---|---|---|"]  # fmt: skip
+        for m in others:
+            name = f"{m['cpu']['model'] or 'unknown'} | {', '.join(m['cpu']['features']) or 'none'}"
+            for arm, suites in m["table"].items():
+                n = [sum(c[k] for c in suites.values()) for k in TOTALS[:3]]
+                lines.append(f"| {name} | {arm} | {' | '.join(map(str, n))} |")
+    data = {"cpu": here, "table": table, **total, "earlier": others}
     return write_probe_docs(docs, NAME, lines, data)
+
+
+def earlier(docs: Path) -> list[dict]:
+    """The runs that docs/machine_check.json holds: its latest and those before it."""
+    path = docs / f"{NAME}.json"
+    if not path.exists():
+        return []
+    data = json.loads(path.read_text())
+    return [*data.get("earlier", []), {k: data[k] for k in ("cpu", "table", *TOTALS)}]
 
 
 if __name__ == "__main__":

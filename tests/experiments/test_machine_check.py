@@ -34,7 +34,9 @@ def test_it_flies_the_studys_arms_at_the_studys_scale(tmp_path, monkeypatch):
     assert {(c[3], c[4]) for c in calls} == {(study.SUITES, study.SCALES["v6"])}
 
 
-def test_report_tables_each_arm_and_suite(tmp_path, monkeypatch):
+def _recorded(tmp_path, monkeypatch):
+    """Study records and this machine's evaluations: `shipped` flew one episode 0.5 m
+    longer; returns (out, docs)."""
     out, theirs, docs = tmp_path / "out", tmp_path / "study", tmp_path / "docs"
     docs.mkdir()
     monkeypatch.setattr(machine_check, "STUDY_EVAL", theirs)
@@ -47,9 +49,32 @@ def test_report_tables_each_arm_and_suite(tmp_path, monkeypatch):
             where = out / "eval" / f"{arm}-0" / suite
             where.mkdir(parents=True)
             (where / "results.json").write_text(json.dumps({"episodes": new}))
+    return out, docs
+
+
+def test_report_tables_each_arm_and_suite(tmp_path, monkeypatch):
+    out, docs = _recorded(tmp_path, monkeypatch)
     text = machine_check.report(out, docs).read_text()
     assert "| straight | heldout | 2 | 2 | 2 | 2 | 0 |" in text
     assert "| shipped | train | 2 | 1 | 2 | 2 | 0.5 |" in text
     assert "15 of 18 episodes identical, 18 with the same outcome" in text
     data = json.loads((docs / "machine_check.json").read_text())
     assert data["identical"] == 15 and data["table"]["shipped"]["train"]["max_abs_diff"] == 0.5
+
+
+def test_report_keeps_the_totals_of_other_cpus_and_replaces_this_ones(tmp_path, monkeypatch):
+    out, docs = _recorded(tmp_path, monkeypatch)
+    avx512 = {"model": "AMD EPYC", "features": ["avx2", "avx512f", "avx512_bf16"]}
+    avx2 = {"model": "AMD EPYC", "features": ["avx2"]}
+    monkeypatch.setattr(machine_check, "cpu", lambda: avx512)
+    machine_check.report(out, docs)
+    monkeypatch.setattr(machine_check, "cpu", lambda: avx2)
+    machine_check.report(out, docs)
+    text = machine_check.report(out, docs).read_text()  # the same CPU again replaces its run
+    assert "This machine: AMD EPYC, with avx2 of" in text
+    assert text.count("| AMD EPYC | avx2, avx512f, avx512_bf16 | ") == 3  # one row per arm
+    assert "| AMD EPYC | avx2, avx512f, avx512_bf16 | shipped | 6 | 3 | 6 |" in text
+    assert "| AMD EPYC | avx2 | " not in text
+    data = json.loads((docs / "machine_check.json").read_text())
+    assert data["cpu"] == avx2 and [m["cpu"] for m in data["earlier"]] == [avx512]
+    assert data["earlier"][0]["identical"] == 15
