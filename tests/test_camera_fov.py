@@ -33,7 +33,7 @@ def test_wide_camera_dataset_run_and_eval(tmp_path, tiny_dataset, cli_error, cap
     run = tmp_path / "bc-wide"
     assert main(["pretrain", "--dataset", str(data), "--out", str(run), *STEPS]) == 0
     assert read_config(run)["camera_hfov_deg"] == 120.0
-    assert runner.policy_view(str(run)) == ("gray", 120.0)
+    assert runner.policy_view(str(run)) == ("gray", 120.0, "goal")
     # The evaluation flies it through the camera it was trained on.
     built = []
 
@@ -49,7 +49,7 @@ def test_wide_camera_dataset_run_and_eval(tmp_path, tiny_dataset, cli_error, cap
                  "--out", str(ev), "--no-videos"]) == 0  # fmt: skip
     assert built == [120.0]
     view = json.loads((ev / "results.json").read_text())["view"]
-    assert view == {"image": "gray", "hfov_deg": 120.0}
+    assert view == {"image": "gray", "hfov_deg": 120.0, "yaw": "goal"}
     runner._WORKER.clear()
 
     # Training on from a 90-degree run adopts the demos' camera (a fine-tune onto it) ...
@@ -59,7 +59,7 @@ def test_wide_camera_dataset_run_and_eval(tmp_path, tiny_dataset, cli_error, cap
     assert "camera_hfov_deg" not in read_config(gray_run)
     argv = ["pretrain", "--dataset", str(data), "--init", str(gray_run), "--out", str(onto)]
     assert main([*argv, *STEPS]) == 0
-    assert runner.policy_view(str(onto)) == ("gray", 120.0)
+    assert runner.policy_view(str(onto)) == ("gray", 120.0, "goal")
     # ... but DAgger's learner must fly through the camera it was trained on,
     capsys.readouterr()  # cli_error wants the error line alone
     err = cli_error(["dagger", "--init", str(gray_run), "--dataset", str(data), "--out",

@@ -26,7 +26,7 @@ def test_depth_dataset_run_and_eval(tmp_path, tiny_dataset, cli_error, capsys):
 
     run = tmp_path / "bc-depth"
     assert main(["pretrain", "--dataset", str(data), "--out", str(run), *STEPS]) == 0
-    assert read_config(run)["image"] == "depth" and policy_view(str(run)) == ("depth", 90.0)
+    assert read_config(run)["image"] == "depth" and policy_view(str(run)) == ("depth", 90.0, "goal")
     ev = tmp_path / "ev"
     assert main(["eval", "--policy", str(run), "--suite", "moved-start", "--episodes", "1",
                  "--out", str(ev), "--no-videos"]) == 0  # fmt: skip
@@ -34,7 +34,8 @@ def test_depth_dataset_run_and_eval(tmp_path, tiny_dataset, cli_error, capsys):
 
     gray_run = tmp_path / "bc-gray"
     assert main(["pretrain", "--dataset", str(tiny_dataset), "--out", str(gray_run), *STEPS]) == 0
-    assert "image" not in read_config(gray_run) and policy_view(str(gray_run)) == ("gray", 90.0)
+    assert "image" not in read_config(gray_run)
+    assert policy_view(str(gray_run)) == ("gray", 90.0, "goal")
     # A gray policy cannot be retrained or DAgger'd on depth frames.
     capsys.readouterr()  # cli_error wants the error line alone
     err = cli_error(["pretrain", "--dataset", str(data), "--init", str(gray_run),

@@ -8,7 +8,7 @@ import os
 import sys
 from pathlib import Path
 
-from toolkit.sim.drone import FENCE_MARGIN, FENCE_RATE
+from toolkit.sim.drone import FENCE_MARGIN, FENCE_RATE, YAWS
 from toolkit.utils.flags import add_flags, from_flags
 
 
@@ -62,6 +62,7 @@ COLLECT_FLAGS = (
     "action_noise",
     "image",
     "hfov_deg",
+    "yaw",
     "velocity_gain",
     "expert_margin",
     "expert_slow",
@@ -215,11 +216,19 @@ def build_parser() -> argparse.ArgumentParser:
         collect,
         CollectConfig(episodes=1),
         COLLECT_FLAGS,
-        choices={"family": FAMILIES, "planner": PLANNERS, "camera": CAMERAS, "image": IMAGES},
+        choices={
+            "family": FAMILIES,
+            "planner": PLANNERS,
+            "camera": CAMERAS,
+            "image": IMAGES,
+            "yaw": YAWS,
+        },
         helps={
             "keep_failures": "keep crashed flights, flagged",
             "hfov_deg": "the camera's horizontal field of view, degrees (the policy trained "
             "on these frames sees through the same camera)",
+            "yaw": "goal: the camera faces the goal, held (the paper's); velocity: it turns "
+            "toward the commanded velocity (the policy trained on these frames flies so too)",
             "block_size": "attempts per crash-safe shard",
             "action_noise": "std of Gaussian noise added to the executed command (DART); "
             "labels stay clean",

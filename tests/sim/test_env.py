@@ -33,6 +33,14 @@ def test_check_env_passes_without_warnings(camera):
     env.close()
 
 
+def test_check_env_passes_with_the_camera_turning():
+    env = gym.make(toolkit.ENV_ID, yaw="velocity", render_mode="rgb_array").unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env)
+    env.close()
+
+
 def test_registered_id():
     env = gym.make(toolkit.ENV_ID, max_episode_steps=7)
     obs, info = env.reset(seed=3)
@@ -166,6 +174,9 @@ def test_scene_changes_between_resets(column_scene, empty_scene):
         ({"render_mode": "human"}, "render_mode"),
         ({"alpha": float("nan")}, "alpha"),
         ({"scene": "columns.json"}, "scene"),
+        ({"yaw": "sideways"}, "yaw"),
+        ({"max_yaw_rate": 0.0}, "max_yaw_rate"),
+        ({"max_yaw_rate": float("inf")}, "max_yaw_rate"),
     ],
 )
 def test_bad_constructor_arguments(kwargs, match):
@@ -210,3 +221,44 @@ def test_a_mirrored_scene_flies_and_looks_mirrored(camera, image):
         assert obs[0]["image"].std() > 0
         for e in envs:
             e.close()
+
+
+def _airframe_yaw(env) -> float:
+    w, x, y, z = env.data.qpos[3:7]
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def test_velocity_yaw_aims_at_the_command_and_the_airframe_follows(empty_scene):
+    """The heading aims at each command's horizontal direction (slow commands keep the
+    aim), `info` reports it, the airframe trails it closely, and the goal mode never turns."""
+    env = UavAvoidEnv(scene=empty_scene, yaw="velocity")
+    held = UavAvoidEnv(scene=empty_scene)
+    _, info = env.reset(seed=0)
+    held.reset(seed=0)
+    assert info["yaw"] == pytest.approx(0.0)  # the goal lies along +x
+    legs = [((0.0, 0.3, 0.0), math.pi / 2), ((0.05, -0.05, 0.1), math.pi / 2),
+            ((-0.2, -0.2, 0.0), -3 * math.pi / 4)]  # fmt: skip
+    for cmd, aim in legs:
+        lag = []
+        for _ in range(20):
+            _, _, terminated, _, info = env.step(np.array(cmd, np.float32))
+            assert not terminated
+            assert held.step(np.array(cmd, np.float32))[4]["yaw"] == 0.0
+            assert info["yaw"] == env.controller.yaw
+            lag.append(abs(math.remainder(_airframe_yaw(env) - info["yaw"], math.tau)))
+        assert info["yaw"] == pytest.approx(aim, abs=1e-3)  # 2 s reach any aim
+        assert max(lag) < 0.06 and lag[-1] < 0.01, lag
+    assert abs(_airframe_yaw(held)) < 1e-3
+
+
+def test_turning_the_camera_leaves_the_flight_alone(column_scene):
+    """Yaw is the camera's, not the flight's: the same commands fly (nearly) the same
+    path whichever way the airframe points, and the frames differ once it has turned."""
+    envs = [UavAvoidEnv(scene=column_scene, yaw=y) for y in ("goal", "velocity")]
+    for e in envs:
+        e.reset(seed=0)
+    for k in range(20):
+        cmd = np.array([0.6, 0.6 if k < 10 else -0.6, 0.0], np.float32)
+        (a, *_, ia), (b, *_, ib) = (e.step(cmd) for e in envs)
+    np.testing.assert_allclose(ia["position"], ib["position"], atol=0.05)
+    assert np.abs(a["image"].astype(int) - b["image"]).mean() > 5

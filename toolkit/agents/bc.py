@@ -140,7 +140,7 @@ def pretrain(
     (DAgger's retraining; `net` is then ignored). `depth_aux` adds a depth head's loss."""
     from tqdm import tqdm
 
-    from toolkit.datasets.tools import hfov_of, image_of
+    from toolkit.datasets.tools import hfov_of, image_of, yaw_of
 
     out = Path(out)
     image, hfov = image_of(dataset), hfov_of(dataset)
@@ -163,7 +163,7 @@ def pretrain(
     if init is not None:
         config["init"] = str(Path(init).resolve())
     # A run takes its demos' camera; an init from another field of view is a fine-tune onto it.
-    config |= ck.view_entries(image, hfov)
+    config |= ck.view_entries(image, hfov, yaw_of(dataset))
     if depth_aux is not None:
         if image != "gray" or not (cfg.window > 0 and net.use_gru):
             raise ConfigError("--depth-aux needs gray frames, the GRU and --window > 0")

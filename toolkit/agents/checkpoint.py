@@ -21,7 +21,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from toolkit.datasets.normalize import MinMaxNormalizer
-from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_IMAGE
+from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_IMAGE, DEFAULT_YAW
 from toolkit.utils.jsonio import read_json
 
 CONFIG = "config.json"
@@ -227,20 +227,31 @@ def read_config(run: Path) -> dict:
     return read_json(path, CheckpointError)
 
 
+def _view(config: dict, key: str, online_key: str, default):
+    # Actor runs record their view at the top; finetune and scratch runs in their settings.
+    return config.get(key, config.get("online", {}).get(online_key, default))
+
+
 def run_image(config: dict) -> str:
     """The kind of frames a run's policy sees: "gray", or "depth" when its config says so."""
-    return config.get("image", DEFAULT_IMAGE)
+    return _view(config, "image", "image", DEFAULT_IMAGE)
 
 
 def run_hfov(config: dict) -> float:
     """The horizontal field of view (degrees) of the camera a run's policy sees through."""
-    return float(config.get("camera_hfov_deg", DEFAULT_HFOV))
+    return float(_view(config, "camera_hfov_deg", "hfov_deg", DEFAULT_HFOV))
 
 
-def view_entries(image: str, hfov_deg: float) -> dict:
+def run_yaw(config: dict) -> str:
+    """Where a run's policy's camera points: "goal" (held), or "velocity" (turned toward
+    the commanded velocity)."""
+    return _view(config, "yaw", "yaw", DEFAULT_YAW)
+
+
+def view_entries(image: str, hfov_deg: float, yaw: str = DEFAULT_YAW) -> dict:
     """A run config's record of the camera its policy sees through: each entry absent at
     its default, so runs from before it existed still resume."""
-    entries: dict = {}
+    entries: dict = {} if yaw == DEFAULT_YAW else {"yaw": yaw}
     if image != DEFAULT_IMAGE:
         entries["image"] = image
     if hfov_deg != DEFAULT_HFOV:

@@ -96,7 +96,7 @@ def dagger(
     ck.require_kind(init, ck.read_config(init), ck.ACTOR_RUNS, "dagger")
     tools.validate(dataset)  # before an iteration's flights, not after
     _, _, init_config = load_actor(init)  # a missing or broken run fails here, in one line
-    image, hfov = tools.image_of(dataset), tools.hfov_of(dataset)
+    image, hfov, yaw = tools.image_of(dataset), tools.hfov_of(dataset), tools.yaw_of(dataset)
     if ck.run_image(init_config) != image:
         raise ConfigError(
             f"{dataset} holds {image} frames, {init} sees {ck.run_image(init_config)}"
@@ -105,6 +105,10 @@ def dagger(
         raise ConfigError(
             f"{dataset} holds frames {hfov:g} degrees across, {init} sees "
             f"{ck.run_hfov(init_config):g}"
+        )
+    if ck.run_yaw(init_config) != yaw:
+        raise ConfigError(
+            f"{dataset}'s camera yaw is {yaw!r}, {init}'s is {ck.run_yaw(init_config)!r}"
         )
     settings = {**asdict(cfg), "bc": bc_dict(cfg.bc)}
     # absent at their defaults, so runs started before they existed resume
@@ -119,7 +123,7 @@ def dagger(
         "dagger": settings,
         "network": init_config["network"],
     }
-    config |= ck.view_entries(image, hfov)
+    config |= ck.view_entries(image, hfov, yaw)
     ck.check_same_config(out, config)
     done = {r["iteration"] for r in ck.read_metrics(out)}
     policy, aggregate = init, [Path(dataset)]
@@ -141,6 +145,7 @@ def dagger(
                 fallback_radius=radius,
                 image=image,
                 hfov_deg=hfov,
+                yaw=yaw,
                 velocity_gain=cfg.velocity_gain,
                 expert_margin=cfg.expert_margin,
                 expert_slow=cfg.expert_slow,

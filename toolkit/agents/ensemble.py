@@ -65,9 +65,11 @@ def write_members(runs: list[str | Path], out: str | Path, config: dict, what: s
     for run in runs:
         _, _, run_config = load_actor(run)  # a missing or broken run fails here, in one line
         ck.require_kind(run, run_config, ck.ACTOR_RUNS, what)
-        views.add((ck.run_image(run_config), ck.run_hfov(run_config)))
+        views.add((ck.run_image(run_config), ck.run_hfov(run_config), ck.run_yaw(run_config)))
     if len(views) > 1:
-        seen = ", ".join(f"{image} {hfov:g} degrees across" for image, hfov in sorted(views))
+        seen = ", ".join(
+            f"{image} {hfov:g} degrees across, yaw {yaw}" for image, hfov, yaw in sorted(views)
+        )
         raise ConfigError(f"{what} members see through different cameras: {seen}")
     config = {**config, "members": [], "sources": [str(r.resolve()) for r in runs]}
     config |= ck.view_entries(*views.pop())

@@ -33,7 +33,7 @@ from toolkit.agents.warmstart import build_critic, save_run
 from toolkit.datasets.memory import FrameStore, MinMaxNormalizer
 from toolkit.datasets.normalize import arena_normalizer
 from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, DEFAULT_IMAGE, IMAGES
-from toolkit.sim.drone import DEFAULT_HFOV, HFOV_RANGE, DroneConfig
+from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_YAW, HFOV_RANGE, YAWS, DroneConfig
 from toolkit.sim.families import FAMILIES, seeded_scene
 from toolkit.sim.rollout import run_episode
 from toolkit.utils.errors import ConfigError, require_choice, require_int, require_range
@@ -56,6 +56,7 @@ class OnlineConfig:
     camera: str = DEFAULT_CAMERA  # as the demos were rendered: training and its evaluations
     image: str = DEFAULT_IMAGE  # the frames the policy sees (finetune takes its init's)
     hfov_deg: float = DEFAULT_HFOV  # ... through a camera this wide (finetune: its init's)
+    yaw: str = DEFAULT_YAW  # ... pointed so (finetune: its init's)
     checkpoint_every: int = 1000  # env steps, taken at the next episode end
     end_to_end: bool = False  # train the frame encoders too (frames, not features, in replay)
     seed: int = 0
@@ -79,6 +80,7 @@ class OnlineConfig:
         require_choice(self, "camera", CAMERAS)
         require_choice(self, "image", IMAGES)
         require_range(self, "hfov_deg", *HFOV_RANGE)
+        require_choice(self, "yaw", YAWS)
         if not (math.isfinite(self.noise_sigma) and self.noise_sigma >= 0):
             raise ConfigError(f"OnlineConfig.noise_sigma must be >= 0, got {self.noise_sigma!r}")
         if self.actor_warmup < 0 or self.learning_starts < 0:
@@ -88,11 +90,13 @@ class OnlineConfig:
 
 
 def settings(cfg: OnlineConfig) -> dict:
-    """`cfg` as a run config records it: the field of view absent at its default, so runs
-    from before it existed still resume."""
+    """`cfg` as a run config records it: the field of view and the yaw absent at their
+    defaults, so runs from before they existed still resume."""
     out = {**asdict(cfg), "ddpg": asdict(cfg.ddpg)}
     if cfg.hfov_deg == DEFAULT_HFOV:
         del out["hfov_deg"]
+    if cfg.yaw == DEFAULT_YAW:
+        del out["yaw"]
     return out
 
 
@@ -142,6 +146,7 @@ def train_online(
             cfg.camera,
             cfg.image,
             cfg.hfov_deg,
+            cfg.yaw,
         )
         eval_seconds += time.perf_counter() - start
         return row
@@ -153,6 +158,7 @@ def train_online(
         max_episode_steps=cfg.max_episode_steps,
         camera=cfg.camera,
         image=cfg.image,
+        yaw=cfg.yaw,
         drone=DroneConfig(camera_hfov_deg=cfg.hfov_deg),
     )
     bar = tqdm(
@@ -228,7 +234,8 @@ def finetune(
     actor, normalizer, init_config = load_actor(init)
     net = NetworkConfig.from_dict(init_config["network"])
     ck.require_kind(init, init_config, ("warmstart", *ck.ACTOR_RUNS), "finetune")
-    cfg = replace(cfg, image=ck.run_image(init_config), hfov_deg=ck.run_hfov(init_config))
+    view = ck.run_image(init_config), ck.run_hfov(init_config), ck.run_yaw(init_config)
+    cfg = replace(cfg, image=view[0], hfov_deg=view[1], yaw=view[2])
     kind = init_config["kind"]
     config = {
         "kind": "finetune",

@@ -9,7 +9,7 @@ from toolkit.agents.networks import Actor
 from toolkit.agents.policy import Policy
 from toolkit.datasets.normalize import MinMaxNormalizer
 from toolkit.sim.camera import DEFAULT_CAMERA, DEFAULT_IMAGE
-from toolkit.sim.drone import DEFAULT_HFOV, DroneConfig
+from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_YAW, DroneConfig
 from toolkit.sim.families import seeded_scene
 from toolkit.sim.rollout import run_episode
 
@@ -28,6 +28,7 @@ def evaluate(
     camera: str = DEFAULT_CAMERA,
     image: str = DEFAULT_IMAGE,
     hfov_deg: float = DEFAULT_HFOV,
+    yaw: str = DEFAULT_YAW,
 ) -> dict:
     """Deterministic policy on fixed held-out scenes (the same at every evaluation)."""
     from toolkit.sim.env import UavAvoidEnv
@@ -39,6 +40,7 @@ def evaluate(
         max_episode_steps=max_episode_steps,
         camera=camera,
         image=image,
+        yaw=yaw,
         drone=DroneConfig(camera_hfov_deg=hfov_deg),
     )
     episodes_ = [

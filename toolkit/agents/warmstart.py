@@ -83,7 +83,9 @@ def warmstart(
         "network": net.to_dict(),
     }
     # the policy's camera travels to fine-tuning
-    config |= ck.view_entries(ck.run_image(init_config), ck.run_hfov(init_config))
+    config |= ck.view_entries(
+        ck.run_image(init_config), ck.run_hfov(init_config), ck.run_yaw(init_config)
+    )
     ck.check_same_config(out, config)
     torch.manual_seed(cfg.seed)
     critic = build_critic(actor, net)

@@ -29,7 +29,8 @@ def card_rows(cfg, result: dict) -> dict[str, str]:
         + (f", slower within {cfg.expert_slow} m of obstacles" if cfg.expert_slow else ""),
         "camera": f"`{cfg.camera}`, 72x128 "
         + ("inverse depth (127.5 / z)" if cfg.image == "depth" else "grayscale")
-        + f", {cfg.hfov_deg:g} degrees across",
+        + f", {cfg.hfov_deg:g} degrees across, "
+        + ("turned toward the commanded velocity" if cfg.yaw == "velocity" else "facing the goal"),
         "episodes": f"{result['episodes']} recorded, {result['frames']} frames",
         "attempts": f"{result['attempts']}: {outcomes}",
         "expert success": f"{100 * result['expert_success']:.1f}% of planned flights",

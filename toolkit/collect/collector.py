@@ -29,7 +29,7 @@ from toolkit.collect.seeds import digest_scenes
 from toolkit.collect.worker import run_block
 from toolkit.datasets.writer import drop_last_episodes, replace_dataset, write_card
 from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, DEFAULT_IMAGE, IMAGES
-from toolkit.sim.drone import DEFAULT_HFOV, HFOV_RANGE
+from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_YAW, HFOV_RANGE, YAWS
 from toolkit.sim.families import FAMILIES, FamilyConfig
 from toolkit.sim.scene import load_scene_dir
 from toolkit.utils.backends import (
@@ -59,6 +59,7 @@ class CollectConfig:
     camera: str = DEFAULT_CAMERA
     image: str = DEFAULT_IMAGE  # or "depth": inverse depth frames
     hfov_deg: float = DEFAULT_HFOV  # the camera's horizontal field of view, degrees
+    yaw: str = DEFAULT_YAW  # or "velocity": the camera turns toward the commanded velocity
     # The expert's velocity-error term: 0.5 suits BC, 0 (labels from position alone) DAgger;
     # demos and DAgger flights must use the same (docs/probe_v4.md).
     velocity_gain: float = ExpertConfig.velocity_gain
@@ -86,6 +87,7 @@ class CollectConfig:
         require_choice(self, "planner", PLANNERS)
         require_choice(self, "camera", CAMERAS)
         require_choice(self, "image", IMAGES)
+        require_choice(self, "yaw", YAWS)
         require_range(self, "hfov_deg", *HFOV_RANGE)
         for name in ("expert_slow", "fallback_radius"):
             require_nonneg(self, name)
@@ -108,7 +110,7 @@ class CollectConfig:
         key = {k: getattr(self, k) for k in keys}
         # each absent at its default, so older datasets still resume
         defaults = {"action_noise": 0.0, "image": DEFAULT_IMAGE, "hfov_deg": DEFAULT_HFOV,
-                    "expert_slow": 0.0,
+                    "yaw": DEFAULT_YAW, "expert_slow": 0.0,
                     "velocity_gain": ExpertConfig.velocity_gain,
                     "expert_margin": PlannerConfig.margin}  # fmt: skip
         key |= {k: getattr(self, k) for k, d in defaults.items() if getattr(self, k) != d}

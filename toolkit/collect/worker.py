@@ -15,21 +15,23 @@ from toolkit.collect.planner import PlannerConfig
 from toolkit.collect.rollout import fly_expert
 from toolkit.collect.seeds import episode_seeds, scene_for
 from toolkit.datasets.writer import create_dataset
-from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_IMAGE, DroneConfig
+from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_IMAGE, DEFAULT_YAW, DroneConfig
 from toolkit.sim.scene import Scene
 from toolkit.utils.quiet import quiet_lerobot
 
 _ENV = None
 
 
-def _worker_env(camera: str, image: str = DEFAULT_IMAGE, hfov_deg: float = DEFAULT_HFOV):
+def _worker_env(
+    camera: str, image: str = DEFAULT_IMAGE, hfov_deg: float = DEFAULT_HFOV, yaw: str = DEFAULT_YAW
+):
     global _ENV
-    view = (camera, image, hfov_deg)
-    if _ENV is None or (_ENV.camera_kind, _ENV.image, _ENV.drone.camera_hfov_deg) != view:
+    view = (camera, image, hfov_deg, yaw)
+    if _ENV is None or (_ENV.camera_kind, _ENV.image, _ENV.drone.camera_hfov_deg, _ENV.yaw) != view:
         from toolkit.sim.env import UavAvoidEnv
 
         drone = DroneConfig(camera_hfov_deg=hfov_deg)
-        _ENV = UavAvoidEnv(camera=camera, image=image, drone=drone)
+        _ENV = UavAvoidEnv(camera=camera, image=image, yaw=yaw, drone=drone)
     return _ENV
 
 
@@ -57,7 +59,7 @@ def warm_worker(camera: str) -> None:
 def run_block(cfg, block: int, shards: Path, scenes: list[Scene] | None) -> dict:
     """Fly attempts [block * K, (block + 1) * K) of `cfg` (a CollectConfig) into
     `shards/block-XXXXX`."""
-    env = _worker_env(cfg.camera, cfg.image, cfg.hfov_deg)
+    env = _worker_env(cfg.camera, cfg.image, cfg.hfov_deg, cfg.yaw)
     final = shards / f"block-{block:05d}"
     tmp = shards / f"block-{block:05d}.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
@@ -72,7 +74,7 @@ def run_block(cfg, block: int, shards: Path, scenes: list[Scene] | None) -> dict
     for index in range(block * cfg.block_size, (block + 1) * cfg.block_size):
         scene = scene_for(cfg, index, scenes)
         if ds is None:
-            ds = create_dataset(tmp / "data", image=cfg.image, hfov_deg=cfg.hfov_deg)
+            ds = create_dataset(tmp / "data", image=cfg.image, hfov_deg=cfg.hfov_deg, yaw=cfg.yaw)
         _, _, noise_seed = episode_seeds(cfg.seed, index)
         result = fly_expert(
             env,

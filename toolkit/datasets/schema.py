@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_IMAGE
+from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_IMAGE, DEFAULT_YAW
 
 FPS = 10
 REPO_ID = "local/uav-expert"  # lerobot wants one; our datasets live on disk, never on the Hub
 TASK = "fly to the goal and avoid obstacles"
 IMAGE_KEY = "observation.images.front"
 HFOV_INFO = "camera.hfov_deg"  # the frames' field of view, in their feature's info
+YAW_INFO = "camera.yaw"  # where the camera pointed ("goal" or "velocity"), likewise
 STATE_KEY = "observation.state"
 SCENE_KEY = "scene_spec"  # the episode's toolkit-scene/1 JSON, on every frame
 # The expert's own command. `action` is what was sent to the env; the two differ only in
@@ -26,20 +27,27 @@ STATE_NAMES = ["x", "y", "z", "vx", "vy", "vz", "goal_dx", "goal_dy", "goal_dz"]
 
 
 def features(
-    height: int = 72, width: int = 128, image: str = DEFAULT_IMAGE, hfov_deg: float = DEFAULT_HFOV
+    height: int = 72,
+    width: int = 128,
+    image: str = DEFAULT_IMAGE,
+    hfov_deg: float = DEFAULT_HFOV,
+    yaw: str = DEFAULT_YAW,
 ) -> dict:
     """The features of a dataset whose frames are `image` ("gray" or "depth") from a camera
-    `hfov_deg` degrees across. The kind is the image's channel name ("channels", as the
-    first datasets wrote it, for gray) and the field of view its `info` (absent at the
-    default, as before it existed), so both travel with lerobot's metadata and lerobot's
-    merge refuses to mix them."""
+    `hfov_deg` degrees across, pointed by `yaw`. The kind is the image's channel name
+    ("channels", as the first datasets wrote it, for gray); the field of view and the yaw
+    are its `info` (each absent at its default, as before it existed), so they travel with
+    lerobot's metadata and lerobot's merge refuses to mix them."""
     frames = {
         "dtype": "image",
         "shape": (height, width, 1),
         "names": ["height", "width", "depth" if image == "depth" else "channels"],
     }
-    if hfov_deg != DEFAULT_HFOV:
-        frames["info"] = {HFOV_INFO: float(hfov_deg)}
+    info = {HFOV_INFO: float(hfov_deg)} if hfov_deg != DEFAULT_HFOV else {}
+    if yaw != DEFAULT_YAW:
+        info[YAW_INFO] = yaw
+    if info:
+        frames["info"] = info
     return {
         IMAGE_KEY: frames,
         STATE_KEY: {"dtype": "float32", "shape": (9,), "names": STATE_NAMES},
@@ -94,3 +102,9 @@ def image_hfov(info: dict) -> float:
     """The camera's horizontal field of view (degrees), from a dataset's meta/info.json."""
     frames = info.get("features", {}).get(IMAGE_KEY, {})
     return float((frames.get("info") or {}).get(HFOV_INFO, DEFAULT_HFOV))
+
+
+def image_yaw(info: dict) -> str:
+    """Where the frames' camera pointed, "goal" or "velocity", from meta/info.json."""
+    frames = info.get("features", {}).get(IMAGE_KEY, {})
+    return str((frames.get("info") or {}).get(YAW_INFO, DEFAULT_YAW))

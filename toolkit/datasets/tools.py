@@ -9,7 +9,15 @@ from pathlib import Path
 import numpy as np
 
 from toolkit.datasets.memory import DatasetError, FrameStore
-from toolkit.datasets.schema import FPS, IMAGE_KEY, TASK, features, image_hfov, image_kind
+from toolkit.datasets.schema import (
+    FPS,
+    IMAGE_KEY,
+    TASK,
+    features,
+    image_hfov,
+    image_kind,
+    image_yaw,
+)
 from toolkit.datasets.writer import aggregate, open_lerobot
 from toolkit.sim.scene import Scene, SceneError
 from toolkit.utils.jsonio import read_json
@@ -30,6 +38,11 @@ def image_of(root: str | Path) -> str:
 def hfov_of(root: str | Path) -> float:
     """The horizontal field of view (degrees) of the camera a dataset's frames come from."""
     return image_hfov(_info_json(Path(root)))
+
+
+def yaw_of(root: str | Path) -> str:
+    """Where the camera of a dataset's frames pointed: "goal" or "velocity"."""
+    return image_yaw(_info_json(Path(root)))
 
 
 def family_of(scene_json: str) -> str:
@@ -66,6 +79,7 @@ def info(root: str | Path) -> dict:
         "root": str(root),
         "image": image_kind(meta),
         "hfov_deg": image_hfov(meta),
+        "yaw": image_yaw(meta),
         "episodes": store.num_episodes,
         "frames": len(store),
         "fps": meta.get("fps"),
@@ -146,6 +160,9 @@ def merge(out: str | Path, roots: list[str | Path]) -> dict:
     if len(views) > 1:
         seen = " and ".join(f"{v:g}" for v in views)
         raise DatasetError(f"cannot merge frames from cameras {seen} degrees across")
+    yaws = sorted({yaw_of(r) for r in roots})
+    if len(yaws) > 1:
+        raise DatasetError(f"cannot merge frames whose camera yaw was {' and '.join(yaws)}")
     aggregate(roots, out)
     return validate(out)
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from toolkit.datasets.memory import DatasetError
 from toolkit.datasets.schema import FPS, REPO_ID, features
-from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_IMAGE, MAX_SPEED
+from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_IMAGE, DEFAULT_YAW, MAX_SPEED
 from toolkit.utils.quiet import quiet_lerobot
 
 
@@ -19,6 +19,7 @@ def create_dataset(
     width: int = 128,
     image: str = DEFAULT_IMAGE,
     hfov_deg: float = DEFAULT_HFOV,
+    yaw: str = DEFAULT_YAW,
 ):
     """An empty dataset of our schema at `root` (frames as PNG images, no video)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
@@ -26,7 +27,7 @@ def create_dataset(
     return LeRobotDataset.create(
         REPO_ID,
         fps=FPS,
-        features=features(height, width, image, hfov_deg),
+        features=features(height, width, image, hfov_deg, yaw),
         root=root,
         use_videos=False,
         image_writer_threads=2,

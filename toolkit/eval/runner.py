@@ -19,7 +19,7 @@ from toolkit.eval.labels import LabelRecorder
 from toolkit.eval.metrics import failure, summarize
 from toolkit.eval.suites import scene_dir_rows, suite_rows
 from toolkit.sim.camera import DEFAULT_CAMERA, DEFAULT_IMAGE
-from toolkit.sim.drone import DEFAULT_HFOV, PLAN_MARGIN, DroneConfig
+from toolkit.sim.drone import DEFAULT_HFOV, DEFAULT_YAW, PLAN_MARGIN, DroneConfig
 from toolkit.sim.rollout import StraightPolicy, outcome, run_episode
 from toolkit.sim.scene import Scene
 from toolkit.utils import backends
@@ -84,15 +84,14 @@ class ExpertPolicy:
         return np.zeros(3, np.float32) if self.pilot is None else self.pilot.act(obs)
 
 
-def policy_view(name: str) -> tuple[str, float]:
-    """The frames a policy sees and its camera's field of view, as its run records them; the
-    built-in baselines do not look."""
+def policy_view(name: str) -> tuple[str, float, str]:
+    """A policy's (image, field of view, yaw), as its run records them; baselines don't look."""
     if name in BASELINES:
-        return DEFAULT_IMAGE, DEFAULT_HFOV
-    from toolkit.agents.checkpoint import read_config, run_hfov, run_image
+        return DEFAULT_IMAGE, DEFAULT_HFOV, DEFAULT_YAW
+    from toolkit.agents.checkpoint import read_config, run_hfov, run_image, run_yaw
 
     config = read_config(Path(name))
-    return run_image(config), run_hfov(config)
+    return run_image(config), run_hfov(config), run_yaw(config)
 
 
 def make_policy(
@@ -137,11 +136,12 @@ def _worker(cfg: EvalConfig):
 
         if "env" in _WORKER:
             _WORKER["env"].close()
+        image, hfov, yaw = policy_view(cfg.policy)
         _WORKER["key"] = key
-        image, hfov = policy_view(cfg.policy)
         _WORKER["env"] = UavAvoidEnv(
             camera=cfg.camera,
             image=image,
+            yaw=yaw,  # the policy flies as it was trained
             drone=DroneConfig(camera_hfov_deg=hfov),
             max_episode_steps=cfg.max_episode_steps,
             render_mode="rgb_array",
@@ -242,7 +242,7 @@ def evaluate(cfg: EvalConfig, out: str | Path, progress: bool = True) -> dict:
     suites = {row: summarize([r for r in results if r["row"] == row]) for row in rows}
     report = {
         "policy": cfg.policy,
-        "view": dict(zip(("image", "hfov_deg"), policy_view(cfg.policy), strict=True)),
+        "view": dict(zip(("image", "hfov_deg", "yaw"), policy_view(cfg.policy), strict=True)),
         # What decides the numbers; where they ran (workers, backend) does not.
         "config": {
             k: v for k, v in asdict(cfg).items() if k not in ("workers", "backend", "ray_address")

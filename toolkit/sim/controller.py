@@ -43,13 +43,15 @@ class ControllerConfig:
 
 
 class VelocityController:
-    """Tracks a world-frame velocity command at a held yaw.
+    """Tracks a world-frame velocity command at a yaw set by `reset` or `set_yaw`.
 
     Call it with the free joint's qpos (7) and qvel (6) as float lists; it returns the four
     rotor thrusts in newtons, already clipped to the rotors' limits.
     """
 
-    def __init__(self, drone: DroneConfig, cfg: ControllerConfig, dt: float) -> None:
+    def __init__(
+        self, drone: DroneConfig, cfg: ControllerConfig, dt: float, bound_yaw: bool = False
+    ) -> None:
         self.drone, self.cfg, self.dt = drone, cfg, dt
         self.tan_tilt = math.tan(math.radians(cfg.max_tilt_deg))
         j = drone.inertia
@@ -66,12 +68,22 @@ class VelocityController:
             ]
         )
         self.mix = tuple(tuple(row) for row in np.linalg.inv(alloc).tolist())
+        # With `bound_yaw`, yaw torque is bounded to 3/4 of what the rotors give at hover
+        # without changing the collective, so a turn does not cost height. A held yaw goes
+        # unbounded, as it always has, so its flights stay the same to the bit.
+        turn = 0.75 * drone.mass * GRAVITY * drone.drag_coef
+        self.max_yaw_torque = turn if bound_yaw else math.inf
         self.reset(0.0)
 
     def reset(self, yaw: float) -> None:
-        self.yaw = yaw
-        self.cos_yaw, self.sin_yaw = math.cos(yaw), math.sin(yaw)
+        self.set_yaw(yaw)
         self.ix = self.iy = self.iz = 0.0
+
+    def set_yaw(self, yaw: float, rate: float = 0.0, accel: float = 0.0) -> None:
+        """Hold `yaw` (rad), turning at `rate` (rad/s) and speeding up at `accel` (rad/s^2):
+        both are fed forward, so a turn is tracked without the lag of a pure attitude loop."""
+        self.yaw, self.yaw_rate, self.yaw_torque = yaw, rate, self.drone.inertia[2] * accel
+        self.cos_yaw, self.sin_yaw = math.cos(yaw), math.sin(yaw)
 
     def desired_acceleration(self, v: list[float], cmd: tuple[float, float, float]):
         cfg = self.cfg
@@ -128,10 +140,44 @@ class VelocityController:
         ka, kr = self.k_att, self.k_rate
         tx = -ka[0] * ex - kr[0] * wx
         ty = -ka[1] * ey - kr[1] * wy
-        tz = -ka[2] * ez - kr[2] * wz
+        tz = self.yaw_torque - ka[2] * ez - kr[2] * (wz - self.yaw_rate)
+        tz = min(max(tz, -self.max_yaw_torque), self.max_yaw_torque)
 
         fmax = self.drone.max_rotor_thrust
         return tuple(
             min(max(row[0] * thrust + row[1] * tx + row[2] * ty + row[3] * tz, 0.0), fmax)
             for row in self.mix
         )
+
+
+class YawReference:
+    """A heading that turns toward a target at a bounded rate and acceleration and brakes
+    to stop on it: a profile the airframe's yaw loop follows without saturating its torque
+    (a step or a ramp that starts at full rate would saturate it and overshoot)."""
+
+    def __init__(self, max_rate: float, max_accel: float, dt: float) -> None:
+        self.max_rate, self.max_accel, self.dt = max_rate, max_accel, dt
+        self.reset(0.0)
+
+    def reset(self, yaw: float) -> None:
+        self.yaw = self.target = yaw
+        self.rate = self.accel = 0.0
+
+    def aim(self, cmd: tuple[float, float, float]) -> None:
+        """Turn toward the command's horizontal direction; slower commands keep the aim."""
+        if math.hypot(cmd[0], cmd[1]) >= TURN_MIN_SPEED:
+            self.target = math.atan2(cmd[1], cmd[0])
+
+    def step(self) -> None:
+        """Advance one control tick."""
+        a, dt = self.max_accel, self.dt
+        gap = math.remainder(self.target - self.yaw, math.tau)
+        # The fastest rate v that still stops within the gap: v dt + v^2 / 2a = |gap|.
+        brake = a * (math.sqrt(dt * dt + 2 * abs(gap) / a) - dt)
+        want = math.copysign(min(brake, self.max_rate, abs(gap) / dt), gap)
+        rate = min(max(want, self.rate - a * dt), self.rate + a * dt)
+        self.rate, self.accel = rate, (rate - self.rate) / dt
+        self.yaw = math.remainder(self.yaw + rate * dt, math.tau)
+
+
+TURN_MIN_SPEED = 0.3  # m/s: a slower horizontal command leaves the heading's aim where it is

@@ -24,6 +24,12 @@ IMAGES = ("gray", "depth")  # what the camera renders: intensity, or inverse dep
 DEFAULT_IMAGE = "gray"  # the paper's
 DEFAULT_HFOV = 90.0  # degrees across the front camera's image
 HFOV_RANGE = (10.0, 170.0)  # [low, high): a pinhole camera's sensible fields of view
+# Where the airframe, and so the camera, points: held toward the goal from the start (the
+# paper's), or turned toward the commanded horizontal velocity (as Agile Autonomy yaws).
+YAWS = ("goal", "velocity")
+DEFAULT_YAW = "goal"
+MAX_YAW_RATE = 2.0  # rad/s: how fast `yaw="velocity"` turns the camera ...
+MAX_YAW_ACCEL = 5.0  # rad/s^2: ... and speeds up (the default airframe's yaw torque allows 7)
 FRAME_STACK = 4  # camera frames per observation, oldest first (env, networks, datasets)
 # `toolkit fence`'s defaults, from the drone's velocity lag rather than tuned (probe v33).
 FENCE_MARGIN = 0.5  # m short of each face of the scene's bounds that it stops

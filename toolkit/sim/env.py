@@ -10,10 +10,19 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from toolkit.sim.camera import CAMERAS, DEFAULT_CAMERA, DEFAULT_IMAGE, ChaseCamera, make_camera
-from toolkit.sim.controller import ControllerConfig, VelocityController
-from toolkit.sim.drone import FRAME_STACK, MAX_SPEED, DroneConfig, clip_action
-from toolkit.sim.families import FAMILIES, FamilyConfig, sample_scene
+from toolkit.sim.camera import DEFAULT_CAMERA, DEFAULT_IMAGE, ChaseCamera, make_camera
+from toolkit.sim.controller import ControllerConfig, VelocityController, YawReference
+from toolkit.sim.drone import (
+    DEFAULT_YAW,
+    FRAME_STACK,
+    MAX_SPEED,
+    MAX_YAW_ACCEL,
+    MAX_YAW_RATE,
+    DroneConfig,
+    clip_action,
+)
+from toolkit.sim.env_checks import RENDER_MODES, check_args, check_scene
+from toolkit.sim.families import FamilyConfig, sample_scene
 from toolkit.sim.reward import flight_terms, paper_reward
 from toolkit.sim.scene import Scene
 from toolkit.sim.world import build_model, envelope_clearance, start_yaw
@@ -21,11 +30,6 @@ from toolkit.utils.errors import ConfigError
 
 STACK = FRAME_STACK
 STATE_BOUND = 1e4
-
-
-def _check_scene(scene, name: str) -> None:
-    if scene is not None and not isinstance(scene, Scene):
-        raise ConfigError(f"{name} must be a toolkit.sim.Scene, got {type(scene).__name__}")
 
 
 class UavAvoidEnv(gym.Env):
@@ -36,8 +40,11 @@ class UavAvoidEnv(gym.Env):
     ground plane, primitive obstacles, box bounds, a start and a goal sphere. The agent
     commands a world-frame linear velocity at `fps` Hz (10 by default), as in Bai et al.;
     a cascaded controller turns it into rotor thrusts at `control_hz`, and physics runs at
-    `physics_hz`. Yaw faces the goal at reset and is held, so the camera looks roughly
-    along the course; it tilts with the airframe while the drone accelerates.
+    `physics_hz`. Yaw faces the goal at reset. With `yaw="goal"` (the default) it is held,
+    so the camera looks roughly along the course; with `yaw="velocity"` it turns toward
+    the commanded horizontal velocity at up to `max_yaw_rate` (speeding up at up to 5
+    rad/s^2 and braking onto it), so the camera looks where the drone is told to fly.
+    Either way it tilts with the airframe while the drone accelerates.
 
     ## Action Space
     `Box(-1, 1, (3,), float32)`: the velocity command divided by `max_speed` (3 m/s).
@@ -50,7 +57,8 @@ class UavAvoidEnv(gym.Env):
     - `"image"`: `Box(0, 255, (4, 72, 128), uint8)`, frames oldest first (the first frame
       four times at reset): grayscale, or with `image="depth"` inverse depth 127.5 / z.
     - `"state"`: `Box(-1e4, 1e4, (9,), float32)`: position (3), velocity (3) and goal minus
-      position (3), in metres and m/s. Normalisation belongs to the agent.
+      position (3), in metres and m/s, world frame whatever the yaw. Normalisation belongs
+      to the agent.
 
     ## Rewards
     The paper's eqs. 2-9: `crash_reward` (-2) on a crash, `goal_reward` (+2) at the goal,
@@ -76,17 +84,19 @@ class UavAvoidEnv(gym.Env):
     ## Info
     `position`, `velocity`, `goal`, `distance_to_goal`, `min_clearance` (from the drone's
     enclosing sphere to the nearest obstacle or the ground, capped at 10 m), `collided`,
-    `out_of_bounds`, `success`, `reward_terms={"r1", "r2"}`, `scene` (name), `time` (s).
+    `out_of_bounds`, `success`, `reward_terms={"r1", "r2"}`, `scene` (name), `time` (s),
+    `yaw` (the heading the controller holds, rad).
 
     ## Arguments
     `scene`: a fixed `Scene` for every reset (else one is sampled from `family` with
     `family_config`). `camera`: `"raycast"` (no OpenGL) or `"gl"` (MuJoCo's renderer; set
-    MUJOCO_GL=egl before importing mujoco). `render_mode="rgb_array"` returns a chase view
+    MUJOCO_GL=egl before importing mujoco). `yaw`: `"goal"` or `"velocity"` (see
+    Description); `max_yaw_rate` in rad/s. `render_mode="rgb_array"` returns a chase view
     for people from `render()`, separate from the observation camera. `drone` and
     `controller` take `DroneConfig` and `ControllerConfig`.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
 
     def __init__(
         self,
@@ -95,6 +105,8 @@ class UavAvoidEnv(gym.Env):
         family_config: FamilyConfig | None = None,
         camera: str = DEFAULT_CAMERA,
         image: str = DEFAULT_IMAGE,
+        yaw: str = DEFAULT_YAW,
+        max_yaw_rate: float = MAX_YAW_RATE,
         fps: int = 10,
         control_hz: int = 100,
         physics_hz: int = 400,
@@ -108,34 +120,12 @@ class UavAvoidEnv(gym.Env):
         drone: DroneConfig | None = None,
         controller: ControllerConfig | None = None,
     ) -> None:
-        _check_scene(scene, "scene")
-        for name, value, choices in (("family", family, FAMILIES), ("camera", camera, CAMERAS)):
-            if value not in choices:
-                raise ConfigError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        rates = {"fps": fps, "control_hz": control_hz, "physics_hz": physics_hz}
-        for name, value in {**rates, "max_episode_steps": max_episode_steps}.items():
-            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
-        if control_hz % fps or physics_hz % control_hz:
-            raise ConfigError(
-                f"rates must nest: fps={fps} must divide control_hz={control_hz}, "
-                f"which must divide physics_hz={physics_hz}"
-            )
-        if physics_hz < 200:
-            raise ConfigError(f"physics_hz must be >= 200, got {physics_hz}")
-        if not max_speed > 0:
-            raise ConfigError(f"max_speed must be positive, got {max_speed!r}")
-        for name, value in (
-            ("alpha", alpha),
-            ("beta", beta),
-            ("crash_reward", crash_reward),
-            ("goal_reward", goal_reward),
-        ):
-            if not math.isfinite(value):
-                raise ConfigError(f"{name} must be finite, got {value!r}")
-
+        check_args(
+            scene=scene, family=family, camera=camera, yaw=yaw, render_mode=render_mode,
+            fps=fps, control_hz=control_hz, physics_hz=physics_hz,
+            max_episode_steps=max_episode_steps, max_speed=max_speed, max_yaw_rate=max_yaw_rate,
+            alpha=alpha, beta=beta, crash_reward=crash_reward, goal_reward=goal_reward,
+        )  # fmt: skip
         self.fixed_scene = scene
         self.family, self.family_config = family, family_config or FamilyConfig()
         self.camera_kind = camera
@@ -143,6 +133,8 @@ class UavAvoidEnv(gym.Env):
         self.ticks_per_step = control_hz // fps
         self.substeps = physics_hz // control_hz
         self.max_speed = float(max_speed)
+        self.yaw, self.max_yaw_rate = yaw, float(max_yaw_rate)
+        self._heading = YawReference(self.max_yaw_rate, MAX_YAW_ACCEL, 1.0 / control_hz)
         self.alpha, self.beta = float(alpha), float(beta)
         self.crash_reward, self.goal_reward = float(crash_reward), float(goal_reward)
         self.max_episode_steps = max_episode_steps
@@ -150,7 +142,7 @@ class UavAvoidEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": fps}
         self.drone = drone or DroneConfig()
         self.controller = VelocityController(
-            self.drone, controller or ControllerConfig(), 1.0 / control_hz
+            self.drone, controller or ControllerConfig(), 1.0 / control_hz, yaw == "velocity"
         )
         h, w = self.drone.image_height, self.drone.image_width
         frames = spaces.Box(0, 255, (STACK, h, w), np.uint8)
@@ -189,7 +181,7 @@ class UavAvoidEnv(gym.Env):
         scene = options.pop("scene", None)
         if options:
             raise ConfigError(f"unknown reset option(s): {', '.join(sorted(options))}")
-        _check_scene(scene, "options['scene']")
+        check_scene(scene, "options['scene']")
         if scene is None:
             scene = self.fixed_scene
         if scene is None:
@@ -207,6 +199,7 @@ class UavAvoidEnv(gym.Env):
         d.ctrl[:] = d.act
         mujoco.mj_forward(m, d)
         self.controller.reset(yaw)
+        self._heading.reset(yaw)
         self._steps = 0
         self._prev_position = d.qpos[:3].copy()
         frame = self.camera.render(d)
@@ -221,7 +214,13 @@ class UavAvoidEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         collided = out_of_bounds = False
         lo, hi = self._lo, self._hi
+        heading = self._heading if self.yaw == "velocity" else None
+        if heading is not None:
+            heading.aim(cmd)
         for _ in range(self.ticks_per_step):
+            if heading is not None:
+                heading.step()
+                self.controller.set_yaw(heading.yaw, heading.rate, heading.accel)
             d.ctrl[:] = self.controller(d.qpos.tolist(), d.qvel.tolist(), cmd)
             mujoco.mj_step(m, d, nstep=self.substeps)
             if d.ncon:  # only the airframe can touch anything: world geoms are static
@@ -280,6 +279,7 @@ class UavAvoidEnv(gym.Env):
             "reward_terms": {"r1": r1, "r2": r2},
             "scene": self.scene.name,
             "time": float(d.time),
+            "yaw": float(self.controller.yaw),
         }
 
     def render(self):
