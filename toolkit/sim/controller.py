@@ -150,6 +150,9 @@ class VelocityController:
         )
 
 
+TURN_MIN_SPEED = 0.3  # m/s: a slower horizontal command leaves the heading's aim where it is
+
+
 class YawReference:
     """A heading that turns toward a target at a bounded rate and acceleration and brakes
     to stop on it: a profile the airframe's yaw loop follows without saturating its torque
@@ -178,6 +181,3 @@ class YawReference:
         rate = min(max(want, self.rate - a * dt), self.rate + a * dt)
         self.rate, self.accel = rate, (rate - self.rate) / dt
         self.yaw = math.remainder(self.yaw + rate * dt, math.tau)
-
-
-TURN_MIN_SPEED = 0.3  # m/s: a slower horizontal command leaves the heading's aim where it is
