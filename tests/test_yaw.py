@@ -25,6 +25,8 @@ def test_turning_camera_dataset_run_and_eval(
     assert main(argv) == 0
     assert tools.yaw_of(data) == "velocity" and tools.yaw_of(tiny_dataset) == "goal"
     assert tools.info(data)["yaw"] == "velocity"
+    assert main(["dataset", "info", str(data)]) == 0
+    assert "yaw turning toward the commanded velocity" in capsys.readouterr().out
     assert "turned toward the commanded velocity" in (data / "README.md").read_text()
     turning, held = FrameStore.load(data), FrameStore.load(tiny_dataset)
     # The same scenes and expert: nearly the same flight (the turns shift it by

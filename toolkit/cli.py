@@ -520,6 +520,8 @@ def _dataset(args) -> None:
         print("families: " + ", ".join(f"{k} ({v})" for k, v in sorted(result["families"].items())))
         length = result["episode_length"]
         print(f"episode length: {length['min']}-{length['max']} (mean {length['mean']:.1f})")
+        yaw = "turning toward the commanded velocity" if result["yaw"] == "velocity" else "held"
+        print(f"frames: {result['image']}, {result['hfov_deg']:g} degrees across, yaw {yaw}")
         for key, st in result["stats"].items():
             if key == "observation.images.front":
                 print(f"{key}: min {st['min']} max {st['max']} mean {st['mean']:.3f}")

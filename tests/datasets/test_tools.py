@@ -21,6 +21,7 @@ def test_info(tiny_dataset, capsys):
     assert main(["dataset", "info", str(tiny_dataset)]) == 0
     out = capsys.readouterr().out
     assert "4 episodes" in out and "spheres (4)" in out
+    assert "frames: gray, 90 degrees across, yaw held" in out
 
 
 def test_robomimic_round_trip_is_exact(tiny_dataset, tmp_path):
