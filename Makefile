@@ -305,7 +305,7 @@ probe-v51: $(STAMP)
 probe-v52: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v52
 
-# Probe v53 (out/probe-v53, about 20 min of demos, then about 85 min per seed): probe v40's
+# Probe v53 (out/probe-v53, about 17 min of demos, then about 60 min per seed): probe v40's
 # bc-more recipe on study v6's flights re-flown with --yaw velocity, the camera turning
 # toward the commanded velocity, beside bc-more. Writes docs/probe_v53.md.
 probe-v53: $(STAMP)

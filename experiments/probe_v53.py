@@ -27,7 +27,7 @@ Reported beside the rule, not part of it: the walls row, and how many of the 13 
 scenes that every `bc-more` seed failed (docs/walls_view.json) `bc-yaw` flies. No held-out
 shape is trained on.
 
-    python -m experiments.probe_v53   # about 20 min of demos, then about 85 min per seed
+    python -m experiments.probe_v53   # about 17 min of demos, then about 60 min per seed
 """
 
 from __future__ import annotations
