@@ -70,10 +70,7 @@ def hard_walls(out: Path, seeds: list[int]) -> dict:
     """Of the walls scenes every `bc-more` seed failed (probe v40), how many `bc-wide`
     flies on some seed and on every seed."""
     hard = walls_view.failed_everywhere(V40_EVAL)
-    failed = [walls_view.failed_by(out / "eval", ARM, k, "probe-v43") for k in seeds]
-    return {"scenes": len(hard), "seeds": len(seeds),
-            "flown_by_some": len(hard - set.intersection(*failed)),
-            "flown_by_all": len(hard - set.union(*failed))}  # fmt: skip
+    return walls_view.flown_of(hard, out / "eval", ARM, seeds, "probe-v43")
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:

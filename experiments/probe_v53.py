@@ -73,10 +73,7 @@ def hard_walls(out: Path, docs: Path, seeds: list[int]) -> dict:
     """Of the walls scenes every `bc-more` seed failed (probe v40, as walls_view records
     them), how many `bc-yaw` flies on some seed and on every seed."""
     hard = set(json.loads((docs / "walls_view.json").read_text())["failed"])
-    failed = [walls_view.failed_by(out / "eval", ARM, k, "probe-v53") for k in seeds]
-    return {"scenes": len(hard), "seeds": len(seeds),
-            "flown_by_some": len(hard - set.intersection(*failed)),
-            "flown_by_all": len(hard - set.union(*failed))}  # fmt: skip
+    return walls_view.flown_of(hard, out / "eval", ARM, seeds, "probe-v53")
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:

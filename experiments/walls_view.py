@@ -83,6 +83,15 @@ def failed_by(evals: Path, arm: str, seed: int, probe: str) -> set[int]:
     return {e["index"] for e in eps if e["row"] == ROW and not e["success"]}
 
 
+def flown_of(hard: set[int], evals: Path, arm: str, seeds: list[int], probe: str) -> dict:
+    """Of the `hard` walls scenes, how many `arm` (evaluated under `evals` by `make PROBE`)
+    flies on some of `seeds` and on every one."""
+    failed = [failed_by(evals, arm, k, probe) for k in seeds]
+    return {"scenes": len(hard), "seeds": len(seeds),
+            "flown_by_some": len(hard - set.intersection(*failed)),
+            "flown_by_all": len(hard - set.union(*failed))}  # fmt: skip
+
+
 def failed_everywhere(evals: Path = V40_EVAL) -> set[int]:
     """Indices of the walls scenes that every `bc-more` seed failed in probe v40."""
     return set.intersection(*(failed_by(evals, ARM, seed, "probe-v40") for seed in SEEDS))
