@@ -111,6 +111,33 @@ def verdict(parts: dict, arm: str, other: str, against: tuple[dict, dict], seeds
     return seed_verdict(mean, pooled, arm, other, seeds, SEEDS, gain)
 
 
+def decide_against_bc_more(
+    parts: dict,
+    arm: str,
+    v40: dict,
+    seeds: list[int],
+    gain: float,
+    what: str,
+    docs: Path,
+    v19_arms: dict,
+) -> tuple[dict, list[str]]:
+    """A probe's rule against `bc-more` on the fresh scenes, as data and lines: the verdict
+    (under "adds") and its sentence, then, once adopted, the check against the shipped
+    recipe (under "ships"). Nothing before any seed has run."""
+    if not seeds:
+        return {}, []
+    against = ({int(k): x for k, x in v40["fresh_by_seed"][ARM].items()},
+               v40["arms"][f"{ARM} (fresh)"])  # fmt: skip
+    adds = verdict(parts, arm, ARM, against, seeds, gain)
+    data = {"adds": adds}
+    lines = ["", rule_line(adds, arm, f"`{ARM}`", seeds, SEEDS, gain, what,
+                           yes="is worth adopting.", no="is not adopted.")]  # fmt: skip
+    if adds["adopt"]:
+        data["ships"], more = ship_check(parts, arm, docs, seeds, v19_arms)
+        lines += more
+    return data, lines
+
+
 def arm_of(parts: dict, arm: str) -> tuple[dict, dict]:
     """One of `parts`' arms as `verdict`'s `against`."""
     return fresh_means(parts, arm), parts[f"{arm} (fresh)"]

@@ -39,7 +39,7 @@ from pathlib import Path
 from experiments import probe_v19, probe_v28, probe_v40, walls_view
 from experiments.probe_v37 import LR, STEPS
 from experiments.probes import probe_main
-from experiments.results import read_json, rule_line, with_minutes, write_probe_docs
+from experiments.results import read_json, with_minutes, write_probe_docs
 from experiments.study import (
     ROOT,
     SUITES,
@@ -118,17 +118,14 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         lines += ["", f"Of the {hard['scenes']} walls scenes (of the first 60) that every "
                   f"`{BASE}` seed failed, `{ARM}` flies {some} on at least one of its "
                   f"{hard['seeds']} seeds and {every} on all."]  # fmt: skip
-    against = (theirs, v40["arms"][f"{BASE} (fresh)"])
-    adds = probe_v40.verdict(parts, ARM, BASE, against, seeds, GAIN) if seeds else None
-    if adds is not None:
-        data["yaw_adds"] = adds
-        lines += ["", rule_line(adds, ARM, f"`{BASE}`", seeds, SEEDS, GAIN,
-                                "the turning camera", yes="is worth adopting.",
-                                no="is not adopted.")]  # fmt: skip
-    if adds is not None and adds["adopt"]:
-        ships, more = probe_v40.ship_check(parts, ARM, docs, seeds, v19.get("arms", {}))
-        data["ships"] = ships
-        lines += more
+    decided, more = probe_v40.decide_against_bc_more(
+        parts, ARM, v40, seeds, GAIN, "the turning camera", docs, v19.get("arms", {})
+    )
+    if "adds" in decided:
+        data["yaw_adds"] = decided["adds"]
+    if "ships" in decided:
+        data["ships"] = decided["ships"]
+    lines += more
     with_minutes(out, lines, data)
     return write_probe_docs(docs, "probe_v53", lines, data)
 
