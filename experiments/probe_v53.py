@@ -57,31 +57,104 @@ FP32 = ("--precision", "fp32")  # `bc-more`'s, on any CPU
 GAIN = 0.03  # fresh held-out that the turning camera must add, pooled (set before the run)
 
 
-def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
+def run_probe(
+    out: Path,
+    s: Scale,
+    workers: int,
+    seeds: tuple[int, ...] = SEEDS,
+    arm: str = ARM,
+    first: tuple[str, ...] = (),
+) -> None:
+    """`bc-more`'s recipe on the turning camera's flights; `first`: more flags for the
+    first cycle (the second takes its network)."""
     w = ["--workers", str(workers)]
     demos = collect_demos(out, "demos-yaw", demo_parts(s), s, w, prefix="demos-yaw", extra=YAW)
     flights = probe_v40.flights(s)
     for seed in seeds:  # seed by seed, so a stopped probe has whole seeds
-        bc = pretrain(out, out / f"{ARM}-bc-s{seed}", demos, s, seed, *FP32)
-        run = out / f"{ARM}-s{seed}"
+        bc = pretrain(out, out / f"{arm}-bc-s{seed}", demos, s, seed, *FP32, *first)
+        run = out / f"{arm}-s{seed}"
         pretrain(out, run, demos, replace(s, bc_steps=STEPS, bc_lr=LR), seed, "--init",
                  str(bc), "--keep", "last", *FP32)  # fmt: skip
-        evaluate(out, ARM, seed, str(run), SUITES, flights, workers)
+        evaluate(out, arm, seed, str(run), SUITES, flights, workers)
 
 
-def hard_walls(out: Path, docs: Path, seeds: list[int]) -> dict:
+def hard_walls(
+    out: Path, docs: Path, seeds: list[int], arm: str = ARM, probe: str = "probe-v53"
+) -> dict:
     """Of the walls scenes every `bc-more` seed failed (probe v40, as walls_view records
-    them), how many `bc-yaw` flies on some seed and on every seed."""
+    them), how many `arm` flies on some seed and on every seed."""
     hard = set(json.loads((docs / "walls_view.json").read_text())["failed"])
-    return walls_view.flown_of(hard, out / "eval", ARM, seeds, "probe-v53")
+    return walls_view.flown_of(hard, out / "eval", arm, seeds, probe)
+
+
+def intro(s: Scale) -> str:
+    """What the tables hold beside the arm, for the probes on the turning camera."""
+    return (
+        f"Both fly the first {probe_v19.episodes(s)} scenes of every suite row: `(seen)` "
+        f"pools the first {probe_v19.seen(s)}, `(fresh)` the others; pooled over the seeds "
+        f"each ran. `{probe_v40.SHIPPED_RECIPE}` is the shipped policy's recipe on seeds 0-2 "
+        "(probe v35's), `shipped` the policy shipped before it (probe v11's) and `straight` "
+        "the obstacle-blind line (probe v19's, on the same scenes). Success (Wilson 95% "
+        "interval). **Bold**: better than the obstacle-blind line on the same scenes; *(≤ "
+        "straight)*: not."
+    )
+
+
+def write_turning(
+    out: Path,
+    docs: Path,
+    s: Scale,
+    name: str,
+    head: list[str],
+    arm: str = ARM,
+    key: str = "yaw_adds",
+    what: str = "the turning camera",
+    beside: dict[str, dict] | None = None,
+) -> Path:
+    """A turning-camera probe's docs: `head` (title and recipe), the pooled tables, the
+    fresh held-out means seed by seed (with `beside`'s arms: name -> probe record), the
+    hard walls count and the rule against `bc-more`, whose verdict lands under `key`."""
+    parts = probe_v28.split(out, s, arm)
+    v40, v19 = read_json(docs / "probe_v40.json"), read_json(docs / "probe_v19.json")
+    recipe, recipe_rows = probe_v40.shipped_recipe(docs)
+    pooled = probe_v40.beside_bc_more(parts, arm, v40, recipe_rows)
+    others = {}
+    for other, record in (beside or {}).items():
+        others[other] = {int(k): x for k, x in record["fresh_by_seed"][other].items()}
+        pooled |= {f"{other} ({p})": record["arms"][f"{other} ({p})"] for p in ("seen", "fresh")}
+    lines = [*head, "", *probe_v19.beside(pooled, v19.get("arms", {}))]
+    mine = probe_v40.fresh_means(parts, arm)
+    theirs = {int(k): x for k, x in v40["fresh_by_seed"][BASE].items()}
+    data: dict = {"yaw": "velocity", "arms": parts,
+                  "fresh_by_seed": {arm: mine, BASE: theirs, **others}}  # fmt: skip
+    columns = {arm: mine, **others, BASE: theirs, probe_v40.SHIPPED_RECIPE: recipe}
+    rule = "|---" * (len(columns) + 1) + "|"
+    lines += ["Fresh held-out mean of rows, seed by seed:", "",
+              "| seed | " + " | ".join(columns) + " |", rule]  # fmt: skip
+    cell = lambda m, k: f"{100 * m[k]:.0f}%" if k in m else "–"  # noqa: E731
+    for k in SEEDS:
+        lines.append(f"| {k} | " + " | ".join(cell(m, k) for m in columns.values()) + " |")
+    seeds = sorted(mine)
+    if seeds:
+        data["hard_walls"] = hard = hard_walls(out, docs, seeds, arm, name.replace("_", "-"))
+        some, every = hard["flown_by_some"], hard["flown_by_all"]
+        lines += ["", f"Of the {hard['scenes']} walls scenes (of the first 60) that every "
+                  f"`{BASE}` seed failed, `{arm}` flies {some} on at least one of its "
+                  f"{hard['seeds']} seeds and {every} on all."]  # fmt: skip
+    decided, more = probe_v40.decide_against_bc_more(
+        parts, arm, v40, seeds, GAIN, what, docs, v19.get("arms", {})
+    )
+    if "adds" in decided:
+        data[key] = decided["adds"]
+    if "ships" in decided:
+        data["ships"] = decided["ships"]
+    lines += more
+    with_minutes(out, lines, data)
+    return write_probe_docs(docs, name, lines, data)
 
 
 def write_probe(out: Path, docs: Path, s: Scale) -> Path:
-    parts = probe_v28.split(out, s, ARM)
-    v40, v19 = read_json(docs / "probe_v40.json"), read_json(docs / "probe_v19.json")
-    recipe, recipe_rows = probe_v40.shipped_recipe(docs)
-    pooled = probe_v40.beside_bc_more(parts, ARM, v40, recipe_rows)
-    lines = [
+    head = [
         "# Probe v53: a camera that turns toward the flight",
         "",
         "Written by `python -m experiments.probe_v53` from a real run on a 2-core CPU.",
@@ -92,42 +165,9 @@ def write_probe(out: Path, docs: Path, s: Scale) -> Path:
         "toward the commanded horizontal velocity (at up to 2 rad/s) instead of holding the "
         "goal's bearing. The same scenes, expert and DART noise; the pixels differ once the "
         f"flight turns. It flies with the turning camera. `{BASE}` is the held camera "
-        f"(probe v40's). Both fly the first {probe_v19.episodes(s)} scenes of every suite "
-        f"row: `(seen)` pools the first {probe_v19.seen(s)}, `(fresh)` the others; pooled "
-        f"over the seeds each ran. `{probe_v40.SHIPPED_RECIPE}` is the shipped policy's "
-        "recipe on seeds 0-2 (probe v35's), `shipped` the policy shipped before it (probe "
-        "v11's) and `straight` the obstacle-blind line (probe v19's, on the same scenes). "
-        "Success (Wilson 95% interval). **Bold**: better than the obstacle-blind line on "
-        "the same scenes; *(≤ straight)*: not.",
-        "",
-        *probe_v19.beside(pooled, v19.get("arms", {})),
+        f"(probe v40's). " + intro(s),
     ]
-    mine = probe_v40.fresh_means(parts, ARM)
-    theirs = {int(k): x for k, x in v40["fresh_by_seed"][BASE].items()}
-    data: dict = {"yaw": "velocity", "arms": parts, "fresh_by_seed": {ARM: mine, BASE: theirs}}
-    lines += ["Fresh held-out mean of rows, seed by seed:", "",
-              f"| seed | {ARM} | {BASE} | {probe_v40.SHIPPED_RECIPE} |",
-              "|---|---|---|---|"]  # fmt: skip
-    cell = lambda m, k: f"{100 * m[k]:.0f}%" if k in m else "–"  # noqa: E731
-    for k in SEEDS:
-        lines.append(f"| {k} | {cell(mine, k)} | {cell(theirs, k)} | {cell(recipe, k)} |")
-    seeds = sorted(mine)
-    if seeds:
-        data["hard_walls"] = hard = hard_walls(out, docs, seeds)
-        some, every = hard["flown_by_some"], hard["flown_by_all"]
-        lines += ["", f"Of the {hard['scenes']} walls scenes (of the first 60) that every "
-                  f"`{BASE}` seed failed, `{ARM}` flies {some} on at least one of its "
-                  f"{hard['seeds']} seeds and {every} on all."]  # fmt: skip
-    decided, more = probe_v40.decide_against_bc_more(
-        parts, ARM, v40, seeds, GAIN, "the turning camera", docs, v19.get("arms", {})
-    )
-    if "adds" in decided:
-        data["yaw_adds"] = decided["adds"]
-    if "ships" in decided:
-        data["ships"] = decided["ships"]
-    lines += more
-    with_minutes(out, lines, data)
-    return write_probe_docs(docs, "probe_v53", lines, data)
+    return write_turning(out, docs, s, "probe_v53", head)
 
 
 def main() -> None:

@@ -293,6 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="action hypotheses with a score each (relaxed winner-takes-all); 1: one MSE output",
     )
     from toolkit.agents.configuration import NetworkConfig
+    from toolkit.agents.frames import FRAMES
 
     widths = ",".join(map(str, NetworkConfig().channels))
     pre.add_argument(
@@ -301,6 +302,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="C1,C2,...",
         help=f"the frame CNN's conv widths, each with stride 2 (default {widths})",
+    )
+    pre.add_argument(
+        "--frame",
+        choices=FRAMES,
+        default=None,
+        help="the state and action's frame: world (default), or turned to the velocity's "
+        "heading, near a --yaw velocity camera's",
     )
     pre.add_argument(
         "--init", type=Path, default=None, help="continue from this run's weights and normaliser"
@@ -558,10 +566,12 @@ def _pretrain(args) -> None:
         from toolkit.agents import checkpoint as ck
 
         ck.require_kind(args.init, ck.read_config(args.init), ck.ACTOR_RUNS, "pretrain --init")
-        if args.channels is not None:
-            raise UsageError("pretrain --channels: --init keeps its run's network; drop one")
+        for flag in ("channels", "frame"):
+            if getattr(args, flag) is not None:
+                raise UsageError(f"pretrain --{flag}: --init keeps its run's network; drop one")
     widths = {} if args.channels is None else {"channels": args.channels}
-    net = NetworkConfig(use_gru=not args.no_gru, modes=args.modes, **widths)
+    frame = args.frame or "world"
+    net = NetworkConfig(use_gru=not args.no_gru, modes=args.modes, frame=frame, **widths)
     depth_aux = None
     if args.depth_aux is not None:
         from toolkit.agents.depth_aux import DepthAuxConfig

@@ -19,6 +19,7 @@ import torch
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.depth_aux import DepthAuxConfig, DepthHead, depth_targets
+from toolkit.agents.frames import store_in_frame
 from toolkit.agents.losses import (
     LOSSES,
     action_mse,
@@ -172,7 +173,7 @@ def pretrain(
         config["depth_aux"] = depth_aux.to_dict()
     ck.check_same_config(out, config)
     precision = resolve_precision(cfg.precision)
-    store = FrameStore.load(dataset)
+    store = store_in_frame(FrameStore.load(dataset), net.frame)
     train_idx, val_idx = (
         store.split_episodes(cfg.val_fraction, cfg.seed)
         if cfg.val_fraction

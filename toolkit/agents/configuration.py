@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from toolkit.agents.frames import FRAMES
 from toolkit.sim.drone import FRAME_STACK
 from toolkit.utils.errors import ConfigError
 
@@ -29,6 +30,9 @@ class NetworkConfig:
     # expert passes an obstacle on either side, and one MSE output averages the two. On
     # our consistent labels 3 flew worse than 1 (docs/probe_v20.md).
     modes: int = 1
+    # "world" (the env's) or "velocity": state and action turned to the horizontal
+    # velocity's heading, near the turning camera's (toolkit/agents/frames.py)
+    frame: str = "world"
 
     def __post_init__(self) -> None:
         for name in (
@@ -49,6 +53,8 @@ class NetworkConfig:
             if not value or any(not isinstance(v, int) or v <= 0 for v in value):
                 raise ConfigError(f"NetworkConfig.{name} must be positive integers, got {value!r}")
             object.__setattr__(self, name, value)
+        if self.frame not in FRAMES:
+            raise ConfigError(f"NetworkConfig.frame must be one of {FRAMES}, got {self.frame!r}")
         if not self.final_init > 0:
             raise ConfigError(f"NetworkConfig.final_init must be positive, got {self.final_init!r}")
         if self.height >> len(self.channels) < 1 or self.width >> len(self.channels) < 1:
@@ -62,6 +68,8 @@ class NetworkConfig:
         d["channels"], d["hidden"] = list(self.channels), list(self.hidden)
         if self.modes == 1:  # absent, so runs from before hypotheses still resume
             del d["modes"]
+        if self.frame == "world":  # likewise for runs from before frames
+            del d["frame"]
         return d
 
     @classmethod

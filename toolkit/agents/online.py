@@ -24,6 +24,7 @@ from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.ddpg import DDPGConfig, Learner, demo_replay
 from toolkit.agents.exploration import NOISES, Explorer, Noise
+from toolkit.agents.frames import require_world
 from toolkit.agents.networks import Actor, Critic
 from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.online_eval import episode_seed, evaluate
@@ -234,6 +235,7 @@ def finetune(
     actor, normalizer, init_config = load_actor(init)
     net = NetworkConfig.from_dict(init_config["network"])
     ck.require_kind(init, init_config, ("warmstart", *ck.ACTOR_RUNS), "finetune")
+    require_world(net.frame, init, "finetune")
     view = ck.run_image(init_config), ck.run_hfov(init_config), ck.run_yaw(init_config)
     cfg = replace(cfg, image=view[0], hfov_deg=view[1], yaw=view[2])
     kind = init_config["kind"]

@@ -9,6 +9,7 @@ import torch
 
 from toolkit.agents.checkpoint import CheckpointError, load_module, load_normalizer, read_config
 from toolkit.agents.configuration import NetworkConfig
+from toolkit.agents.frames import actions_to_world, states_in_frame
 from toolkit.agents.networks import Actor
 from toolkit.datasets.memory import MinMaxNormalizer
 from toolkit.sim.drone import MAX_SPEED
@@ -35,7 +36,10 @@ class Policy:
     @torch.no_grad()
     def act(self, obs: dict) -> np.ndarray:
         images = np.asarray(obs["image"])
-        state = torch.from_numpy(self.normalizer(obs["state"])).unsqueeze(0)
+        raw = np.asarray(obs["state"], np.float32)
+        velocity_frame = self.actor.cfg.frame == "velocity"
+        seen = states_in_frame(raw) if velocity_frame else raw
+        state = torch.from_numpy(self.normalizer(seen)).unsqueeze(0)
         trunk = self.actor.trunk
         if trunk.gru is None:
             visual = trunk(torch.from_numpy(images).unsqueeze(0))
@@ -47,7 +51,8 @@ class Policy:
                 self._features = trunk.features(torch.from_numpy(images).unsqueeze(0))
             self._frames = images.copy()
             visual = trunk.from_features(self._features)
-        return self.actor.from_trunk(visual, state)[0].numpy().astype(np.float32)
+        action = self.actor.from_trunk(visual, state)[0].numpy().astype(np.float32)
+        return actions_to_world(action, raw) if velocity_frame else action
 
 
 def load_actor(run: str | Path) -> tuple[Actor, MinMaxNormalizer, dict]:

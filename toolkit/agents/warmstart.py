@@ -16,6 +16,7 @@ import torch
 from toolkit.agents import checkpoint as ck
 from toolkit.agents.configuration import NetworkConfig
 from toolkit.agents.ddpg import DDPGConfig, Learner, calibration, demo_replay
+from toolkit.agents.frames import require_world
 from toolkit.agents.networks import Critic
 from toolkit.agents.numerics import flush_denormals
 from toolkit.agents.policy import load_actor
@@ -75,6 +76,7 @@ def warmstart(
     net = replace(
         NetworkConfig.from_dict(init_config["network"]), critic_layernorm=critic_layernorm
     )
+    require_world(net.frame, init, "warmstart")
     config = {
         "kind": "warmstart",
         "dataset": str(Path(dataset).resolve()),
