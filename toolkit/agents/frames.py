@@ -37,35 +37,34 @@ def headings(states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.where(still, 1.0, h[..., 0] / n), np.where(still, 0.0, h[..., 1] / n)
 
 
-def _turn(xy: np.ndarray, c: np.ndarray, s: np.ndarray, sign: float) -> np.ndarray:
-    """`xy` (..., 2) turned by -angle (sign 1: world -> frame) or +angle (sign -1)."""
-    x, y = xy[..., 0], xy[..., 1]
-    return np.stack([c * x + sign * s * y, c * y - sign * s * x], axis=-1)
+def _turned(x: np.ndarray, parts: tuple[int, ...], heading, sign: float) -> np.ndarray:
+    """`x` with the xy pairs starting at `parts` turned by -angle (sign 1: world -> frame)
+    or +angle (sign -1), for `heading` = (cos, sin)."""
+    c, s = heading
+    out = np.array(x, dtype=np.float64, copy=True)
+    for i in parts:
+        px, py = out[..., i].copy(), out[..., i + 1]
+        out[..., i] = c * px + sign * s * py
+        out[..., i + 1] = c * py - sign * s * px
+    return out.astype(np.float32)
+
+
+STATE_PAIRS = (3, 6)  # velocity and goal - position; the position stays the world's
 
 
 def states_in_frame(states: np.ndarray) -> np.ndarray:
     """States (..., 9) with velocity and goal - position in the velocity frame."""
-    c, s = headings(states)
-    out = np.array(states, dtype=np.float64, copy=True)
-    out[..., 3:5] = _turn(out[..., 3:5], c, s, 1.0)
-    out[..., 6:8] = _turn(out[..., 6:8], c, s, 1.0)
-    return out.astype(np.float32)
+    return _turned(states, STATE_PAIRS, headings(states), 1.0)
 
 
 def actions_in_frame(actions: np.ndarray, states: np.ndarray) -> np.ndarray:
     """World actions (..., 3) in the velocity frame of their states."""
-    c, s = headings(states)
-    out = np.array(actions, dtype=np.float64, copy=True)
-    out[..., :2] = _turn(out[..., :2], c, s, 1.0)
-    return out.astype(np.float32)
+    return _turned(actions, (0,), headings(states), 1.0)
 
 
 def actions_to_world(actions: np.ndarray, states: np.ndarray) -> np.ndarray:
     """Velocity-frame actions (..., 3) back in the world frame, for their world states."""
-    c, s = headings(states)
-    out = np.array(actions, dtype=np.float64, copy=True)
-    out[..., :2] = _turn(out[..., :2], c, s, -1.0)
-    return out.astype(np.float32)
+    return _turned(actions, (0,), headings(states), -1.0)
 
 
 def store_in_frame(store, frame: str):
@@ -73,12 +72,12 @@ def store_in_frame(store, frame: str):
     "world"); the frames, rewards and episodes are shared."""
     if frame == "world":
         return store
-    states = store.states
+    heading = headings(store.states)  # once for the three
     return replace(
         store,
-        states=states_in_frame(states),
-        actions=actions_in_frame(store.actions, states),
-        expert_actions=actions_in_frame(store.expert_actions, states),
+        states=_turned(store.states, STATE_PAIRS, heading, 1.0),
+        actions=_turned(store.actions, (0,), heading, 1.0),
+        expert_actions=_turned(store.expert_actions, (0,), heading, 1.0),
     )
 
 
