@@ -25,13 +25,22 @@ and how many walls flights of each arm leave through the ceiling.
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 from pathlib import Path
 
 from experiments import failures, probe_v19, probe_v28, probe_v40, probe_v44
 from experiments.probe_v37 import LR, STEPS
 from experiments.probes import probe_main
-from experiments.results import read_json, rule_line, seed_verdict, with_minutes, write_probe_docs
+from experiments.results import (
+    minutes_line,
+    pool_summaries,
+    read_json,
+    rule_line,
+    seed_verdict,
+    with_minutes,
+    write_probe_docs,
+)
 from experiments.study import (
     ROOT,
     SUITES,
@@ -105,13 +114,21 @@ def write_beside(
     """A probe's docs that set `arm` (under `out`) beside probe v44's `bc-bf16` seed by
     seed on the fresh scenes, with the walls flights' ceiling exits and the probes' rule
     (`what` is worth adopting or not, or `rule_line`'s `yes`/`no` in `outcome`). `head`:
-    the title and what the arm is."""
+    the title and what the arm is. Seeds in the probe's earlier docs JSON count where this
+    machine's out/ lacks them (a probe resumed on a fresh machine)."""
     means = {a: probe_v40.fresh_means(probe_v28.split(o, s, a), a)
              for a, o in ((arm, out), (BASE, base_out))}  # fmt: skip
+    flown = set(means[arm]) & set(means[BASE])  # on this machine
+    recorded = read_json(docs / f"{name}.json")
+    earlier = with_recorded({}, recorded.get("arms", {}), (arm, BASE))
+    for a in (arm, BASE):
+        means[a] = {**probe_v40.fresh_means(earlier, a), **means[a]}
     mine, theirs = means[arm], means[BASE]  # seed -> fresh held-out mean, every seed flown
     seeds = sorted(set(mine) & set(theirs))  # pooled over the seeds both arms flew
     both = set(seeds)
     parts = probe_v28.split(out, s, arm, both) | probe_v28.split(base_out, s, BASE, both)
+    if both - flown:
+        parts = with_recorded(parts, recorded["arms"], (arm, BASE), both)
     v19 = read_json(docs / "probe_v19.json")
     lines = [
         *head[:-1],
@@ -139,10 +156,10 @@ def write_beside(
     cell = lambda m, k: f"{100 * m[k]:.0f}%" if k in m else "–"  # noqa: E731
     lines += [f"| {k} | {cell(mine, k)} | {cell(theirs, k)} |" for k in SEEDS]
     data = {**(data or {}), "arms": parts, "fresh_by_seed": {arm: mine, BASE: theirs}}
-    if seeds:
-        exits = {arm: ceiling_exits(out, arm, seeds), BASE: ceiling_exits(base_out, BASE, seeds)}
+    if here := sorted(both & flown):  # the failures are read from out/
+        exits = {arm: ceiling_exits(out, arm, here), BASE: ceiling_exits(base_out, BASE, here)}
         data["walls_ceiling_exits"] = exits
-        lines += ["", f"Walls flights on seeds {', '.join(map(str, seeds))} (all 60 scenes "
+        lines += ["", f"Walls flights on seeds {', '.join(map(str, here))} (all 60 scenes "
                   "per seed): failed, and of those, out through the ceiling: "
                   + "; ".join(f"`{a}` {e['failed']} of {e['episodes']}, {e['ceiling']}"
                               for a, e in exits.items()) + "."]  # fmt: skip
@@ -152,7 +169,31 @@ def write_beside(
         data[verdict_key] = v
         lines += ["", rule_line(v, arm, f"`{BASE}`", seeds, SEEDS, gain, what, **outcome)]
     with_minutes(out, lines, data)
+    if gone := sorted(both - flown):
+        data["minutes_earlier"] = recorded.get("minutes_earlier", recorded.get("minutes", {}))
+        lines += ["", f"Seeds {', '.join(map(str, gone))} are the probe's earlier records: "
+                  "their flights went with an earlier machine's out/. "
+                  + minutes_line(data["minutes_earlier"], "Their wall-clock minutes")]  # fmt: skip
     return write_probe_docs(docs, name, lines, data)
+
+
+def with_recorded(
+    parts: dict, recorded: dict, arms: tuple[str, ...], seeds: set[int] | None = None
+) -> dict:
+    """`parts` (`probe_v28.split`'s) plus the per-seed parts in `recorded` (an earlier docs
+    JSON's) of `arms`' seeds (of `seeds`, where given) that `parts` lacks, each arm's pooled
+    parts redone over all of them."""
+    merged = dict(parts)
+    for key, x in recorded.items():
+        m = re.fullmatch(r"(.+)-s(\d+) \((seen|fresh)\)", key)
+        if m and m[1] in arms and (seeds is None or int(m[2]) in seeds):
+            merged.setdefault(key, x)
+    for a in arms:
+        for part in ("seen", "fresh"):
+            one = re.compile(rf"{re.escape(a)}-s\d+ \({part}\)")
+            if got := [x for k, x in sorted(merged.items()) if one.fullmatch(k)]:
+                merged[f"{a} ({part})"] = pool_summaries(got)
+    return merged
 
 
 def main() -> None:

@@ -287,11 +287,35 @@ def pool(seeds: list[list[dict]]) -> dict:
             "out_of_bounds_rate": float(np.mean([left_bounds(e) for e in eps])),
         }
     held = [r for r in ROW_ORDER if r.startswith("heldout/") and r in rows]
-    scores = np.array(
-        [[np.mean([e["success"] for e in s if e["row"] == r]) for r in held] for s in seeds]
-    )
+    scores = [[np.mean([e["success"] for e in s if e["row"] == r]) for r in held] for s in seeds]
+    return _with_iqm(rows, scores)
+
+
+def pool_summaries(seeds: list[dict]) -> dict:
+    """`pool` over seeds whose episodes are gone, from each seed's own `pool` result (a probe
+    resumed on a machine without the earlier seeds' out/, from its docs' records)."""
+    rows = {}
+    for name in ROW_ORDER:
+        got = [s["rows"][name] for s in seeds if name in s["rows"]]
+        if not got:
+            continue
+        n = sum(r["episodes"] for r in got)
+        mean = {key: sum(r[key] * r["episodes"] for r in got) / n
+                for key in ("success_rate", "collision_rate", "out_of_bounds_rate")}  # fmt: skip
+        k = round(mean["success_rate"] * n)
+        rows[name] = {"episodes": n, "success_rate": k / n,
+                      "success_ci": list(wilson_interval(k, n)),
+                      "collision_rate": mean["collision_rate"],
+                      "out_of_bounds_rate": mean["out_of_bounds_rate"]}  # fmt: skip
+    held = [r for r in ROW_ORDER if r.startswith("heldout/") and r in rows]
+    return _with_iqm(rows, [[s["rows"][r]["success_rate"] for r in held] for s in seeds])
+
+
+def _with_iqm(rows: dict, scores: list[list[float]]) -> dict:
+    """Pooled rows with the held-out IQM over seeds x held-out rows (`scores`)."""
+    scores = np.array(scores)
     iqm, ci = iqm_with_ci(scores, IQM_REPS) if scores.size else (float("nan"), (np.nan, np.nan))
-    return {"rows": rows, "seeds": len(seeds), "heldout_iqm": iqm, "heldout_iqm_ci": list(ci)}
+    return {"rows": rows, "seeds": len(scores), "heldout_iqm": iqm, "heldout_iqm_ci": list(ci)}
 
 
 def targets(dagger: dict, straight: dict) -> list[str]:

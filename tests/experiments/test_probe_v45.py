@@ -2,6 +2,7 @@
 seed. The `toolkit` calls and evaluations are recorded, not run."""
 
 import json
+import shutil
 
 import pytest
 
@@ -71,6 +72,34 @@ def test_a_part_run_is_not_decided(tmp_path, monkeypatch):
     assert "is not decided yet: not all seeds have run." in text
     assert "| 1 | – | 75% |" in text  # seed 1's control is shown, not pooled
     assert "on seeds 0 (all 60" in text
+
+
+def test_a_probe_resumed_on_a_fresh_machine_keeps_its_recorded_seeds(tmp_path, monkeypatch):
+    docs, out, v44 = v19_docs(tmp_path), tmp_path / "out", tmp_path / "v44"
+    for seed in (0, 1):
+        _eval(out, "bc-high", 16, 32, seed=seed)
+        _eval(v44, "bc-bf16", 16, 30, seed=seed)
+    walls = {"heldout/walls": {"episodes": 60, "failed": 20, "ceiling": 7}}
+    monkeypatch.setattr(failures, "sorted_failures", lambda o, arm, k: walls)
+    (out / "compute.jsonl").write_text(json.dumps({"command": "eval", "seconds": 600}) + "\n")
+    probe_v45.write_probe(out, docs, SCALE, v44)
+    first = json.loads((docs / "probe_v45.json").read_text())
+    assert first["minutes"] == {"eval": 10.0}
+    # out/ goes with the machine; the next one flies seed 2 only, the arm losing on it.
+    shutil.rmtree(out), shutil.rmtree(v44)
+    _eval(out, "bc-high", 16, 20, seed=2)
+    _eval(v44, "bc-bf16", 16, 30, seed=2)
+    for _ in range(2):  # writing again counts no seed twice
+        text = probe_v45.write_probe(out, docs, SCALE, v44).read_text()
+        data = json.loads((docs / "probe_v45.json").read_text())
+        assert data["fresh_by_seed"]["bc-high"] == {"0": 0.8, "1": 0.8, "2": 0.5}
+        assert data["high_adds"]["wins"] == 2 and data["high_adds"]["adopt"] is False
+        walls_row = data["arms"]["bc-high (fresh)"]["rows"]["heldout/walls"]
+        assert (walls_row["episodes"], walls_row["success_rate"]) == (120, 84 / 120)
+        assert data["arms"]["bc-high-s0 (seen)"] == first["arms"]["bc-high-s0 (seen)"]
+        assert data["walls_ceiling_exits"]["bc-high"]["episodes"] == 60  # seed 2's, from out/
+        assert "Seeds 0, 1 are the probe's earlier records" in text
+        assert data["minutes_earlier"] == first["minutes"] and "eval 10" in text
 
 
 def beside_v44(tmp_path, monkeypatch, probe, arm, wins):

@@ -15,6 +15,7 @@ from experiments.results import (
     left_bounds,
     ours_targets,
     pool,
+    pool_summaries,
     rule_line,
     seed_verdict,
     write_results,
@@ -344,3 +345,24 @@ def test_rule_line_decides_a_part_run_once_two_wins_are_out_of_reach(wins, seeds
     verdict = {"wins": wins, "gain": -0.01, "adopt": False}
     line = rule_line(verdict, "arm", "`base`", seeds, (0, 1, 2), 0.03, "x")
     assert line.endswith(f"-1.0 points pooled: {outcome}")
+
+
+def test_pooling_seed_summaries_is_pooling_their_episodes():
+    rng = np.random.default_rng(0)
+
+    def seed(n):  # n flights per row, some crashing
+        return [
+            {"row": row, "success": bool(ok), "collision": not ok}
+            for row in ROW_ORDER
+            for ok in rng.random(n) < 0.7
+        ]
+
+    a, b = seed(5), seed(8)  # seeds of unequal size weigh by their flights
+    whole, parts = pool([a, b]), pool_summaries([pool([a]), pool([b])])
+    assert parts["seeds"] == whole["seeds"] == 2
+    assert parts["rows"].keys() == whole["rows"].keys() == set(ROW_ORDER)
+    for row, want in whole["rows"].items():
+        for key, x in want.items():
+            assert parts["rows"][row][key] == pytest.approx(x), (row, key)
+    assert parts["heldout_iqm"] == pytest.approx(whole["heldout_iqm"])
+    assert parts["heldout_iqm_ci"] == pytest.approx(whole["heldout_iqm_ci"])
