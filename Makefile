@@ -7,7 +7,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 probe-v36 probe-v37 probe-v38 probe-v39 probe-v40 probe-v41 probe-v42 walls-view probe-v43 machine-check probe-v44 failures probe-v45 probe-v46 probe-v47 probe-v48 contacts probe-v49 probe-v50 probe-v51 probe-v52 probe-v53 probe-v54 results-v5 lint clean
+.PHONY: venv test demo bench results probe probe-v6 probe-v7 probe-v8 probe-v9 probe-v10 probe-v11 probe-v12 probe-v13 probe-v14 probe-v15 probe-v16 probe-v17 probe-v18 probe-v19 probe-v20 probe-v21 probe-v22 probe-v23 probe-v25 probe-v26 probe-v27 probe-v28 probe-v29 probe-v30 probe-v31 probe-v32 probe-v33 probe-v34 probe-v35 probe-v36 probe-v37 probe-v38 probe-v39 probe-v40 probe-v41 probe-v42 walls-view probe-v43 machine-check probe-v44 failures probe-v45 probe-v46 probe-v47 probe-v48 contacts probe-v49 probe-v50 probe-v51 probe-v52 probe-v53 probe-v54 probe-v55 results-v5 lint clean
 
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -316,6 +316,12 @@ probe-v53: $(STAMP)
 # bc-more and bc-yaw. Writes docs/probe_v54.md.
 probe-v54: $(STAMP)
 	$(VENV)/bin/python -m experiments.probe_v54
+
+# Probe v55 (out/probe-v55, about 20 min per seed past probes v44's and v51's runs): probe
+# v51's noisier flights and probe v50's L1 loss together in probe v44's second cycle.
+# Writes docs/probe_v55.md.
+probe-v55: $(STAMP)
+	$(VENV)/bin/python -m experiments.probe_v55
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check toolkit tests experiments

@@ -69,18 +69,21 @@ def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS)
 
 
 def train_on_more_flights(
-    out: Path, s: Scale, workers: int, seeds: tuple[int, ...], arm: str, demos: Path, new: Path
-) -> None:
+    out: Path, s: Scale, workers: int, seeds: tuple[int, ...], arm: str, demos: Path, new: Path,
+    *extra: str,
+) -> None:  # fmt: skip
     """`demos` and `new` merged into out/demos-both; then seed by seed, probe v44's control
     (done if it ran) and `arm`: its bf16 BC trained on for another cycle (probe v37's steps
-    and rate, the last step's weights) on both, evaluated. A stopped probe has whole pairs."""
+    and rate, the last step's weights, and `extra` flags) on both, evaluated. A stopped
+    probe has whole pairs."""
     both = out / "demos-both"
     if not (both / "meta" / "info.json").exists():
         toolkit(out, "dataset", "merge", str(both), str(demos), str(new))
     for seed in seeds:
         bc = probe_v44.run_seed(V44_OUT, s, workers, demos, seed)
-        run = pretrain(out, out / f"{arm}-s{seed}", both, replace(s, bc_steps=STEPS, bc_lr=LR),
-                       seed, "--init", str(bc), "--keep", "last", *probe_v44.BF16)  # fmt: skip
+        cycle = replace(s, bc_steps=STEPS, bc_lr=LR)
+        run = pretrain(out, out / f"{arm}-s{seed}", both, cycle, seed, "--init", str(bc),
+                       "--keep", "last", *extra, *probe_v44.BF16)  # fmt: skip
         evaluate(out, arm, seed, str(run), SUITES, probe_v40.flights(s), workers)
 
 
