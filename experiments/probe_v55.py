@@ -35,13 +35,11 @@ V44_OUT = probe_v45.V44_OUT
 V51_OUT = ROOT / "out" / "probe-v51"
 
 
-def run_probe(
-    out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS, v51_out: Path = V51_OUT
-) -> None:
+def run_probe(out: Path, s: Scale, workers: int, seeds: tuple[int, ...] = SEEDS) -> None:
     w = ["--workers", str(workers)]
     demos = collect_demos(probe_v44.STUDY_OUT, "demos", demo_parts(s), s, w)
     noisy = replace(s, noise=probe_v51.NOISE)
-    new = collect_demos(v51_out, "demos-dart3", probe_v45.NEW_PARTS, noisy, w, prefix="dart3")
+    new = collect_demos(V51_OUT, "demos-dart3", probe_v45.NEW_PARTS, noisy, w, prefix="dart3")
     probe_v45.train_on_more_flights(out, s, workers, seeds, ARM, demos, new, "--loss", "l1")
 
 
