@@ -125,7 +125,7 @@ def write_beside(
     recorded = read_json(docs / f"{name}.json")
     earlier = with_recorded({}, recorded.get("arms", {}), (arm, BASE))
     for a in (arm, BASE):
-        means[a] = {**probe_v40.fresh_means(earlier, a), **means[a]}
+        means[a] = dict(sorted({**probe_v40.fresh_means(earlier, a), **means[a]}.items()))
     mine, theirs = means[arm], means[BASE]  # seed -> fresh held-out mean, every seed flown
     seeds = sorted(set(mine) & set(theirs))  # pooled over the seeds both arms flew
     both = set(seeds)
@@ -162,7 +162,7 @@ def write_beside(
     if here := sorted(both & flown):  # the failures are read from out/
         exits = {arm: ceiling_exits(out, arm, here), BASE: ceiling_exits(base_out, BASE, here)}
         data["walls_ceiling_exits"] = exits
-        lines += ["", f"Walls flights on seeds {', '.join(map(str, here))} (all 60 scenes "
+        lines += ["", f"Walls flights on {seeds_text(here)} (all 60 scenes "
                   "per seed): failed, and of those, out through the ceiling: "
                   + "; ".join(f"`{a}` {e['failed']} of {e['episodes']}, {e['ceiling']}"
                               for a, e in exits.items()) + "."]  # fmt: skip
@@ -174,10 +174,15 @@ def write_beside(
     with_minutes(out, lines, data)
     if gone := sorted(both - flown):
         data["minutes_earlier"] = recorded.get("minutes_earlier", recorded.get("minutes", {}))
-        lines += ["", f"Seeds {', '.join(map(str, gone))} are the probe's earlier records: "
+        lines += ["", f"{seeds_text(gone).capitalize()} are the probe's earlier records: "
                   "their flights went with an earlier machine's out/. "
                   + minutes_line(data["minutes_earlier"], "Their wall-clock minutes")]  # fmt: skip
     return write_probe_docs(docs, name, lines, data)
+
+
+def seeds_text(seeds: list[int]) -> str:
+    """'seed 2' or 'seeds 0, 1'."""
+    return f"seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}"
 
 
 def with_recorded(

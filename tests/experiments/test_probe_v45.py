@@ -71,7 +71,7 @@ def test_a_part_run_is_not_decided(tmp_path, monkeypatch):
     text = probe_v45.write_probe(out, docs, SCALE, v44).read_text()
     assert "is not decided yet: not all seeds have run." in text
     assert "| 1 | – | 75% |" in text  # seed 1's control is shown, not pooled
-    assert "on seeds 0 (all 60" in text
+    assert "on seed 0 (all 60" in text
 
 
 def test_a_probe_resumed_on_a_fresh_machine_keeps_its_recorded_seeds(tmp_path, monkeypatch):
