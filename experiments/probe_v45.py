@@ -166,6 +166,7 @@ def write_beside(
                   "per seed): failed, and of those, out through the ceiling: "
                   + "; ".join(f"`{a}` {e['failed']} of {e['episodes']}, {e['ceiling']}"
                               for a, e in exits.items()) + "."]  # fmt: skip
+    if seeds:
         n = len(seeds)
         pooled = {f"{a} ({n} seeds)": parts[f"{a} (fresh)"] for a in (arm, BASE)}
         v = seed_verdict({arm: mine, BASE: theirs}, pooled, arm, BASE, seeds, SEEDS, gain)

@@ -100,6 +100,12 @@ def test_a_probe_resumed_on_a_fresh_machine_keeps_its_recorded_seeds(tmp_path, m
         assert data["walls_ceiling_exits"]["bc-high"]["episodes"] == 60  # seed 2's, from out/
         assert "Seeds 0, 1 are the probe's earlier records" in text
         assert data["minutes_earlier"] == first["minutes"] and "eval 10" in text
+    # With no flights here at all, the records alone still decide.
+    shutil.rmtree(out), shutil.rmtree(v44)
+    probe_v45.write_probe(out, docs, SCALE, v44)
+    again = json.loads((docs / "probe_v45.json").read_text())
+    assert again["high_adds"] == data["high_adds"]
+    assert again["fresh_by_seed"] == data["fresh_by_seed"]
 
 
 def beside_v44(tmp_path, monkeypatch, probe, arm, wins):
