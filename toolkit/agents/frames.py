@@ -37,7 +37,9 @@ def headings(states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.where(still, 1.0, h[..., 0] / n), np.where(still, 0.0, h[..., 1] / n)
 
 
-def _turned(x: np.ndarray, parts: tuple[int, ...], heading, sign: float) -> np.ndarray:
+def _turned(
+    x: np.ndarray, parts: tuple[int, ...], heading: tuple[np.ndarray, np.ndarray], sign: float
+) -> np.ndarray:
     """`x` with the xy pairs starting at `parts` turned by -angle (sign 1: world -> frame)
     or +angle (sign -1), for `heading` = (cos, sin)."""
     c, s = heading
