@@ -153,11 +153,14 @@ def beside_bc_more(parts: dict, arm: str, v40: dict, recipe_rows: dict) -> dict:
     return pooled
 
 
-def ship_check(parts: dict, pick: str, docs: Path, ran: list[int], v19: dict):
+def ship_check(
+    parts: dict, pick: str, docs: Path, ran: list[int], v19: dict, when: str = "the run"
+):
     """Whether `pick` (one of `parts`' arms, flown on seeds `ran`) replaces the shipped
     policy: it beats the shipped recipe by the rule and its seed 0 flies probe v27's bar.
     Returns the verdict (None before any seed) and the lines that say so, with the issue's
-    targets on `pick`'s fresh scenes against probe v19's straight line (`v19`: its arms)."""
+    targets on `pick`'s fresh scenes against probe v19's straight line (`v19`: its arms).
+    `when`: what the rule was set before."""
     recipe = shipped_recipe(docs)
     ships = verdict(parts, pick, SHIPPED_RECIPE, recipe, ran, SHIP_GAIN) if ran else None
     zero = parts.get(f"{pick}-s0 (fresh)", {}).get("rows", {})
@@ -167,7 +170,7 @@ def ship_check(parts: dict, pick: str, docs: Path, ran: list[int], v19: dict):
     if ships is not None:
         ships |= {"pick": pick, "seed0_bar": bar, "ship": ships["adopt"] and bar}
         rule = rule_line(ships, pick, f"the `{SHIPPED_RECIPE}`", ran, SEEDS, SHIP_GAIN,
-                         f"`{pick}`", yes="beats it,", no="does not beat it,")  # fmt: skip
+                         f"`{pick}`", when, "beats it,", "does not beat it,")  # fmt: skip
         end = "replaces the shipped policy" if ships["ship"] else "is not shipped"
         lines += ["", f"{rule} and its seed 0 {'flies' if bar else 'misses'} probe v27's "
                   f"bar ({100 * SHIPS:.0f}% fresh held-out, {100 * MOVED:.0f}% fresh "

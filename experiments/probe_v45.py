@@ -26,6 +26,7 @@ and how many walls flights of each arm leave through the ceiling.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -112,13 +113,15 @@ def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Pa
 def write_beside(
     out: Path, docs: Path, s: Scale, arm: str, name: str, head: list[str], what: str,
     verdict_key: str, base_out: Path = V44_OUT, data: dict | None = None, gain: float = GAIN,
+    then: Callable[[dict, list[int], dict | None], tuple[dict, list[str]]] | None = None,
     **outcome: str,
 ) -> Path:  # fmt: skip
     """A probe's docs that set `arm` (under `out`) beside probe v44's `bc-bf16` seed by
     seed on the fresh scenes, with the walls flights' ceiling exits and the probes' rule
     (`what` is worth adopting or not, or `rule_line`'s `yes`/`no` in `outcome`). `head`:
-    the title and what the arm is. Seeds in the probe's earlier docs JSON count where this
-    machine's out/ lacks them (a probe resumed on a fresh machine)."""
+    the title and what the arm is; `then(parts, seeds, verdict)` gives a further rule's data
+    and lines. Seeds in the probe's earlier docs JSON count where this machine's out/ lacks
+    them (a probe resumed on a fresh machine)."""
     means = {a: probe_v40.fresh_means(probe_v28.split(o, s, a), a)
              for a, o in ((arm, out), (BASE, base_out))}  # fmt: skip
     flown = set(means[arm]) & set(means[BASE])  # on this machine
@@ -172,6 +175,10 @@ def write_beside(
         v = seed_verdict({arm: mine, BASE: theirs}, pooled, arm, BASE, seeds, SEEDS, gain)
         data[verdict_key] = v
         lines += ["", rule_line(v, arm, f"`{BASE}`", seeds, SEEDS, gain, what, **outcome)]
+        if then is not None:
+            more, extra = then(parts, seeds, v)
+            data |= more
+            lines += extra
     with_minutes(out, lines, data)
     if gone := sorted(both - flown):
         data["minutes_earlier"] = recorded.get("minutes_earlier", recorded.get("minutes", {}))

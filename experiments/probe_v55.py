@@ -14,7 +14,11 @@ alone. Both fly the first 60 scenes of every suite row: `(seen)` pools the first
 
 Decided before the run, on the fresh scenes: the two together are worth adopting if
 `bc-l1-dart3` beats `bc-bf16` on the held-out mean of rows on at least two of the three
-seeds and by at least 3 points pooled.
+seeds and by at least 3 points pooled. Added after seed 2 ran and before seeds 0-1 did:
+once adopted, the recipe replaces the shipped policy's by probe v40's rule, if it beats
+the shipped recipe (probe v35's seeds, 84/84.5/85.5% fresh held-out) on at least two of
+the three seeds and by at least 2 points pooled and its seed 0 flies probe v27's bar (82%
+fresh held-out, 90% fresh moved-start); its seed-0 run would then be shipped.
 
     python -m experiments.probe_v55   # about 20 min per seed once probes v44 and v51 ran
 """
@@ -24,9 +28,10 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
-from experiments import probe_v44, probe_v45, probe_v46, probe_v51
+from experiments import probe_v40, probe_v44, probe_v45, probe_v46, probe_v51
 from experiments.probe_v37 import LR, STEPS
 from experiments.probes import probe_main
+from experiments.results import read_json
 from experiments.study import ROOT, Scale, collect_demos, demo_parts
 
 ARM, BASE = "bc-l1-dart3", probe_v44.ARM
@@ -58,8 +63,17 @@ def write_probe(out: Path, docs: Path, s: Scale, base_out: Path = V44_OUT) -> Pa
         f"`{ARM}`; validation, the MSE for both, on each run's own split): "
         f"{probe_v46.loss_text(losses)}.",
     ]
+    v19 = read_json(docs / "probe_v19.json").get("arms", {})
+
+    def ships(parts: dict, seeds: list[int], adds: dict | None) -> tuple[dict, list[str]]:
+        if not (adds and adds["adopt"]):
+            return {}, []
+        verdict, lines = probe_v40.ship_check(parts, ARM, docs, seeds, v19, "seeds 0-1 ran")
+        return {"ships": verdict}, lines
+
     return probe_v45.write_beside(out, docs, s, ARM, "probe_v55", head, "the two together",
-                                  "l1_dart3", base_out, {"last_loss": losses})  # fmt: skip
+                                  "l1_dart3", base_out, {"last_loss": losses},
+                                  then=ships)  # fmt: skip
 
 
 def main() -> None:
